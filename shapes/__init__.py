@@ -1,0 +1,37 @@
+"""Realistic 2D particle shapes with controlled elongation, roundness and roughness.
+
+Fourier synthesis (seed 003, eqs 16-24), shape indices (eqs 12-14), box-counting
+fractal dimension (eq 15) and inverse Monte Carlo libraries (section 2.4).
+"""
+
+from .fourier import (
+    DEFAULT_AREA,
+    amplitudes_from_controls,
+    control_amplitudes,
+    spectrum,
+    synthesize,
+)
+from .fractal import box_counting_dimension, fractal_dimension
+from .indices import Indices, measure
+from .library import ParticleLibrary, generate_library, load_library, seed_from_name
+from .plot import plot_library
+from .table2 import TABLE2_GROUPS, TargetGroup
+
+__all__ = [
+    "DEFAULT_AREA",
+    "Indices",
+    "ParticleLibrary",
+    "TABLE2_GROUPS",
+    "TargetGroup",
+    "amplitudes_from_controls",
+    "box_counting_dimension",
+    "control_amplitudes",
+    "fractal_dimension",
+    "generate_library",
+    "load_library",
+    "measure",
+    "plot_library",
+    "seed_from_name",
+    "spectrum",
+    "synthesize",
+]

@@ -1,0 +1,278 @@
+"""Shape indices of a closed contour: elongation, roundness, roughness (seed 003, eqs 12-14).
+
+Definitions implemented (the choice matters: it decides which targets of Table 2 the
+Fourier generator can reach, see ``REFERENCE.md``):
+
+EI (eq 12)
+    L_minor / L_major with L_major, L_minor the side lengths of the minimum-area
+    bounding rectangle (rotating calipers on the convex hull). A circle gives 1, an
+    ellipse its axis ratio, a square 1, an equilateral triangle 0.866.
+
+Radial signal
+    Eqs 13-14 are written on the radius r_theta about the centre O. The contour is
+    sampled at M = 1024 equal polar angles about its area centroid, where each ray
+    meets the contour exactly (not by interpolating r). This needs a contour that is
+    star-shaped about its centroid (every ray from it crosses the outline once): every
+    Fourier particle, every convex contour and their mesh boundaries are. Other
+    contours raise ``ValueError``: an arc-length parametrisation was tried and gives a
+    different index (Rd 0.17 instead of 0.70 on the same rough particle), not eq 13.
+
+Rg (eq 14)
+    RMS(r - r') / mean(r), r' the 5-point circular moving average of the M samples
+    (a window of 5/1024 of the outline). Its transfer function for harmonic n is
+    H_n = (1 + 2 cos(2 pi n/M) + 2 cos(4 pi n/M)) / 5, so a ripple a R sin(n theta)
+    on a circle of radius R gives Rg = a (1 - H_n) / sqrt(2). This light smoothing is
+    the one under which the regression F_16 = 90.86 Rg (eq 24) is nearly right for the
+    printed tail of eq 20 (measured F_16 / Rg about 80-85); a low-pass below n = 16
+    would make every Table 2 roughness unreachable.
+
+Rd (eq 13)
+    On the low-pass outline (polar harmonics n <= 15, i.e. without the roughness band
+    of eq 20, because asperities would otherwise count as corners): corners are the
+    maximal arcs on which the curvature radius is positive and smaller than R_max,
+    the radius of the largest inscribed circle (Wadell's definition). The radius of a
+    corner is its arc length over its turning angle, R_i = L_i / int kappa ds, exact
+    for circular arcs. Rd = mean(R_i) / R_max; a contour with no such arc (a circle)
+    has Rd = 1 by convention.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from matplotlib.path import Path
+from scipy.spatial import ConvexHull, Voronoi, cKDTree
+
+from .fourier import polygon_area_centroid, signed_area
+
+#: Samples of the radial signal (eq 14: N_R).
+N_SAMPLES = 1024
+#: Width of the circular moving average that defines r' for Rg.
+RG_WINDOW = 5
+#: Highest polar harmonic kept in the outline on which corners are found.
+RD_HARMONICS = 15
+
+
+@dataclass(frozen=True)
+class Indices:
+    """Shape indices of one contour: elongation EI, roundness Rd, roughness Rg."""
+
+    EI: float
+    Rd: float
+    Rg: float
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.EI, self.Rd, self.Rg])
+
+
+def as_contour(contour) -> np.ndarray:
+    """Validate a closed polygon and return it counter-clockwise, without repeated end.
+
+    Raises ``ValueError`` when the array is not (n, 2) finite with n >= 3 distinct
+    points, has zero area, or self-intersects.
+    """
+    c = np.asarray(contour, dtype=np.float64)
+    if c.ndim != 2 or c.shape[1] != 2:
+        raise ValueError(f"a contour is an (n, 2) array of points, got shape {c.shape}")
+    if not np.all(np.isfinite(c)):
+        raise ValueError("the contour has non-finite coordinates")
+    if len(c) > 1 and np.array_equal(c[0], c[-1]):
+        c = c[:-1]
+    if len(c) < 3:
+        raise ValueError(f"a contour needs at least 3 distinct points, got {len(c)}")
+    step = np.linalg.norm(np.roll(c, -1, axis=0) - c, axis=1)
+    if np.any(step == 0.0):
+        raise ValueError("the contour has repeated consecutive points")
+    area = signed_area(c)
+    scale = float(np.ptp(c, axis=0).max())
+    if abs(area) <= 1e-12 * scale**2:
+        raise ValueError("the contour encloses no area (open or degenerate polyline)")
+    if area < 0:
+        c = c[::-1]
+    if _self_intersects(c):
+        raise ValueError("the contour is not simple: two of its edges cross")
+    return np.ascontiguousarray(c)
+
+
+def _self_intersects(c: np.ndarray) -> bool:
+    """True if two non-adjacent edges of the closed polygon intersect.
+
+    Sweep and prune: edges sorted by their lowest x are tested only against the edges
+    whose x-interval starts before theirs ends, then by y-overlap and orientation.
+    """
+    n = len(c)
+    a = c
+    b = np.roll(c, -1, axis=0)
+    lo = np.minimum(a, b)
+    hi = np.maximum(a, b)
+    order = np.argsort(lo[:, 0], kind="stable")
+    lo_x = lo[order, 0]
+    stop = np.searchsorted(lo_x, hi[order, 0], side="right")
+    first = np.arange(1, n + 1)
+    counts = np.maximum(stop - first, 0)
+    total = int(counts.sum())
+    if total == 0:
+        return False
+    si = np.repeat(np.arange(n), counts)
+    sj = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts) + np.repeat(first, counts)
+    i, j = order[si], order[sj]
+    keep = (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
+    keep &= (j != (i + 1) % n) & (i != (j + 1) % n)
+    i, j = i[keep], j[keep]
+    p, p2, q, q2 = a[i], b[i], a[j], b[j]
+    d1 = _orient(p, p2, q)
+    d2 = _orient(p, p2, q2)
+    d3 = _orient(q, q2, p)
+    d4 = _orient(q, q2, p2)
+    return bool(np.any((d1 * d2 <= 0) & (d3 * d4 <= 0)))
+
+
+def _orient(p, q, r):
+    return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
+
+
+def elongation(contour: np.ndarray) -> float:
+    """EI = short side / long side of the minimum-area bounding rectangle (eq 12)."""
+    hull = contour[ConvexHull(contour).vertices]
+    edges = np.roll(hull, -1, axis=0) - hull
+    angles = np.arctan2(edges[:, 1], edges[:, 0])
+    u = np.column_stack([np.cos(angles), np.sin(angles)])
+    v = np.column_stack([-u[:, 1], u[:, 0]])
+    pu = hull @ u.T
+    pv = hull @ v.T
+    w = pu.max(axis=0) - pu.min(axis=0)
+    h = pv.max(axis=0) - pv.min(axis=0)
+    k = int(np.argmin(w * h))
+    return float(min(w[k], h[k]) / max(w[k], h[k]))
+
+
+@dataclass(frozen=True)
+class RadialSignal:
+    """The contour as M samples r(theta) about its centroid at equal angles theta."""
+
+    centre: np.ndarray
+    theta: np.ndarray
+    r: np.ndarray
+
+
+def radial_signal(contour: np.ndarray, n_samples: int = N_SAMPLES) -> RadialSignal:
+    """Sample r(theta) about the centroid at ``n_samples`` equal polar angles.
+
+    Raises ``ValueError`` if the contour is not star-shaped about its centroid.
+    """
+    _, centre = polygon_area_centroid(contour)
+    d = contour - centre
+    ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    ang = np.append(ang, ang[0] + 2 * np.pi)
+    if not (np.all(np.diff(ang) > 0.0) and abs(ang[-2] - ang[0]) < 2 * np.pi):
+        raise ValueError(
+            "the contour is not star-shaped about its centroid (a ray from the centroid "
+            "crosses it more than once): Rd and Rg (eqs 13-14) are defined on the polar "
+            "radius r(theta), which needs a star-shaped contour"
+        )
+    closed = np.vstack([contour, contour[:1]])
+    phi = ang[0] + np.linspace(0.0, 2 * np.pi, n_samples, endpoint=False)
+    j = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, len(contour) - 1)
+    p0 = closed[j] - centre
+    e = closed[j + 1] - closed[j]
+    dirs = np.column_stack([np.cos(phi), np.sin(phi)])
+    # the ray centre + r dirs meets the segment p0 + t e where cross(dirs, p0 + t e) = 0
+    cross_de = dirs[:, 0] * e[:, 1] - dirs[:, 1] * e[:, 0]
+    cross_dp = dirs[:, 0] * p0[:, 1] - dirs[:, 1] * p0[:, 0]
+    t = -cross_dp / cross_de
+    r = np.linalg.norm(p0 + t[:, None] * e, axis=1)
+    return RadialSignal(centre=centre, theta=phi, r=r)
+
+
+def roughness(signal: RadialSignal, window: int = RG_WINDOW) -> float:
+    """Rg = sqrt(mean((r - r')^2)) / mean(r), r' a circular moving average (eq 14)."""
+    r = signal.r
+    half = window // 2
+    smooth = sum(np.roll(r, k) for k in range(-half, half + 1)) / window
+    return float(np.sqrt(np.mean((r - smooth) ** 2)) / r.mean())
+
+
+def _lowpass_outline(signal: RadialSignal, n_keep: int):
+    """Points, curvature and arc-length weights of the outline without harmonics > n_keep.
+
+    r, r' and r'' of the band-limited r(theta) are exact spectral derivatives, and the
+    curvature of a polar curve is (r^2 + 2 r'^2 - r r'') / (r^2 + r'^2)^(3/2).
+    """
+    m = signal.r.size
+    k = np.fft.fftfreq(m, d=1.0 / m)
+    spec = np.fft.fft(signal.r)
+    spec[np.abs(k) > n_keep] = 0.0
+    r = np.fft.ifft(spec).real
+    r1 = np.fft.ifft(1j * k * spec).real
+    r2 = np.fft.ifft(-(k**2) * spec).real
+    theta = signal.theta
+    pts = signal.centre + np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+    speed = np.sqrt(r**2 + r1**2)
+    kappa = (r**2 + 2 * r1**2 - r * r2) / speed**3
+    ds = speed * (2 * np.pi / m)
+    return pts, kappa, ds
+
+
+def inscribed_radius(points: np.ndarray) -> float:
+    """Radius of the largest circle inside a densely sampled closed outline.
+
+    The centre of the largest inscribed circle is a vertex of the Voronoi diagram of the
+    boundary samples (the medial axis); the radius is its distance to the nearest
+    sample, an overestimate by at most h^2 / (8 R) for sample spacing h (relative
+    error below 1e-4 for 512 samples of a smooth outline).
+    """
+    vor = Voronoi(points)
+    v = vor.vertices
+    inside = Path(points).contains_points(v)
+    if not np.any(inside):
+        raise ValueError("no interior medial point found: the outline is degenerate")
+    dist, _ = cKDTree(points).query(v[inside])
+    return float(dist.max())
+
+
+def roundness(signal: RadialSignal, n_keep: int = RD_HARMONICS) -> float:
+    """Rd = sum(R_i) / (N_C R_max) over corners of the low-pass outline (eq 13)."""
+    pts, kappa, ds = _lowpass_outline(signal, n_keep)
+    # every second sample of the smooth outline is enough for R_max and 4x cheaper
+    r_max = inscribed_radius(pts[::2])
+    corner = kappa * r_max > 1.0 + 1e-6
+    if not np.any(corner):
+        return 1.0
+    if np.all(corner):
+        # a convex outline tighter than its inscribed circle everywhere is one corner
+        return float(ds.sum() / (kappa * ds).sum() / r_max)
+    # rotate so that index 0 is not a corner: runs then never wrap around
+    shift = int(np.argmin(corner))
+    corner = np.roll(corner, -shift)
+    kappa = np.roll(kappa, -shift)
+    ds = np.roll(ds, -shift)
+    edges = np.diff(corner.astype(np.int8), append=np.int8(0))
+    starts = np.nonzero(edges == 1)[0] + 1
+    ends = np.nonzero(edges == -1)[0] + 1
+    csum_ds = np.concatenate([[0.0], np.cumsum(ds)])
+    csum_t = np.concatenate([[0.0], np.cumsum(kappa * ds)])
+    length = csum_ds[ends] - csum_ds[starts]
+    turning = csum_t[ends] - csum_t[starts]
+    radii = length / turning
+    return float(radii.mean() / r_max)
+
+
+def measure(contour) -> Indices:
+    """Elongation, roundness and roughness of a closed simple contour (eqs 12-14).
+
+    See the module docstring for the exact definitions. The contour is an (n, 2) array
+    in any unit, either orientation, closed implicitly.
+    """
+    c = as_contour(contour)
+    return measure_valid(c)
+
+
+def measure_valid(contour: np.ndarray) -> Indices:
+    """:func:`measure` without validation, for contours already known to be simple."""
+    # the indices are dimensionless: work on a centred unit-size copy so that far-off
+    # or tiny coordinates do not cost precision in the centroid, Voronoi and inside tests
+    contour = contour - contour.mean(axis=0)
+    contour = contour / np.abs(contour).max()
+    signal = radial_signal(contour)
+    return Indices(EI=elongation(contour), Rd=roundness(signal), Rg=roughness(signal))

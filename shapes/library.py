@@ -1,0 +1,347 @@
+"""Particle libraries by inverse Monte Carlo (seed 003, section 2.4).
+
+For each particle, random phases are drawn and the contour of eq 21 is built from the
+control amplitudes (F_2, F_3, F_16) of eqs 22-24; its indices are measured and it is
+accepted when all three relative errors of eq 25,
+
+    e = |SD - SD^t| / SD,
+
+are at most the tolerance. Eqs 22-24 are regressions, not exact inverses of our
+indices, so the loop corrects the controls from the measurements: the controls are
+evaluated at *effective* targets T', updated after each rejected contour by the
+fixed-point step T' <- T' + (T - SD) with the phases kept, up to ``corrections`` times
+before new phases are drawn. The offset T' - T of accepted particles is averaged over
+the library and starts the next particle, so later particles need fewer attempts.
+
+Every contour measured counts as an attempt; the acceptance rate of a particle is
+1 / attempts. Each particle is regenerated exactly from its stored controls and phase
+seed by :meth:`ParticleLibrary.regenerate`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import fourier, indices
+from .fractal import fractal_dimension
+from .indices import Indices, measure_valid
+
+log = logging.getLogger(__name__)
+
+FORMAT = "fdem-particles.library"
+FORMAT_VERSION = 1
+#: Pixels across the largest dimension when rasterising for the fractal dimension.
+FRACTAL_RESOLUTION = 512
+FRACTAL_OFFSETS = 16
+
+_ARRAYS = {
+    "contours": np.float64,
+    "controls": np.float64,
+    "measured": np.float64,
+    "fractal_dimension": np.float64,
+    "phase_seeds": np.uint64,
+    "attempts": np.int64,
+}
+
+
+def _frozen_array(value, dtype) -> np.ndarray:
+    a = np.ascontiguousarray(value, dtype=dtype)
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class ParticleLibrary:
+    """Particles generated for one target (EI, Rd, Rg), with their provenance.
+
+    Attributes
+    ----------
+    targets : (3,) float64
+        Target EI, Rd, Rg.
+    contours : (n, n_points, 2) float64
+        Counter-clockwise contours in metres, centroid at the origin, major axis on x.
+    controls : (n, 3) float64
+        The (F_2, F_3, F_16) each particle was built from.
+    phase_seeds : (n,) uint64
+        Seed of the phases of each particle (``numpy.random.default_rng``).
+    measured : (n, 3) float64
+        Measured EI, Rd, Rg of each particle.
+    fractal_dimension : (n,) float64
+        Box-counting dimension of the filled particle (eq 15).
+    attempts : (n,) int64
+        Contours measured until the particle was accepted.
+    parameters : dict
+        Generator parameters (seed, tolerance, area, n_points, n_harmonics, tail,
+        corrections, definitions of the indices and of F_D) and version.
+    """
+
+    targets: np.ndarray
+    contours: np.ndarray
+    controls: np.ndarray
+    phase_seeds: np.ndarray
+    measured: np.ndarray
+    fractal_dimension: np.ndarray
+    attempts: np.ndarray
+    parameters: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        object.__setattr__(self, "targets", _frozen_array(self.targets, np.float64))
+        for name, dtype in _ARRAYS.items():
+            object.__setattr__(self, name, _frozen_array(getattr(self, name), dtype))
+        n = len(self.contours)
+        if self.contours.ndim != 3 or self.contours.shape[2] != 2:
+            raise ValueError(f"contours must be (n, n_points, 2), got {self.contours.shape}")
+        for name in ("controls", "measured"):
+            if getattr(self, name).shape != (n, 3):
+                raise ValueError(f"{name} must be ({n}, 3), got {getattr(self, name).shape}")
+        for name in ("phase_seeds", "fractal_dimension", "attempts"):
+            if getattr(self, name).shape != (n,):
+                raise ValueError(f"{name} must be ({n},), got {getattr(self, name).shape}")
+
+    def __len__(self) -> int:
+        return len(self.contours)
+
+    @property
+    def acceptance_rate(self) -> np.ndarray:
+        """Per particle: 1 / attempts."""
+        return 1.0 / self.attempts
+
+    @property
+    def overall_acceptance_rate(self) -> float:
+        """Accepted particles over all contours measured."""
+        return len(self) / float(self.attempts.sum())
+
+    @property
+    def relative_errors(self) -> np.ndarray:
+        """(n, 3) relative errors of eq 25, |SD - SD^t| / SD."""
+        return np.abs(self.measured - self.targets) / self.measured
+
+    def indices(self, i: int) -> Indices:
+        return Indices(*map(float, self.measured[i]))
+
+    def regenerate(self, i: int) -> np.ndarray:
+        """Rebuild contour ``i`` from its controls and phase seed (bitwise identical)."""
+        p = self.parameters
+        F = fourier.amplitudes_from_controls(*self.controls[i], p["n_harmonics"], p["tail"])
+        return fourier.synthesize(F, int(self.phase_seeds[i]), p["n_points"], p["area"])
+
+    def save(self, path) -> Path:
+        """Write the library to one ``.npz`` file (no pickle).
+
+        The archive holds the arrays of the attributes above under their names, and
+        ``metadata``: UTF-8 JSON bytes (uint8) with ``format``, ``version``,
+        ``targets`` and ``parameters``. Read it back with :func:`load_library`.
+        """
+        path = Path(path)
+        meta = {
+            "format": FORMAT,
+            "version": FORMAT_VERSION,
+            "targets": [float(t) for t in self.targets],
+            "parameters": self.parameters,
+        }
+        blob = np.frombuffer(json.dumps(meta, sort_keys=True).encode(), dtype=np.uint8)
+        arrays = {name: getattr(self, name) for name in _ARRAYS}
+        with path.open("wb") as fh:
+            np.savez(fh, metadata=blob, **arrays)
+        return path
+
+
+def load_library(path) -> ParticleLibrary:
+    """Read a library written by :meth:`ParticleLibrary.save`.
+
+    Raises ``ValueError`` for a file that is truncated, not a library, or of another
+    format version.
+    """
+    path = Path(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            missing = {"metadata", *_ARRAYS} - set(data.files)
+            if missing:
+                raise ValueError(
+                    f"{path} is not a particle library: missing {sorted(missing)}"
+                )
+            meta = json.loads(data["metadata"].tobytes().decode())
+            arrays = {name: data[name] for name in _ARRAYS}
+    except (zipfile.BadZipFile, EOFError, OSError, json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"{path} is truncated or not a particle library: {e}") from e
+    if meta.get("format") != FORMAT:
+        raise ValueError(f"{path}: format {meta.get('format')!r}, expected {FORMAT!r}")
+    if meta.get("version") != FORMAT_VERSION:
+        raise ValueError(
+            f"{path}: library format version {meta.get('version')!r}; this package reads "
+            f"version {FORMAT_VERSION} only"
+        )
+    for name, dtype in _ARRAYS.items():
+        if arrays[name].dtype != dtype:
+            raise ValueError(f"{path}: {name} has dtype {arrays[name].dtype}, expected {dtype}")
+    return ParticleLibrary(targets=meta["targets"], parameters=meta["parameters"], **arrays)
+
+
+def seed_from_name(name: str) -> int:
+    """A stable 63-bit seed derived from a name (SHA-256), for independent groups."""
+    return int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little") >> 1
+
+
+def _relative_errors(measured: np.ndarray, targets: np.ndarray) -> np.ndarray:
+    return np.abs(measured - targets) / measured
+
+
+_LOWER = np.array([fourier.EI_RANGE[0], fourier.RD_RANGE[0], fourier.RG_RANGE[0]])
+_UPPER = np.array([fourier.EI_RANGE[1], fourier.RD_RANGE[1], fourier.RG_RANGE[1]])
+
+
+def generate_library(
+    EI: float,
+    Rd: float,
+    Rg: float,
+    n: int,
+    tolerance: float = 0.05,
+    seed: int = 0,
+    area: float = fourier.DEFAULT_AREA,
+    max_attempts: int = 400,
+    n_points: int = 2048,
+    tail: str = "printed",
+    corrections: int = 6,
+    fractal_resolution: int = FRACTAL_RESOLUTION,
+) -> ParticleLibrary:
+    """Generate ``n`` particles whose indices are within ``tolerance`` of the targets.
+
+    Parameters
+    ----------
+    EI, Rd, Rg : float
+        Targets, inside the domains of eqs 22-24 (see :mod:`shapes.fourier`).
+    n : int
+        Number of particles, >= 1.
+    tolerance : float
+        Threshold of the relative errors of eq 25, in (0, 1).
+    seed : int
+        Library seed, >= 0; particle k draws from ``SeedSequence(seed, spawn_key=(k,))``.
+    area : float
+        Area of every particle, m^2.
+    max_attempts : int
+        Contours measured per particle before giving up with a ``ValueError`` that
+        reports the best relative errors reached.
+    corrections : int
+        Fixed-phase corrections of the controls before new phases are drawn.
+
+    Returns
+    -------
+    ParticleLibrary
+    """
+    fourier.control_amplitudes(EI, Rd, Rg)  # domain check with the regressions' message
+    targets = np.array([EI, Rd, Rg], dtype=np.float64)
+    if targets[2] <= 0.0 or targets[1] <= 0.0:
+        raise ValueError("Rd and Rg targets must be > 0: eq 25 divides by the measured index")
+    n = int(n)
+    if n < 1:
+        raise ValueError(f"n = {n}: the library needs at least one particle (n >= 1)")
+    tolerance = float(tolerance)
+    if not (0.0 < tolerance < 1.0):
+        raise ValueError(f"tolerance = {tolerance}: allowed 0 < tolerance < 1")
+    if not (isinstance(seed, (int, np.integer)) and seed >= 0):
+        raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
+    if int(max_attempts) < 1 or int(corrections) < 1:
+        raise ValueError("max_attempts and corrections must be >= 1")
+    area = float(area)
+    if not (math.isfinite(area) and area > 0.0):
+        raise ValueError(f"area = {area!r}: must be finite and > 0")
+    n_harmonics = fourier.N_HARMONICS
+    fourier.amplitudes_from_controls(0.0, 0.0, 0.0, n_harmonics, tail)  # validates tail
+
+    offset = np.zeros(3)
+    rows = []
+    for k in range(n):
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(k,)))
+        row, used = _one_particle(
+            targets, offset, rng, tolerance, int(max_attempts), int(corrections),
+            n_points, area, n_harmonics, tail, k,
+        )
+        # running mean of the effective-target offsets that worked so far
+        offset += (used - offset) / (k + 1)
+        rows.append(row)
+
+    contours = np.stack([r[0] for r in rows])
+    fd = np.array([
+        fractal_dimension(c, resolution=fractal_resolution, offsets=FRACTAL_OFFSETS, seed=0)
+        for c in contours
+    ])
+    parameters = {
+        "seed": int(seed),
+        "tolerance": tolerance,
+        "area": area,
+        "n_points": int(n_points),
+        "n_harmonics": n_harmonics,
+        "tail": tail,
+        "corrections": int(corrections),
+        "max_attempts": int(max_attempts),
+        "relative_error": "|SD - SD_target| / SD (eq 25)",
+        "indices": {
+            "EI": "minimum-area bounding rectangle, short/long side",
+            "n_samples": indices.N_SAMPLES,
+            "rg_window": indices.RG_WINDOW,
+            "rd_harmonics": indices.RD_HARMONICS,
+        },
+        "fractal": {"resolution": int(fractal_resolution), "offsets": FRACTAL_OFFSETS, "seed": 0},
+        "package_version": _package_version(),
+    }
+    return ParticleLibrary(
+        targets=targets,
+        contours=contours,
+        controls=np.array([r[1] for r in rows]),
+        phase_seeds=np.array([r[2] for r in rows], dtype=np.uint64),
+        measured=np.array([r[3] for r in rows]),
+        fractal_dimension=fd,
+        attempts=np.array([r[4] for r in rows], dtype=np.int64),
+        parameters=parameters,
+    )
+
+
+def _one_particle(targets, offset, rng, tolerance, max_attempts, corrections,
+                  n_points, area, n_harmonics, tail, k):
+    attempts = 0
+    best = np.full(3, np.inf)
+    while attempts < max_attempts:
+        phase_seed = int(rng.integers(0, 2**63, dtype=np.int64))
+        phases = fourier.random_phases(phase_seed, n_harmonics)
+        effective = np.clip(targets + offset, _LOWER, _UPPER)
+        for _ in range(corrections):
+            if attempts >= max_attempts:
+                break
+            controls = fourier.control_amplitudes(*effective)
+            F = fourier.amplitudes_from_controls(*controls, n_harmonics, tail)
+            try:
+                contour = fourier._polar_contour(F, phases, n_points, area)
+            except ValueError:
+                break  # not star-shaped with these phases: draw new ones
+            attempts += 1
+            measured = measure_valid(contour).as_array()
+            err = _relative_errors(measured, targets)
+            if err.max() < best.max():
+                best = err
+            if np.all(err <= tolerance):
+                log.debug("particle %d accepted after %d attempts", k, attempts)
+                return (contour, controls, phase_seed, measured, attempts), effective - targets
+            effective = np.clip(effective + (targets - measured), _LOWER, _UPPER)
+    raise ValueError(
+        f"particle {k}: no contour within tolerance {tolerance} after {max_attempts} attempts "
+        f"for targets EI={targets[0]}, Rd={targets[1]}, Rg={targets[2]}; best relative errors "
+        f"reached: EI {best[0]:.3g}, Rd {best[1]:.3g}, Rg {best[2]:.3g}. Raise max_attempts "
+        "or tolerance, or move the targets."
+    )
+
+
+def _package_version() -> str:
+    try:
+        from importlib.metadata import version
+
+        return version("fdem-particles")
+    except Exception:  # not installed (running from a source tree)
+        return "unknown"
