@@ -163,15 +163,19 @@ def load_library(path) -> ParticleLibrary:
     path = Path(path)
     try:
         with np.load(path, allow_pickle=False) as data:
-            missing = {"metadata", *_ARRAYS} - set(data.files)
-            if missing:
-                raise ValueError(
-                    f"{path} is not a particle library: missing {sorted(missing)}"
-                )
-            meta = json.loads(data["metadata"].tobytes().decode())
-            arrays = {name: data[name] for name in _ARRAYS}
-    except (zipfile.BadZipFile, EOFError, OSError, json.JSONDecodeError, UnicodeDecodeError) as e:
+            files = set(data.files)
+            missing = {"metadata", *_ARRAYS} - files
+            if not missing:
+                meta = json.loads(data["metadata"].tobytes().decode())
+                arrays = {name: data[name] for name in _ARRAYS}
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, AttributeError) as e:
+        # numpy raises ValueError for a file that is neither .npy nor .npz (it would
+        # need pickle); json and utf-8 errors are ValueErrors too
         raise ValueError(f"{path} is truncated or not a particle library: {e}") from e
+    if missing:
+        raise ValueError(f"{path} is not a particle library: missing {sorted(missing)}")
+    if not isinstance(meta, dict):
+        raise ValueError(f"{path} is not a particle library: metadata is not a JSON object")
     if meta.get("format") != FORMAT:
         raise ValueError(f"{path}: format {meta.get('format')!r}, expected {FORMAT!r}")
     if meta.get("version") != FORMAT_VERSION:
@@ -322,7 +326,13 @@ def _one_particle(targets, offset, rng, tolerance, max_attempts, corrections,
             except ValueError:
                 break  # not star-shaped with these phases: draw new ones
             attempts += 1
-            measured = measure_valid(contour).as_array()
+            try:
+                measured = measure_valid(contour).as_array()
+            except ValueError:
+                # star-shaped about the polar origin but not about the centroid, where
+                # eqs 13-14 are measured: rare (none in 1800 contours at the regression
+                # amplitudes), so draw new phases rather than bend the definition
+                break
             err = _relative_errors(measured, targets)
             if err.max() < best.max():
                 best = err
