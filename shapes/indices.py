@@ -6,7 +6,10 @@ Fourier generator can reach, see ``REFERENCE.md``):
 EI (eq 12)
     L_minor / L_major with L_major, L_minor the side lengths of the minimum-area
     bounding rectangle (rotating calipers on the convex hull). A circle gives 1, an
-    ellipse its axis ratio, a square 1, an equilateral triangle 0.866.
+    ellipse its axis ratio, a square 1, an equilateral triangle 0.866. Of the usual
+    definitions it is the one eq 22 fits best: at the regression amplitudes, targets
+    0.6 / 0.75 / 0.9 measure 0.667 / 0.751 / 0.889 (Feret min/max 0.660 / 0.730 /
+    0.836, moment-based 0.620 / 0.701 / 0.833; 40 particles each).
 
 Radial signal
     Eqs 13-14 are written on the radius r_theta about the centre O. The contour is
