@@ -1,0 +1,375 @@
+"""Closed particle contours: validation, normalisation and boundary resampling.
+
+A contour is an ``(n, 2)`` float64 array of vertices of a simple polygon, closed
+implicitly (the last vertex is joined to the first). After :func:`normalized_contour`
+it is counter-clockwise, finite, without repeated vertices and without self-intersections.
+
+The boundary that gmsh meshes is not the raw contour but :func:`resampled_contour`: a
+polygon whose edges are at most the target element size long. gmsh gives every
+geometric segment at least one element, so a boundary sampled finer than the element
+size (say the 2000 vertices of a rough Fourier particle, 0.08 mm apart on a 50 mm
+particle) would force boundary elements far smaller than the size asked for.
+"""
+
+from __future__ import annotations
+
+import bisect
+import logging
+
+import numpy as np
+
+from .errors import InvalidContourError
+
+__all__ = [
+    "DEFAULT_CORNER_ANGLE",
+    "OPEN_CONTOUR_RATIO",
+    "intersecting_segments",
+    "normalized_contour",
+    "polygon_area",
+    "resampled_contour",
+]
+
+logger = logging.getLogger(__name__)
+
+#: Turning angle (degrees) above which a contour vertex is kept as a corner when resampling.
+DEFAULT_CORNER_ANGLE = 30.0
+
+#: A contour whose implicit closing segment is longer than this many times its longest
+#: other segment is taken to be open (a curve whose ends were never joined).
+OPEN_CONTOUR_RATIO = 3.0
+
+# Upper bound on segment pairs tested at once in the self-intersection sweep, to keep
+# temporary arrays small (tens of MB) even for adversarial contours.
+_PAIRS_PER_CHUNK = 1 << 18
+
+
+def polygon_area(points: np.ndarray) -> float:
+    """Signed area of a closed polygon (shoelace formula), positive if counter-clockwise.
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+        Vertices, closed implicitly.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    # Shift to the first vertex: the shoelace sum of large, nearly equal products
+    # loses digits for particles far from the origin.
+    x = p[:, 0] - p[0, 0]
+    y = p[:, 1] - p[0, 1]
+    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
+
+
+def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+
+def intersecting_segments(points: np.ndarray) -> np.ndarray:
+    """Pairs of edges of a closed polygon that cross, touch or overlap.
+
+    Edge ``i`` joins vertex ``i`` to vertex ``(i + 1) % n``. Edges that share a vertex
+    are reported only if they fold back onto each other (a zero-angle spike).
+
+    Parameters
+    ----------
+    points : (n, 2) array_like
+        Vertices, closed implicitly, without repeated consecutive vertices.
+
+    Returns
+    -------
+    (k, 2) int64 array
+        Sorted pairs ``(i, j)`` with ``i < j``; empty for a simple polygon.
+
+    Notes
+    -----
+    Sweep along x: edges sorted by their smallest x are paired only with edges whose
+    x-range overlaps, then filtered by y-range, then tested exactly with orientation
+    signs. For a particle outline this tests O(n) pairs instead of n^2 / 2.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    n = len(p)
+    start = p
+    end = np.roll(p, -1, axis=0)
+    xmin = np.minimum(start[:, 0], end[:, 0])
+    xmax = np.maximum(start[:, 0], end[:, 0])
+    ymin = np.minimum(start[:, 1], end[:, 1])
+    ymax = np.maximum(start[:, 1], end[:, 1])
+
+    found = []
+
+    # Adjacent edges meet at a vertex; they intersect elsewhere only when collinear
+    # and pointing back (the contour retraces itself).
+    incoming = start - np.roll(start, 1, axis=0)
+    outgoing = end - start
+    folded = (_cross(incoming, outgoing) == 0.0) & (np.einsum("ij,ij->i", incoming, outgoing) < 0)
+    if np.any(folded):
+        vertex = np.flatnonzero(folded)
+        found.append(np.sort(np.column_stack([(vertex - 1) % n, vertex]), axis=1))
+
+    order = np.argsort(xmin, kind="stable")
+    xs = xmin[order]
+    last = np.searchsorted(xs, xmax[order], side="right")
+    counts = np.maximum(last - np.arange(1, n + 1), 0)
+    cumulative = np.cumsum(counts)
+    k0 = 0
+    while k0 < n:
+        base = cumulative[k0 - 1] if k0 > 0 else 0
+        k1 = int(np.searchsorted(cumulative, base + _PAIRS_PER_CHUNK, side="right"))
+        k1 = min(max(k1, k0 + 1), n)
+        c = counts[k0:k1]
+        total = int(c.sum())
+        k_first = k0
+        k0 = k1
+        if total == 0:
+            continue
+        first = np.repeat(np.arange(k_first, k1), c)
+        offset = np.arange(total) - np.repeat(np.cumsum(c) - c, c)
+        i = order[first]
+        j = order[first + 1 + offset]
+        keep = (ymin[i] <= ymax[j]) & (ymin[j] <= ymax[i])
+        gap = np.abs(i - j)
+        keep &= (gap != 1) & (gap != n - 1)
+        i = i[keep]
+        j = j[keep]
+        if len(i) == 0:
+            continue
+        d1 = np.sign(_cross(end[i] - start[i], start[j] - start[i]))
+        d2 = np.sign(_cross(end[i] - start[i], end[j] - start[i]))
+        d3 = np.sign(_cross(end[j] - start[j], start[i] - start[j]))
+        d4 = np.sign(_cross(end[j] - start[j], end[i] - start[j]))
+        # With the bounding boxes overlapping, "<= 0" on both also catches touching
+        # and collinear overlapping edges.
+        hit = (d1 * d2 <= 0) & (d3 * d4 <= 0)
+        if np.any(hit):
+            found.append(np.sort(np.column_stack([i[hit], j[hit]]), axis=1))
+    if not found:
+        return np.empty((0, 2), dtype=np.int64)
+    pairs = np.unique(np.concatenate(found).astype(np.int64), axis=0)
+    return pairs
+
+
+def normalized_contour(contour: np.ndarray) -> np.ndarray:
+    """Validate a closed contour and return it counter-clockwise.
+
+    Parameters
+    ----------
+    contour : (n, 2) array_like
+        Polygon vertices in metres, closed implicitly. A repeated first vertex at the
+        end is dropped, as are repeated consecutive vertices. Clockwise input is reversed.
+
+    Returns
+    -------
+    (n', 2) float64 C-contiguous array, counter-clockwise.
+
+    Raises
+    ------
+    InvalidContourError
+        (a ``ValueError``) if the array has the wrong shape, non-finite values, fewer
+        than 3 distinct vertices, zero area, an implicit closing segment longer than
+        ``OPEN_CONTOUR_RATIO`` times the longest other segment (an open curve), or
+        intersecting edges.
+    """
+    try:
+        p = np.array(contour, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise InvalidContourError(f"contour is not a numeric (n, 2) array: {error}") from None
+    if p.ndim != 2 or p.shape[1] != 2:
+        raise InvalidContourError(f"contour must have shape (n, 2), got {p.shape}")
+    if not np.all(np.isfinite(p)):
+        bad = np.flatnonzero(~np.all(np.isfinite(p), axis=1))
+        raise InvalidContourError(
+            f"contour has non-finite coordinates at {len(bad)} vertices (first: {bad[0]})"
+        )
+    if len(p) >= 2 and np.array_equal(p[0], p[-1]):
+        p = p[:-1]
+    # Repeated vertices make zero-length edges, whose direction is undefined.
+    repeated = np.all(p == np.roll(p, -1, axis=0), axis=1)
+    if np.any(repeated):
+        p = p[~repeated]
+    if len(p) < 3:
+        raise InvalidContourError(f"contour needs at least 3 distinct vertices, got {len(p)}")
+
+    lengths = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
+    if len(p) >= 4 and lengths[-1] > OPEN_CONTOUR_RATIO * lengths[:-1].max():
+        raise InvalidContourError(
+            "contour looks open: the implicit closing segment from the last to the first "
+            f"vertex is {lengths[-1]:.3g} m long, more than {OPEN_CONTOUR_RATIO:g} times the "
+            f"longest other segment ({lengths[:-1].max():.3g} m); close the curve or add "
+            "vertices along the closing side"
+        )
+
+    # Before the area: a figure-eight has zero signed area but the real fault is the crossing.
+    pairs = intersecting_segments(p)
+    if len(pairs):
+        i, j = pairs[0]
+        raise InvalidContourError(
+            f"contour is self-intersecting: {len(pairs)} pairs of edges intersect "
+            f"(first: edges {i} and {j}, edge k joining vertices k and k + 1)"
+        )
+    area = polygon_area(p)
+    extent = float(np.ptp(p, axis=0).max())
+    if not abs(area) > 1e-12 * extent**2:
+        raise InvalidContourError(f"contour encloses no area (signed area {area:.3g} m^2)")
+    if area < 0:
+        p = p[::-1]
+    return np.ascontiguousarray(p)
+
+
+def _corner_vertices(
+    points: np.ndarray, arc: np.ndarray, spacing: float, corner_angle: float
+) -> np.ndarray:
+    """Vertices kept as corners: sharpest first, no two closer than ``spacing`` along the arc."""
+    incoming = points - np.roll(points, 1, axis=0)
+    outgoing = np.roll(points, -1, axis=0) - points
+    turning = np.abs(
+        np.arctan2(_cross(incoming, outgoing), np.einsum("ij,ij->i", incoming, outgoing))
+    )
+    candidates = np.flatnonzero(turning >= np.radians(corner_angle))
+    if len(candidates) == 0:
+        return candidates
+    candidates = candidates[np.argsort(-turning[candidates], kind="stable")]
+    perimeter = arc[-1]
+    kept_arc: list[float] = []
+    kept: list[int] = []
+    # Greedy suppression: a loop over corner candidates (a few per particle), not elements.
+    for vertex in candidates:
+        s = float(arc[vertex])
+        k = bisect.bisect_left(kept_arc, s)
+        neighbours = [kept_arc[k % len(kept_arc)], kept_arc[k - 1]] if kept_arc else []
+        if all(min(abs(s - t), perimeter - abs(s - t)) >= spacing for t in neighbours):
+            kept_arc.insert(k, s)
+            kept.insert(k, int(vertex))
+    return np.asarray(kept, dtype=np.int64)
+
+
+def _area_preserving_offset(polygon: np.ndarray, target_area: float) -> np.ndarray:
+    """Move every vertex by one distance along its bisector normal to match ``target_area``.
+
+    The area of ``p_i + delta m_i`` is quadratic in ``delta``,
+    ``A(delta) = A0 + B delta + C delta^2`` with ``B = 1/2 sum(m_i x p_i+1 + p_i x m_i+1)``
+    and ``C = 1/2 sum(m_i x m_i+1)``; the root nearest zero is taken.
+    """
+    edge = np.roll(polygon, -1, axis=0) - polygon
+    edge_normal = np.column_stack([edge[:, 1], -edge[:, 0]])
+    edge_normal /= np.linalg.norm(edge_normal, axis=1)[:, None]
+    normal = edge_normal + np.roll(edge_normal, 1, axis=0)
+    normal /= np.linalg.norm(normal, axis=1)[:, None]
+    centred = polygon - polygon[0]
+    a0 = polygon_area(polygon)
+    b = 0.5 * float(
+        np.sum(_cross(normal, np.roll(centred, -1, axis=0)))
+        + np.sum(_cross(centred, np.roll(normal, -1, axis=0)))
+    )
+    c = 0.5 * float(np.sum(_cross(normal, np.roll(normal, -1, axis=0))))
+    deficit = a0 - target_area
+    if abs(deficit) <= 1e-12 * abs(target_area):
+        return polygon  # already exact (a polygon resampled at its own vertices)
+    discriminant = b * b - 4.0 * c * deficit
+    if discriminant >= 0.0 and b != 0.0:
+        delta = -2.0 * deficit / (b + np.copysign(np.sqrt(discriminant), b))
+    else:
+        delta = -deficit / b
+    return polygon + delta * normal
+
+
+def resampled_contour(
+    contour: np.ndarray,
+    spacing: float,
+    *,
+    corner_angle: float = DEFAULT_CORNER_ANGLE,
+    preserve_area: bool = True,
+) -> np.ndarray:
+    """Resample a closed contour so that no edge is longer than ``spacing``.
+
+    This is the boundary that :func:`fdem.mesh_contour` gives gmsh, one element per edge.
+
+    Parameters
+    ----------
+    contour : (n, 2) array_like
+        Closed contour (see :func:`normalized_contour`).
+    spacing : float
+        Largest edge length of the result, in metres (the element size).
+    corner_angle : float
+        Vertices where the contour turns by at least this angle (degrees) are kept,
+        sharpest first, as long as no two kept corners are closer than ``spacing``
+        along the contour. ``180`` keeps none.
+    preserve_area : bool
+        Move the resampled vertices by one common distance along their normals so that
+        the polygon has exactly the contour's area.
+
+    Returns
+    -------
+    (m, 2) float64 array, counter-clockwise.
+
+    Notes
+    -----
+    The rule: the contour is cut at its corners (or at its first vertex if it has none),
+    and each piece of arc length ``L`` is divided into ``ceil(L / spacing)`` equal arcs
+    whose ends are the new vertices, placed on the contour by linear interpolation.
+    Edges are therefore at most ``spacing`` long and no shorter than half of it, except
+    that a chord across a feature finer than ``spacing`` is shorter than its arc (and
+    the area offset below lengthens edges on convex stretches by a few parts in 10^4).
+
+    Chords cut convex arcs and bridge concave ones. On a smooth curve the signed
+    deficit is about ``spacing^2 / 12`` times the integral of the curvature,
+    ``2 pi spacing^2 / 12`` for any closed curve, i.e. a relative area loss of
+    ``(2 pi spacing / P)^2 / 6`` for a disc of perimeter ``P``: 0.03 % for a 50 mm disc
+    at 1 mm but 0.7 % for a 10 mm disc. Roughness finer than ``spacing`` adds a random
+    error of either sign. ``preserve_area`` removes the total by an offset of
+    ``deficit / perimeter`` (3 um for the 50 mm disc at 1 mm), so the meshed area equals
+    the contour's area to round-off whatever the roughness, while the shape moves by
+    far less than the discretisation error itself.
+
+    Raises
+    ------
+    InvalidContourError
+        If the contour is invalid, or the resampled polygon intersects itself: parts of
+        the contour closer than about ``spacing`` across a curved narrow gap, where a chord
+        of one side cuts through the other.
+    """
+    points = normalized_contour(contour)
+    spacing = float(spacing)
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise InvalidContourError(f"spacing must be a positive finite length, got {spacing!r}")
+    return _resampled(points, spacing, corner_angle, preserve_area)
+
+
+def _resampled(
+    points: np.ndarray, spacing: float, corner_angle: float, preserve_area: bool
+) -> np.ndarray:
+    closed = np.vstack([points, points[:1]])
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(closed, axis=0), axis=1))])
+    perimeter = arc[-1]
+    corners = _corner_vertices(points, arc, spacing, corner_angle)
+    anchors = arc[corners] if len(corners) else np.array([0.0])
+    span = np.diff(np.concatenate([anchors, [anchors[0] + perimeter]]))
+    # The tiny slack keeps an exact multiple of the spacing from getting an extra edge.
+    pieces = np.maximum(np.ceil(span / spacing * (1.0 - 1e-9)).astype(np.int64), 1)
+    if pieces.sum() < 3:
+        pieces[np.argmax(span)] += 3 - pieces.sum()
+    owner = np.repeat(np.arange(len(span)), pieces)
+    step = np.arange(pieces.sum()) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+    s = np.mod(anchors[owner] + span[owner] * step / pieces[owner], perimeter)
+    polygon = np.column_stack([np.interp(s, arc, closed[:, 0]), np.interp(s, arc, closed[:, 1])])
+    # Each piece starts exactly on its anchor vertex (interp could round the corner off).
+    polygon[np.cumsum(pieces) - pieces] = points[corners] if len(corners) else points[:1]
+
+    if len(intersecting_segments(polygon)):
+        raise InvalidContourError(
+            f"the contour resampled at {spacing:.3g} m intersects itself: parts of the "
+            "contour are closer than about the element size (a narrow gap, neck or spike); "
+            "use a smaller size"
+        )
+    if polygon_area(polygon) <= 0:
+        raise InvalidContourError(
+            f"the contour resampled at {spacing:.3g} m has no positive area; use a smaller size"
+        )
+    if preserve_area:
+        shifted = _area_preserving_offset(polygon, polygon_area(points))
+        if len(intersecting_segments(shifted)) == 0:
+            polygon = shifted
+        else:
+            logger.warning(
+                "area-preserving offset would make the boundary self-intersect; "
+                "keeping the vertices on the contour"
+            )
+    return np.ascontiguousarray(polygon)
