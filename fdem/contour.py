@@ -1,8 +1,8 @@
-"""Closed particle contours: validation, normalisation and boundary resampling.
+"""Boundary resampling of particle contours for meshing.
 
-A contour is an ``(n, 2)`` float64 array of vertices of a simple polygon, closed
-implicitly (the last vertex is joined to the first). After :func:`normalized_contour`
-it is counter-clockwise, finite, without repeated vertices and without self-intersections.
+Validation, area and intersection tests of contours live in :mod:`shapes.polygon`;
+:func:`normalized_contour` here only re-raises its errors as
+:class:`fdem.InvalidContourError`.
 
 The boundary that gmsh meshes is not the raw contour but :func:`resampled_contour`: a
 polygon whose edges are at most the target element size long. gmsh gives every
@@ -18,11 +18,13 @@ import logging
 
 import numpy as np
 
+from shapes import polygon
+from shapes.polygon import intersecting_segments, polygon_area
+
 from .errors import InvalidContourError
 
 __all__ = [
     "DEFAULT_CORNER_ANGLE",
-    "OPEN_CONTOUR_RATIO",
     "intersecting_segments",
     "normalized_contour",
     "polygon_area",
@@ -34,184 +36,17 @@ logger = logging.getLogger(__name__)
 #: Turning angle (degrees) above which a contour vertex is kept as a corner when resampling.
 DEFAULT_CORNER_ANGLE = 30.0
 
-#: A contour whose implicit closing segment is longer than this many times its longest
-#: other segment is taken to be open (a curve whose ends were never joined).
-OPEN_CONTOUR_RATIO = 3.0
-
-# Upper bound on segment pairs tested at once in the self-intersection sweep, to keep
-# temporary arrays small (tens of MB) even for adversarial contours.
-_PAIRS_PER_CHUNK = 1 << 18
-
-
-def polygon_area(points: np.ndarray) -> float:
-    """Signed area of a closed polygon (shoelace formula), positive if counter-clockwise.
-
-    Parameters
-    ----------
-    points : (n, 2) array_like
-        Vertices, closed implicitly.
-    """
-    p = np.asarray(points, dtype=np.float64)
-    # Shift to the first vertex: the shoelace sum of large, nearly equal products
-    # loses digits for particles far from the origin.
-    x = p[:, 0] - p[0, 0]
-    y = p[:, 1] - p[0, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
 
 def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
-def intersecting_segments(points: np.ndarray) -> np.ndarray:
-    """Pairs of edges of a closed polygon that cross, touch or overlap.
-
-    Edge ``i`` joins vertex ``i`` to vertex ``(i + 1) % n``. Edges that share a vertex
-    are reported only if they fold back onto each other (a zero-angle spike).
-
-    Parameters
-    ----------
-    points : (n, 2) array_like
-        Vertices, closed implicitly, without repeated consecutive vertices.
-
-    Returns
-    -------
-    (k, 2) int64 array
-        Sorted pairs ``(i, j)`` with ``i < j``; empty for a simple polygon.
-
-    Notes
-    -----
-    Sweep along x: edges sorted by their smallest x are paired only with edges whose
-    x-range overlaps, then filtered by y-range, then tested exactly with orientation
-    signs. For a particle outline this tests O(n) pairs instead of n^2 / 2.
-    """
-    p = np.asarray(points, dtype=np.float64)
-    n = len(p)
-    start = p
-    end = np.roll(p, -1, axis=0)
-    xmin = np.minimum(start[:, 0], end[:, 0])
-    xmax = np.maximum(start[:, 0], end[:, 0])
-    ymin = np.minimum(start[:, 1], end[:, 1])
-    ymax = np.maximum(start[:, 1], end[:, 1])
-
-    found = []
-
-    # Adjacent edges meet at a vertex; they intersect elsewhere only when collinear
-    # and pointing back (the contour retraces itself).
-    incoming = start - np.roll(start, 1, axis=0)
-    outgoing = end - start
-    folded = (_cross(incoming, outgoing) == 0.0) & (np.einsum("ij,ij->i", incoming, outgoing) < 0)
-    if np.any(folded):
-        vertex = np.flatnonzero(folded)
-        found.append(np.sort(np.column_stack([(vertex - 1) % n, vertex]), axis=1))
-
-    order = np.argsort(xmin, kind="stable")
-    xs = xmin[order]
-    last = np.searchsorted(xs, xmax[order], side="right")
-    counts = np.maximum(last - np.arange(1, n + 1), 0)
-    cumulative = np.cumsum(counts)
-    k0 = 0
-    while k0 < n:
-        base = cumulative[k0 - 1] if k0 > 0 else 0
-        k1 = int(np.searchsorted(cumulative, base + _PAIRS_PER_CHUNK, side="right"))
-        k1 = min(max(k1, k0 + 1), n)
-        c = counts[k0:k1]
-        total = int(c.sum())
-        k_first = k0
-        k0 = k1
-        if total == 0:
-            continue
-        first = np.repeat(np.arange(k_first, k1), c)
-        offset = np.arange(total) - np.repeat(np.cumsum(c) - c, c)
-        i = order[first]
-        j = order[first + 1 + offset]
-        keep = (ymin[i] <= ymax[j]) & (ymin[j] <= ymax[i])
-        gap = np.abs(i - j)
-        keep &= (gap != 1) & (gap != n - 1)
-        i = i[keep]
-        j = j[keep]
-        if len(i) == 0:
-            continue
-        d1 = np.sign(_cross(end[i] - start[i], start[j] - start[i]))
-        d2 = np.sign(_cross(end[i] - start[i], end[j] - start[i]))
-        d3 = np.sign(_cross(end[j] - start[j], start[i] - start[j]))
-        d4 = np.sign(_cross(end[j] - start[j], end[i] - start[j]))
-        # With the bounding boxes overlapping, "<= 0" on both also catches touching
-        # and collinear overlapping edges.
-        hit = (d1 * d2 <= 0) & (d3 * d4 <= 0)
-        if np.any(hit):
-            found.append(np.sort(np.column_stack([i[hit], j[hit]]), axis=1))
-    if not found:
-        return np.empty((0, 2), dtype=np.int64)
-    pairs = np.unique(np.concatenate(found).astype(np.int64), axis=0)
-    return pairs
-
-
 def normalized_contour(contour: np.ndarray) -> np.ndarray:
-    """Validate a closed contour and return it counter-clockwise.
-
-    Parameters
-    ----------
-    contour : (n, 2) array_like
-        Polygon vertices in metres, closed implicitly. A repeated first vertex at the
-        end is dropped, as are repeated consecutive vertices. Clockwise input is reversed.
-
-    Returns
-    -------
-    (n', 2) float64 C-contiguous array, counter-clockwise.
-
-    Raises
-    ------
-    InvalidContourError
-        (a ``ValueError``) if the array has the wrong shape, non-finite values, fewer
-        than 3 distinct vertices, zero area, an implicit closing segment longer than
-        ``OPEN_CONTOUR_RATIO`` times the longest other segment (an open curve), or
-        intersecting edges.
-    """
+    """:func:`shapes.polygon.normalized_contour`, raising :class:`fdem.InvalidContourError`."""
     try:
-        p = np.array(contour, dtype=np.float64)
-    except (TypeError, ValueError) as error:
-        raise InvalidContourError(f"contour is not a numeric (n, 2) array: {error}") from None
-    if p.ndim != 2 or p.shape[1] != 2:
-        raise InvalidContourError(f"contour must have shape (n, 2), got {p.shape}")
-    if not np.all(np.isfinite(p)):
-        bad = np.flatnonzero(~np.all(np.isfinite(p), axis=1))
-        raise InvalidContourError(
-            f"contour has non-finite coordinates at {len(bad)} vertices (first: {bad[0]})"
-        )
-    if len(p) >= 2 and np.array_equal(p[0], p[-1]):
-        p = p[:-1]
-    # Repeated vertices make zero-length edges, whose direction is undefined.
-    repeated = np.all(p == np.roll(p, -1, axis=0), axis=1)
-    if np.any(repeated):
-        p = p[~repeated]
-    if len(p) < 3:
-        raise InvalidContourError(f"contour needs at least 3 distinct vertices, got {len(p)}")
-
-    lengths = np.linalg.norm(np.roll(p, -1, axis=0) - p, axis=1)
-    if len(p) >= 4 and lengths[-1] > OPEN_CONTOUR_RATIO * lengths[:-1].max():
-        raise InvalidContourError(
-            "contour looks open: the implicit closing segment from the last to the first "
-            f"vertex is {lengths[-1]:.3g} m long, more than {OPEN_CONTOUR_RATIO:g} times the "
-            f"longest other segment ({lengths[:-1].max():.3g} m); close the curve or add "
-            "vertices along the closing side"
-        )
-
-    # Before the area: a figure-eight has zero signed area but the real fault is the crossing.
-    pairs = intersecting_segments(p)
-    if len(pairs):
-        i, j = pairs[0]
-        raise InvalidContourError(
-            f"contour is self-intersecting: {len(pairs)} pairs of edges intersect "
-            f"(first: edges {i} and {j}, edge k joining vertices k and k + 1)"
-        )
-    area = polygon_area(p)
-    extent = float(np.ptp(p, axis=0).max())
-    if not abs(area) > 1e-12 * extent**2:
-        raise InvalidContourError(f"contour encloses no area (signed area {area:.3g} m^2)")
-    if area < 0:
-        p = p[::-1]
-    return np.ascontiguousarray(p)
+        return polygon.normalized_contour(contour)
+    except polygon.InvalidContourError as error:
+        raise InvalidContourError(str(error)) from None
 
 
 def _corner_vertices(

@@ -7,6 +7,8 @@ that are not the caller's fault are :class:`MeshingError`.
 
 from __future__ import annotations
 
+from shapes.polygon import InvalidContourError as _ContourError
+
 __all__ = [
     "FdemError",
     "InvalidInputError",
@@ -24,7 +26,7 @@ class InvalidInputError(FdemError, ValueError):
     """An argument is malformed or out of its domain."""
 
 
-class InvalidContourError(InvalidInputError):
+class InvalidContourError(InvalidInputError, _ContourError):
     """A particle contour cannot be meshed (open, self-intersecting, non-finite, ...)."""
 
 

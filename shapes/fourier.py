@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from .polygon import area_centroid, principal_angle
+
 N_HARMONICS = 64
 #: Area of a disc of 50 mm diameter (m^2): the paper's particle size (section 3.1).
 DEFAULT_AREA = math.pi * 0.025**2
@@ -103,45 +105,6 @@ def random_phases(seed_or_rng, n_harmonics: int) -> np.ndarray:
     return phases
 
 
-def signed_area(contour: np.ndarray) -> float:
-    """Shoelace area of a closed polygon, positive when counter-clockwise."""
-    x, y = contour[:, 0], contour[:, 1]
-    return float(0.5 * (x * np.roll(y, -1) - np.roll(x, -1) * y).sum())
-
-
-def polygon_area_centroid(contour: np.ndarray) -> tuple[float, np.ndarray]:
-    """Signed area (positive counter-clockwise) and centroid of a closed polygon."""
-    x, y = contour[:, 0], contour[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    area = 0.5 * cross.sum()
-    cx = ((x + xn) * cross).sum() / (6.0 * area)
-    cy = ((y + yn) * cross).sum() / (6.0 * area)
-    return float(area), np.array([cx, cy])
-
-
-def second_moments(contour: np.ndarray) -> tuple[float, float, float]:
-    """Area moments (int x^2 dA, int y^2 dA, int x y dA) of a counter-clockwise polygon."""
-    x, y = contour[:, 0], contour[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
-    cross = x * yn - xn * y
-    sxx = ((x * x + x * xn + xn * xn) * cross).sum() / 12.0
-    syy = ((y * y + y * yn + yn * yn) * cross).sum() / 12.0
-    sxy = ((x * yn + 2.0 * x * y + 2.0 * xn * yn + xn * y) * cross).sum() / 24.0
-    return float(sxx), float(syy), float(sxy)
-
-
-def principal_angle(contour: np.ndarray) -> float:
-    """Angle of the major principal axis of inertia of a polygon about its centroid.
-
-    0.5 atan2(2 I_xy, I_xx - I_yy) with I the central area moments int x^2, int y^2,
-    int x y (the direction of largest spread).
-    """
-    _, c = polygon_area_centroid(contour)
-    sxx, syy, sxy = second_moments(contour - c)
-    return 0.5 * math.atan2(2.0 * sxy, sxx - syy)
-
-
 def synthesize(
     amplitudes,
     seed_or_rng,
@@ -195,7 +158,7 @@ def _polar_contour(F: np.ndarray, phases: np.ndarray, n_points: int, area: float
             "star-shaped; lower F_2, F_3 or F_16"
         )
     contour = np.column_stack([r * np.cos(theta), r * np.sin(theta)])
-    a, c = polygon_area_centroid(contour)
+    a, c = area_centroid(contour)
     contour -= c
     angle = principal_angle(contour)
     cos_a, sin_a = math.cos(-angle), math.sin(-angle)

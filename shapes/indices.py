@@ -47,7 +47,7 @@ import numpy as np
 from matplotlib.path import Path
 from scipy.spatial import ConvexHull, Voronoi, cKDTree
 
-from .fourier import polygon_area_centroid, signed_area
+from .polygon import area_centroid, normalized_contour
 
 #: Samples of the radial signal (eq 14: N_R).
 N_SAMPLES = 1024
@@ -67,72 +67,6 @@ class Indices:
 
     def as_array(self) -> np.ndarray:
         return np.array([self.EI, self.Rd, self.Rg])
-
-
-def as_contour(contour) -> np.ndarray:
-    """Validate a closed polygon and return it counter-clockwise, without repeated end.
-
-    Raises ``ValueError`` when the array is not (n, 2) finite with n >= 3 distinct
-    points, has zero area, or self-intersects.
-    """
-    c = np.asarray(contour, dtype=np.float64)
-    if c.ndim != 2 or c.shape[1] != 2:
-        raise ValueError(f"a contour is an (n, 2) array of points, got shape {c.shape}")
-    if not np.all(np.isfinite(c)):
-        raise ValueError("the contour has non-finite coordinates")
-    if len(c) > 1 and np.array_equal(c[0], c[-1]):
-        c = c[:-1]
-    if len(c) < 3:
-        raise ValueError(f"a contour needs at least 3 distinct points, got {len(c)}")
-    step = np.linalg.norm(np.roll(c, -1, axis=0) - c, axis=1)
-    if np.any(step == 0.0):
-        raise ValueError("the contour has repeated consecutive points")
-    area = signed_area(c)
-    scale = float(np.ptp(c, axis=0).max())
-    if abs(area) <= 1e-12 * scale**2:
-        raise ValueError("the contour encloses no area (open or degenerate polyline)")
-    if area < 0:
-        c = c[::-1]
-    if _self_intersects(c):
-        raise ValueError("the contour is not simple: two of its edges cross")
-    return np.ascontiguousarray(c)
-
-
-def _self_intersects(c: np.ndarray) -> bool:
-    """True if two non-adjacent edges of the closed polygon intersect.
-
-    Sweep and prune: edges sorted by their lowest x are tested only against the edges
-    whose x-interval starts before theirs ends, then by y-overlap and orientation.
-    """
-    n = len(c)
-    a = c
-    b = np.roll(c, -1, axis=0)
-    lo = np.minimum(a, b)
-    hi = np.maximum(a, b)
-    order = np.argsort(lo[:, 0], kind="stable")
-    lo_x = lo[order, 0]
-    stop = np.searchsorted(lo_x, hi[order, 0], side="right")
-    first = np.arange(1, n + 1)
-    counts = np.maximum(stop - first, 0)
-    total = int(counts.sum())
-    if total == 0:
-        return False
-    si = np.repeat(np.arange(n), counts)
-    sj = np.arange(total) - np.repeat(np.cumsum(counts) - counts, counts) + np.repeat(first, counts)
-    i, j = order[si], order[sj]
-    keep = (lo[i, 1] <= hi[j, 1]) & (lo[j, 1] <= hi[i, 1])
-    keep &= (j != (i + 1) % n) & (i != (j + 1) % n)
-    i, j = i[keep], j[keep]
-    p, p2, q, q2 = a[i], b[i], a[j], b[j]
-    d1 = _orient(p, p2, q)
-    d2 = _orient(p, p2, q2)
-    d3 = _orient(q, q2, p)
-    d4 = _orient(q, q2, p2)
-    return bool(np.any((d1 * d2 <= 0) & (d3 * d4 <= 0)))
-
-
-def _orient(p, q, r):
-    return (q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0])
 
 
 def elongation(contour: np.ndarray) -> float:
@@ -164,7 +98,7 @@ def radial_signal(contour: np.ndarray, n_samples: int = N_SAMPLES) -> RadialSign
 
     Raises ``ValueError`` if the contour is not star-shaped about its centroid.
     """
-    _, centre = polygon_area_centroid(contour)
+    _, centre = area_centroid(contour)
     d = contour - centre
     ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
     ang = np.append(ang, ang[0] + 2 * np.pi)
@@ -267,8 +201,7 @@ def measure(contour) -> Indices:
     See the module docstring for the exact definitions. The contour is an (n, 2) array
     in any unit, either orientation, closed implicitly.
     """
-    c = as_contour(contour)
-    return measure_valid(c)
+    return measure_valid(normalized_contour(contour))
 
 
 def measure_valid(contour: np.ndarray) -> Indices:

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import shapes
-from shapes.fourier import polygon_area_centroid, second_moments
+from shapes.polygon import area_centroid, second_moments
 
 
 def test_spectrum_follows_eqs_19_to_24():
@@ -53,7 +53,7 @@ def test_synthesized_contour_is_normalised():
     F = shapes.spectrum(0.6, 0.5, 0.003)
     c = shapes.synthesize(F, 7)
     assert c.shape == (2048, 2) and c.dtype == np.float64 and c.flags.c_contiguous
-    area, centroid = polygon_area_centroid(c)
+    area, centroid = area_centroid(c)
     assert area == pytest.approx(shapes.DEFAULT_AREA, rel=1e-12)  # counter-clockwise: > 0
     assert np.abs(centroid).max() < 1e-12 * math.sqrt(area)
     sxx, syy, sxy = second_moments(c)
@@ -69,7 +69,7 @@ def test_unscaled_area_matches_closed_form():
     theta = np.linspace(0, 2 * np.pi, 20000, endpoint=False)
     n = np.arange(2, F.size)
     r = 1 + np.sin(np.outer(theta, n) + phases[n]) @ F[n]
-    a, _ = polygon_area_centroid(np.column_stack([r * np.cos(theta), r * np.sin(theta)]))
+    a, _ = area_centroid(np.column_stack([r * np.cos(theta), r * np.sin(theta)]))
     assert a == pytest.approx(np.pi * (1 + 0.5 * (F[2:] ** 2).sum()), rel=1e-6)
 
 

@@ -115,17 +115,23 @@ def test_roughness_grows_with_target_and_roundness_falls_with_f3():
 @pytest.mark.parametrize(
     ("contour", "match"),
     [
-        (np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 1.0]]), "not simple"),
-        (np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), "no area"),
+        (np.array([[0.0, 0.0], [2.0, 2.0], [2.0, 0.0], [0.0, 1.0]]), "self-intersecting"),
+        (np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), "self-intersecting|no area"),
         (np.array([[0.0, 0.0], [1.0, 0.0]]), "at least 3"),
         (np.array([[0.0, 0.0], [1.0, np.nan], [0.0, 1.0]]), "non-finite"),
         (np.zeros((4, 3)), "shape"),
-        (np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 0.0], [0.0, 1.0]]), "repeated"),
+        (np.column_stack([np.cos(THETA[:3072]), np.sin(THETA[:3072])]), "open"),
     ],
 )
 def test_invalid_contours_are_rejected(contour, match):
     with pytest.raises(ValueError, match=match):
         shapes.measure(contour)
+
+
+def test_repeated_vertices_are_dropped():
+    c = shapes.synthesize(shapes.spectrum(0.75, 0.7, 0.002), 4)
+    doubled = np.insert(c, 10, c[10], axis=0)
+    np.testing.assert_array_equal(shapes.measure(doubled).as_array(), shapes.measure(c).as_array())
 
 
 def test_contour_not_star_shaped_about_its_centroid_is_rejected():
