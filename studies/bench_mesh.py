@@ -13,61 +13,25 @@ from __future__ import annotations
 
 import argparse
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
 import fdem
+import shapes
 
 DISC_DIAMETER = 0.05
 DISC_SIZES = (1e-3, 5e-4)
 
-# Table 2 of seed 003, if shapes does not say otherwise: each group varies one index and
-# holds the others at the middle values (the project's reading, as in shapes.table2).
-_BASELINE = {"EI": 0.75, "Rd": 0.7, "Rg": 0.002}
-_VALUES = {"EI": (0.6, 0.75, 0.9), "Rd": (0.5, 0.7, 0.9), "Rg": (0.001, 0.002, 0.003)}
-
-
-@dataclass(frozen=True)
-class Group:
-    """One Table 2 target group."""
-
-    name: str
-    EI: float
-    Rd: float
-    Rg: float
-    seed: int
-
-
-def table2_groups() -> list[Group]:
-    """The nine Table 2 groups, from :data:`shapes.TABLE2_GROUPS` when it exists."""
-    try:
-        from shapes import TABLE2_GROUPS
-    except ImportError:
-        groups = []
-        for index, (varied, values) in enumerate(_VALUES.items()):
-            for offset, value in enumerate(values):
-                targets = dict(_BASELINE, **{varied: value})
-                groups.append(Group(f"{varied}={value:g}", **targets, seed=3 * index + offset))
-        return groups
-    return [Group(g.name, g.EI, g.Rd, g.Rg, g.seed) for g in TABLE2_GROUPS]
-
-
 def table2_contours(total: int) -> list[tuple[str, np.ndarray]]:
-    """``total`` particles spread evenly over the Table 2 groups, as (group, contour).
-
-    Needs :func:`shapes.generate_library`.
-    """
-    from shapes import generate_library
-
-    groups = table2_groups()
+    """``total`` particles spread evenly over the Table 2 groups, as (group, contour)."""
+    groups = shapes.TABLE2_GROUPS
     counts = [total // len(groups) + (i < total % len(groups)) for i in range(len(groups))]
     particles = []
     for group, count in zip(groups, counts, strict=True):
         if count == 0:
             continue
-        library = generate_library(group.EI, group.Rd, group.Rg, count, seed=group.seed)
-        particles.extend((group.name, np.asarray(c)) for c in library.contours[:count])
+        library = shapes.generate_library(*group.targets, count, seed=group.seed)
+        particles.extend((group.name, np.asarray(c)) for c in library.contours)
     return particles
 
 
@@ -118,9 +82,7 @@ def _distribution(values: np.ndarray) -> str:
 
 
 def bench_table2(per_group: int) -> None:
-    import shapes
-
-    groups = table2_groups()
+    groups = shapes.TABLE2_GROUPS
     start = time.perf_counter()
     particles = table2_contours(per_group * len(groups))
     print(f"Table 2: {len(particles)} particles generated in {time.perf_counter() - start:.1f} s")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 import fdem
+import shapes
 from fdem.contour import intersecting_segments, polygon_area, resampled_contour
 
 SIZE = 1e-3  # the paper's mesh size, 1 mm
@@ -22,25 +23,14 @@ def disc(radius: float = RADIUS, n: int = 2000) -> np.ndarray:
 
 
 def rough_contour(seed: int, roughness: float, elongation: float, n: int = 2000) -> np.ndarray:
-    """A rough star-shaped particle of 50 mm area-equivalent diameter.
+    """A rough Fourier particle of 50 mm area-equivalent diameter (eqs 19-24 of seed 003).
 
-    r(theta) = 1 + sum_n F_n sin(n theta + phi_n) with F_2 = ``elongation``, a decay
-    F_n = F_3 (3/n)^2 below 16 and F_n = F_16 (8/n)^2 from 16 to 64 as in eqs 19-20 of
-    seed 003, F_16 = 90.86 ``roughness`` (eq 24), random phases. At n = 64 the amplitude
-    is 0.0014-0.0043 for roughness 0.001-0.003: features much finer than 1 mm.
+    F_2 = ``elongation``, F_3 = 0.06, F_16 from eq 24 for ``roughness``, random phases.
+    At n = 64 the amplitude is 0.0014-0.0043 for roughness 0.001-0.003: features much
+    finer than 1 mm.
     """
-    rng = np.random.default_rng(seed)
-    orders = np.arange(2, 65)
-    amplitude = np.where(
-        orders < 16, 0.06 * (3.0 / orders) ** 2, 90.8634 * roughness * (8.0 / orders) ** 2
-    )
-    amplitude[0] = elongation
-    phase = rng.uniform(-np.pi, np.pi, len(orders))
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    r = 1.0 + np.sum(amplitude[:, None] * np.sin(orders[:, None] * theta + phase[:, None]), axis=0)
-    assert r.min() > 0.2
-    points = np.column_stack([r * np.cos(theta), r * np.sin(theta)])
-    return points * np.sqrt(np.pi * RADIUS**2 / polygon_area(points))
+    f16 = 90.8634 * roughness + 0.0002
+    return shapes.synthesize(shapes.amplitudes_from_controls(elongation, 0.06, f16), seed, n)
 
 
 def rss_bytes() -> int:
@@ -187,10 +177,6 @@ def test_rough_synthetic_particles(seed, roughness, elongation):
 
 
 def test_table2_particles():
-    try:
-        from shapes import generate_library  # noqa: F401
-    except ImportError:
-        pytest.skip("shapes.generate_library is not available yet")
     from studies.bench_mesh import table2_contours
 
     particles = table2_contours(30)
@@ -214,10 +200,6 @@ def test_benchmark_script_runs_at_a_small_size(capsys):
 
 
 def test_benchmark_table2_runs_at_a_small_size(capsys):
-    try:
-        from shapes import generate_library  # noqa: F401
-    except ImportError:
-        pytest.skip("shapes.generate_library is not available yet")
     from studies import bench_mesh
 
     bench_mesh.bench_table2(per_group=1)
