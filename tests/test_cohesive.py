@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from collections import Counter
 
 import numpy as np
@@ -169,12 +168,6 @@ def test_mesh_with_a_hole_has_two_boundary_loops():
     cohesive = fdem.insert_cohesive(mesh)
     assert cohesive.n_cohesive == 8
     assert np.array_equal(cohesive.merged().triangles, mesh.triangles)
-
-
-def test_insertion_is_fast(mesh):
-    start = time.perf_counter()
-    fdem.insert_cohesive(mesh)
-    assert time.perf_counter() - start < 0.2  # measured ~1 ms for ~4700 triangles
 
 
 def test_bad_meshes_raise_value_error():

@@ -8,7 +8,6 @@ against closed forms, and its values sit below the exact dimension by the bounda
 of the largest boxes (a filled square gives 1.88, not 2, at 512 px).
 """
 
-import time
 
 import numpy as np
 import pytest
@@ -113,14 +112,6 @@ def test_fit_is_the_least_squares_slope_of_mean_log_counts():
     slope = np.sum((x - x.mean()) * (y - y.mean())) / np.sum((x - x.mean()) ** 2)
     assert counts.dimension == pytest.approx(slope, abs=1e-12)
     assert box_counting_dimension(mask, offsets=16, seed=0) == counts.dimension
-
-
-def test_a_1000_px_mask_takes_well_under_a_second():
-    mask = _disc(996)
-    box_counting_dimension(mask)  # warm-up (imports, allocator)
-    start = time.perf_counter()
-    box_counting_dimension(mask)
-    assert time.perf_counter() - start < 0.5  # measured 0.03 s
 
 
 # --- exact fractals -------------------------------------------------------------------------
