@@ -4,12 +4,15 @@ Definitions implemented (the choice matters: it decides which targets of Table 2
 Fourier generator can reach, see ``REFERENCE.md``):
 
 EI (eq 12)
-    L_minor / L_major with L_major, L_minor the side lengths of the minimum-area
-    bounding rectangle (rotating calipers on the convex hull). A circle gives 1, an
-    ellipse its axis ratio, a square 1, an equilateral triangle 0.866. Of the usual
-    definitions it is the one eq 22 fits best: at the regression amplitudes, targets
-    0.6 / 0.75 / 0.9 measure 0.667 / 0.751 / 0.889 (Feret min/max 0.660 / 0.730 /
-    0.836, moment-based 0.620 / 0.701 / 0.833; 40 particles each).
+    L_minor / L_major with L_minor the minimum and L_major the maximum Feret
+    (caliper) diameter. A circle gives 1, an ellipse its axis ratio, a square 0.707,
+    an equilateral triangle 0.866. Both Feret diameters move by at most twice the
+    distance the outline moves, so EI is a continuous function of the shape; the side
+    ratio of the minimum-area bounding rectangle, which follows eq 22 more closely
+    (targets 0.6 / 0.75 / 0.9 measure 0.667 / 0.751 / 0.889 at the regression
+    amplitudes against 0.660 / 0.730 / 0.836 here), jumps when two rectangle
+    orientations have nearly equal areas: meshing a particle at 1 mm changed it by up
+    to 14 %. The inverse Monte Carlo loop corrects the regression bias either way.
 
 Radial signal
     Eqs 13-14 are written on the radius r_theta about the centre O. The contour is
@@ -70,18 +73,19 @@ class Indices:
 
 
 def elongation(contour: np.ndarray) -> float:
-    """EI = short side / long side of the minimum-area bounding rectangle (eq 12)."""
+    """EI = minimum Feret diameter / maximum Feret diameter (eq 12).
+
+    Both come from the convex hull: the maximum is the largest vertex distance, the
+    minimum the smallest width over the directions normal to hull edges (a minimum
+    width is always attained with one side of the caliper flush with a hull edge).
+    """
     hull = contour[ConvexHull(contour).vertices]
     edges = np.roll(hull, -1, axis=0) - hull
-    angles = np.arctan2(edges[:, 1], edges[:, 0])
-    u = np.column_stack([np.cos(angles), np.sin(angles)])
-    v = np.column_stack([-u[:, 1], u[:, 0]])
-    pu = hull @ u.T
-    pv = hull @ v.T
-    w = pu.max(axis=0) - pu.min(axis=0)
-    h = pv.max(axis=0) - pv.min(axis=0)
-    k = int(np.argmin(w * h))
-    return float(min(w[k], h[k]) / max(w[k], h[k]))
+    normals = np.column_stack([-edges[:, 1], edges[:, 0]])
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    width = np.ptp(hull @ normals.T, axis=0).min()
+    length = np.sqrt(((hull[:, None, :] - hull[None, :, :]) ** 2).sum(axis=2).max())
+    return float(width / length)
 
 
 @dataclass(frozen=True)

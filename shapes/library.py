@@ -288,7 +288,7 @@ def generate_library(
         "max_attempts": int(max_attempts),
         "relative_error": "|SD - SD_target| / SD (eq 25)",
         "indices": {
-            "EI": "minimum-area bounding rectangle, short/long side",
+            "EI": "minimum / maximum Feret diameter",
             "n_samples": indices.N_SAMPLES,
             "rg_window": indices.RG_WINDOW,
             "rd_harmonics": indices.RD_HARMONICS,

@@ -41,7 +41,8 @@ TRIANGLE = np.array([[np.cos(a), np.sin(a)] for a in np.pi / 2 + np.arange(3) * 
 
 def test_circle():
     m = shapes.measure(0.025 * np.column_stack([np.cos(THETA), np.sin(THETA)]))
-    assert m.EI == pytest.approx(1.0, abs=1e-9)
+    # a regular 4096-gon: width between parallel edges over the vertex diameter
+    assert m.EI == pytest.approx(np.cos(np.pi / 4096), rel=1e-12)
     assert m.Rg < 1e-6
     assert m.Rd == 1.0
 
@@ -75,6 +76,14 @@ def test_roundness_orders_corner_sharpness_even_below_resolution():
         shapes.measure(rounded_polygon(SQUARE, q / (1 - q))).Rd for q in (0.2, 0.3, 0.5, 0.7, 0.9)
     ]
     assert np.all(np.diff(rds) > 0)
+
+
+def test_elongation_of_polygons_is_the_feret_ratio():
+    assert shapes.measure(SQUARE).EI == pytest.approx(1 / np.sqrt(2), rel=1e-12)
+    assert shapes.measure(TRIANGLE).EI == pytest.approx(np.sqrt(3) / 2, rel=1e-12)
+    assert shapes.measure(RECTANGLE @ rotation(0.4).T).EI == pytest.approx(
+        1 / np.sqrt(5), rel=1e-12
+    )
 
 
 def test_stadium_has_roundness_near_one():
