@@ -244,9 +244,9 @@ def generate_library(
     targets = np.array([EI, Rd, Rg], dtype=np.float64)
     if targets[2] <= 0.0 or targets[1] <= 0.0:
         raise ValueError("Rd and Rg targets must be > 0: eq 25 divides by the measured index")
+    if not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ValueError(f"n = {n!r}: the library needs an integer number of particles n >= 1")
     n = int(n)
-    if n < 1:
-        raise ValueError(f"n = {n}: the library needs at least one particle (n >= 1)")
     tolerance = float(tolerance)
     if not (0.0 < tolerance < 1.0):
         raise ValueError(f"tolerance = {tolerance}: allowed 0 < tolerance < 1")
@@ -259,6 +259,11 @@ def generate_library(
         raise ValueError(f"area = {area!r}: must be finite and > 0")
     n_harmonics = fourier.N_HARMONICS
     fourier.amplitudes_from_controls(0.0, 0.0, 0.0, n_harmonics, tail)  # validates tail
+    if not (isinstance(n_points, (int, np.integer)) and n_points >= 8 * n_harmonics):
+        raise ValueError(
+            f"n_points = {n_points!r}: need an integer >= {8 * n_harmonics} (8 per wavelength "
+            f"of harmonic {n_harmonics})"
+        )
 
     offset = np.zeros(3)
     rows = []

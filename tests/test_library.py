@@ -98,6 +98,8 @@ def test_exhausted_budget_reports_the_best_errors():
         (dict(Rg=0.5), "Rg.*allowed"),
         (dict(Rg=0.0), "Rd and Rg targets must be > 0"),
         (dict(n=0), "n >= 1"),
+        (dict(n=2.5), "n >= 1"),
+        (dict(n_points=100), "n_points"),
         (dict(tolerance=0.0), "0 < tolerance < 1"),
         (dict(tolerance=-0.1), "0 < tolerance < 1"),
         (dict(seed=-1), "seed"),
