@@ -19,7 +19,7 @@ import logging
 import numpy as np
 
 from shapes import polygon
-from shapes.polygon import intersecting_segments, polygon_area
+from shapes.polygon import cross, intersecting_segments, polygon_area
 
 from .errors import InvalidContourError
 
@@ -37,10 +37,6 @@ logger = logging.getLogger(__name__)
 DEFAULT_CORNER_ANGLE = 30.0
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
-    return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-
 def normalized_contour(contour: np.ndarray) -> np.ndarray:
     """:func:`shapes.polygon.normalized_contour`, raising :class:`fdem.InvalidContourError`."""
     try:
@@ -56,7 +52,7 @@ def _corner_vertices(
     incoming = points - np.roll(points, 1, axis=0)
     outgoing = np.roll(points, -1, axis=0) - points
     turning = np.abs(
-        np.arctan2(_cross(incoming, outgoing), np.einsum("ij,ij->i", incoming, outgoing))
+        np.arctan2(cross(incoming, outgoing), np.einsum("ij,ij->i", incoming, outgoing))
     )
     candidates = np.flatnonzero(turning >= np.radians(corner_angle))
     if len(candidates) == 0:
@@ -91,10 +87,10 @@ def _area_preserving_offset(polygon: np.ndarray, target_area: float) -> np.ndarr
     centred = polygon - polygon[0]
     a0 = polygon_area(polygon)
     b = 0.5 * float(
-        np.sum(_cross(normal, np.roll(centred, -1, axis=0)))
-        + np.sum(_cross(centred, np.roll(normal, -1, axis=0)))
+        np.sum(cross(normal, np.roll(centred, -1, axis=0)))
+        + np.sum(cross(centred, np.roll(normal, -1, axis=0)))
     )
-    c = 0.5 * float(np.sum(_cross(normal, np.roll(normal, -1, axis=0))))
+    c = 0.5 * float(np.sum(cross(normal, np.roll(normal, -1, axis=0))))
     deficit = a0 - target_area
     if abs(deficit) <= 1e-12 * abs(target_area):
         return polygon  # already exact (a polygon resampled at its own vertices)

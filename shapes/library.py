@@ -53,7 +53,8 @@ _ARRAYS = {
 
 
 def _frozen_array(value, dtype) -> np.ndarray:
-    a = np.ascontiguousarray(value, dtype=dtype)
+    # a read-only view: the caller's own array, if no copy was needed, stays writeable
+    a = np.ascontiguousarray(value, dtype=dtype).view()
     a.setflags(write=False)
     return a
 

@@ -16,6 +16,7 @@ __all__ = [
     "OPEN_CONTOUR_RATIO",
     "InvalidContourError",
     "area_centroid",
+    "cross",
     "intersecting_segments",
     "normalized_contour",
     "polygon_area",
@@ -87,7 +88,8 @@ def principal_angle(contour: np.ndarray) -> float:
     return 0.5 * math.atan2(2.0 * sxy, sxx - syy)
 
 
-def _cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+def cross(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """z-component u_x v_y - u_y v_x of 2D cross products over the last axis."""
     return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
 
 
@@ -128,7 +130,7 @@ def intersecting_segments(points: np.ndarray) -> np.ndarray:
     # and pointing back (the contour retraces itself).
     incoming = start - np.roll(start, 1, axis=0)
     outgoing = end - start
-    folded = (_cross(incoming, outgoing) == 0.0) & (np.einsum("ij,ij->i", incoming, outgoing) < 0)
+    folded = (cross(incoming, outgoing) == 0.0) & (np.einsum("ij,ij->i", incoming, outgoing) < 0)
     if np.any(folded):
         vertex = np.flatnonzero(folded)
         found.append(np.sort(np.column_stack([(vertex - 1) % n, vertex]), axis=1))
@@ -160,10 +162,10 @@ def intersecting_segments(points: np.ndarray) -> np.ndarray:
         j = j[keep]
         if len(i) == 0:
             continue
-        d1 = np.sign(_cross(end[i] - start[i], start[j] - start[i]))
-        d2 = np.sign(_cross(end[i] - start[i], end[j] - start[i]))
-        d3 = np.sign(_cross(end[j] - start[j], start[i] - start[j]))
-        d4 = np.sign(_cross(end[j] - start[j], end[i] - start[j]))
+        d1 = np.sign(cross(end[i] - start[i], start[j] - start[i]))
+        d2 = np.sign(cross(end[i] - start[i], end[j] - start[i]))
+        d3 = np.sign(cross(end[j] - start[j], start[i] - start[j]))
+        d4 = np.sign(cross(end[j] - start[j], end[i] - start[j]))
         # With the bounding boxes overlapping, "<= 0" on both also catches touching
         # and collinear overlapping edges.
         hit = (d1 * d2 <= 0) & (d3 * d4 <= 0)
