@@ -7,6 +7,13 @@ Meshing and cohesive insertion (this module's public names):
 - :func:`insert_cohesive` turns it into a :class:`CohesiveMesh` with a zero-thickness
   cohesive element on every internal edge;
 - :mod:`fdem.io` writes meshes and fields for ParaView and reads any meshio format.
+
+Crushing (explicit FDEM, seed 003 section 2.1):
+
+- :class:`Elastic`, :class:`CohesiveLaw`, :class:`Rock` and :data:`SANDSTONE` (Table 1);
+- :func:`compression_scene` builds a :class:`Scene` (particle between rigid platens),
+  :func:`run` runs it to a :class:`Result`; :func:`crush` does both;
+- :func:`load_result` reads a saved :class:`Result`.
 """
 
 from . import io
@@ -14,15 +21,38 @@ from .cohesive import CohesiveMesh, insert_cohesive
 from .contour import normalized_contour, polygon_area, resampled_contour
 from .errors import (
     FdemError,
+    InadmissibleLawError,
+    InstabilityError,
     InvalidContourError,
     InvalidInputError,
     InvalidMeshError,
     MeshingError,
+    UnstableTimeStepError,
 )
+from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
 from .mesh import MeshQuality, TriMesh, mesh_contour
+from .result import Result, load_result
+from .scene import Scene, Stop, compression_scene
+from .solver import crush, run
+from .timestep import TimeStep
 
 __all__ = [
+    "SANDSTONE",
+    "CohesiveLaw",
     "CohesiveMesh",
+    "Elastic",
+    "InadmissibleLawError",
+    "InstabilityError",
+    "Result",
+    "Rock",
+    "Scene",
+    "Stop",
+    "TimeStep",
+    "UnstableTimeStepError",
+    "compression_scene",
+    "crush",
+    "load_result",
+    "run",
     "FdemError",
     "InvalidContourError",
     "InvalidInputError",

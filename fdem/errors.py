@@ -14,7 +14,10 @@ __all__ = [
     "InvalidInputError",
     "InvalidContourError",
     "InvalidMeshError",
+    "InadmissibleLawError",
+    "InstabilityError",
     "MeshingError",
+    "UnstableTimeStepError",
 ]
 
 
@@ -36,3 +39,41 @@ class InvalidMeshError(InvalidInputError):
 
 class MeshingError(FdemError, RuntimeError):
     """gmsh failed on an input that passed validation."""
+
+
+class InadmissibleLawError(InvalidInputError):
+    """A cohesive law whose softening branch does not exist (delta_f <= delta_0)."""
+
+
+class UnstableTimeStepError(InvalidInputError):
+    """A requested time step is above the stable limit and was not forced."""
+
+
+class InstabilityError(FdemError, RuntimeError):
+    """An explicit run went unstable: non-finite state, inverted triangle or energy drift.
+
+    Attributes
+    ----------
+    step : int
+        Time step at which the run was stopped.
+    dt, dt_limit : float
+        Time step used and the stable limit estimated for the scene (s).
+    reason : str
+        What tripped the guard.
+    energy_balance_error : float
+        Relative energy balance error when the run was stopped (nan if not computed).
+    """
+
+    def __init__(self, reason: str, *, step: int, dt: float, dt_limit: float,
+                 energy_balance_error: float = float("nan")) -> None:
+        self.reason = reason
+        self.step = int(step)
+        self.dt = float(dt)
+        self.dt_limit = float(dt_limit)
+        self.energy_balance_error = float(energy_balance_error)
+        super().__init__(
+            f"{reason} at step {self.step} (dt = {self.dt:.4g} s, stable limit "
+            f"{self.dt_limit:.4g} s, dt / limit = {self.dt / self.dt_limit:.3g}, energy balance "
+            f"error {self.energy_balance_error:.3g}); lower the time step (safety factor below 1) "
+            "or the penalty stiffnesses"
+        )

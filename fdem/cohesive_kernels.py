@@ -1,0 +1,191 @@
+"""Seed 003 cohesive law on 4-node zero-thickness elements (numba kernels).
+
+State of element ``k`` is the row ``state[k]`` with the columns named below; the law's
+constants are the array made by :func:`law_array`.
+
+Notes
+-----
+Kinematics (co-rotational, so a rotating crack face carries no spurious opening): the
+element frame follows the current mid-line, ``t = (m_b - m_a) / |m_b - m_a|`` with
+``m_a, m_b`` the midpoints of the two node pairs, and ``n = (t_y, -t_x)`` (from side A
+into side B). At each node pair ``p`` the separation ``d_p = x_pB - x_pA`` has the normal
+and shear parts ``dn_p = d_p . n`` and ``ds_p = d_p . t``. The element is integrated at
+its two node pairs with weights ``w = L_0 / 2`` (Newton-Cotes), which avoids the
+traction oscillations of Gauss points in explicit runs; the damage is one value per
+element, driven by the mid-element separation ``(d_a + d_b) / 2``.
+
+Law (seed 003):
+
+- onset by QUADS (eq 3): ``(<kn dn> / tn0)^2 + (ks ds / ts0)^2 >= 1``. The onset
+  separations ``dn0, ds0`` of eqs 5-6 are the components on the actual loading path at
+  onset: the crossing point is projected back onto the ellipse along the current
+  direction, so onset happens exactly on the QUADS ellipse;
+- after onset, the largest separations ``dn_max = max <dn>``, ``ds_max = max |ds|``
+  are tracked and ``D_x = dxf (dx_max - dx0) / (dx_max (dxf - dx0))`` for
+  ``dx_max > dx0`` (0 otherwise, 1 beyond ``dxf``), ``dnf = 2 GIc / tn0``,
+  ``dsf = 2 GIIc / ts0`` (eqs 5-8); ``D = min(1, sqrt(D_n^2 + D_s^2))`` (eq 4), never
+  decreasing (irreversible). A mode whose onset component is zero (pure-mode onset of
+  the other mode) has ``D_x = 1`` as soon as that mode opens at all: the limit of eqs
+  5-6 as ``dx0 -> 0``;
+- tractions (eqs 9-10): ``tn = (1 - D) kn dn`` in tension, ``kn dn`` in compression
+  (no damage from compression), ``ts = (1 - D) ks ds``; unloading and reloading follow
+  the secant ``(1 - D) k`` back to the origin;
+- dissipation (the choice where the paper is silent): the free energy per unit length is
+  ``psi = (1 - D) (Y_I + Y_II) + kn <-dn>^2 / 2`` with ``Y_I = kn <dn>^2 / 2`` and
+  ``Y_II = ks ds^2 / 2`` (averaged over the two node pairs), so the dissipation is
+  ``dG_I = Y_I dD`` and ``dG_II = Y_II dD`` (trapezoidal in D over a step). These are the
+  G_I and G_II of eq 11; the element fails when
+  ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1`` or ``D = 1``;
+- a failed element carries no tension and no shear; its compression penalty stays, so
+  closing faces still push apart (face contact until fragment contact takes over).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import kernel
+
+__all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_energy", "law_array"]
+
+#: Columns of the per-element state array.
+STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
+                 "Y_I", "Y_II", "failed")
+ONSET, DN0, DS0, DN_MAX, DS_MAX, DAMAGE, G_I, G_II, Y_I, Y_II, FAILED = range(11)
+N_STATE = 11
+
+# Columns of the law array.
+KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER = range(9)
+
+
+def law_array(law) -> np.ndarray:
+    """The law's constants in the order the kernels read them."""
+    return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
+                     law.GIc, law.GIIc, law.power], dtype=np.float64)
+
+
+def initial_state(n: int) -> np.ndarray:
+    """Undamaged state of ``n`` elements."""
+    return np.zeros((n, N_STATE), dtype=np.float64)
+
+
+@kernel
+def mode_damage(d_max, d0, df):
+    """Linear-softening damage of one mode, eqs 5-6."""
+    if d_max <= d0:
+        return 0.0
+    if d_max >= df:
+        return 1.0
+    return df * (d_max - d0) / (d_max * (df - d0))
+
+
+@kernel
+def _frame(k, x, side_a, side_b):
+    """Current tangent and the separations at the two node pairs of element ``k``."""
+    a_a = side_a[k, 0]
+    b_a = side_a[k, 1]
+    a_b = side_b[k, 0]
+    b_b = side_b[k, 1]
+    tx = 0.5 * (x[b_a, 0] + x[b_b, 0] - x[a_a, 0] - x[a_b, 0])
+    ty = 0.5 * (x[b_a, 1] + x[b_b, 1] - x[a_a, 1] - x[a_b, 1])
+    length = math.sqrt(tx * tx + ty * ty)
+    tx /= length
+    ty /= length
+    nx = ty
+    ny = -tx
+    dax = x[a_b, 0] - x[a_a, 0]
+    day = x[a_b, 1] - x[a_a, 1]
+    dbx = x[b_b, 0] - x[b_a, 0]
+    dby = x[b_b, 1] - x[b_a, 1]
+    return (tx, ty, nx, ny, dax * nx + day * ny, dax * tx + day * ty,
+            dbx * nx + dby * ny, dbx * tx + dby * ty)
+
+
+@kernel
+def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
+    """Update element ``k``'s damage and write its nodal forces; return 1 if it failed now.
+
+    ``out[row : row + 4]`` receives the forces on nodes ``a_A, b_A, a_B, b_B`` (forces
+    acting on the nodes, not resisting forces).
+    """
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(k, x, side_a, side_b)
+    kn = law[KN]
+    ks = law[KS]
+    s = state[k]
+    failed_now = 0
+    if s[FAILED] == 0.0:
+        dn = 0.5 * (dn_a + dn_b)
+        ds = 0.5 * (ds_a + ds_b)
+        dn_pos = max(dn, 0.0)
+        ds_abs = abs(ds)
+        if s[ONSET] == 0.0:
+            q = (kn * dn_pos / law[TN0]) ** 2 + (ks * ds_abs / law[TS0]) ** 2
+            if q >= 1.0:
+                r = 1.0 / math.sqrt(q)
+                s[ONSET] = 1.0
+                s[DN0] = dn_pos * r
+                s[DS0] = ds_abs * r
+                s[DN_MAX] = dn_pos
+                s[DS_MAX] = ds_abs
+        damage_old = s[DAMAGE]
+        if s[ONSET] != 0.0:
+            s[DN_MAX] = max(s[DN_MAX], dn_pos)
+            s[DS_MAX] = max(s[DS_MAX], ds_abs)
+            d_n = mode_damage(s[DN_MAX], s[DN0], law[DNF])
+            d_s = mode_damage(s[DS_MAX], s[DS0], law[DSF])
+            damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
+            if damage > damage_old:
+                s[DAMAGE] = damage
+        pa = max(dn_a, 0.0)
+        pb = max(dn_b, 0.0)
+        y_i = 0.25 * kn * (pa * pa + pb * pb)
+        y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
+        increment = s[DAMAGE] - damage_old
+        if increment > 0.0:
+            s[G_I] += 0.5 * (y_i + s[Y_I]) * increment
+            s[G_II] += 0.5 * (y_ii + s[Y_II]) * increment
+        s[Y_I] = y_i
+        s[Y_II] = y_ii
+        criterion = (s[G_I] / law[GIC]) ** law[POWER] + (s[G_II] / law[GIIC]) ** law[POWER]
+        if s[DAMAGE] >= 1.0 or criterion >= 1.0:
+            s[FAILED] = 1.0
+            s[DAMAGE] = 1.0
+            failed_now = 1
+    remaining = 1.0 - s[DAMAGE]
+    w = weights[k]
+    # traction at pair a, then pair b
+    tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
+    ts = remaining * ks * ds_a
+    fx = w * (tn * nx + ts * tx)
+    fy = w * (tn * ny + ts * ty)
+    out[row, 0] = fx
+    out[row, 1] = fy
+    out[row + 2, 0] = -fx
+    out[row + 2, 1] = -fy
+    tn = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0)
+    ts = remaining * ks * ds_b
+    fx = w * (tn * nx + ts * tx)
+    fy = w * (tn * ny + ts * ty)
+    out[row + 1, 0] = fx
+    out[row + 1, 1] = fy
+    out[row + 3, 0] = -fx
+    out[row + 3, 1] = -fy
+    return failed_now
+
+
+@kernel
+def cohesive_energy(k, x, side_a, side_b, weights, law, state):
+    """Elastic energy stored in element ``k``: ``w sum_p psi_p`` (see module notes)."""
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(k, x, side_a, side_b)
+    kn = law[KN]
+    ks = law[KS]
+    remaining = 1.0 - state[k, DAMAGE]
+    energy = 0.0
+    for dn, ds in ((dn_a, ds_a), (dn_b, ds_b)):
+        if dn >= 0.0:
+            energy += remaining * (0.5 * kn * dn * dn + 0.5 * ks * ds * ds)
+        else:
+            energy += 0.5 * kn * dn * dn + remaining * 0.5 * ks * ds * ds
+    return weights[k] * energy

@@ -1,0 +1,187 @@
+"""The explicit central-difference driver and the energy account (numba kernels).
+
+Notes
+-----
+Velocity Verlet (central difference) with the lumped mass ``m_i``:
+
+    v_{n+1/2} = v_n + dt/2 a_n,   x_{n+1} = x_n + dt v_{n+1/2},
+    a_{n+1} = (f_ext + f_coh + f_c - f_int - f_damp)(x_{n+1}) / m,   v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
+
+Damping is mass-proportional and acts on the velocity relative to the affine field of
+the platens, ``f_damp,i = alpha m_i (v_{n+1/2,i} - v_aff(x_i))`` with
+``v_aff = (0, -speed (y - y_b) / (y_t - y_b))``, so it resists vibration, not the
+imposed compression; its work ``alpha m_i (v - v_aff) . v dt`` is accumulated per node.
+
+Every element writes its nodal forces into its own rows of one buffer (triangles: rows
+``3 t + a``, resisting forces; cohesive elements: rows ``R_c + 4 k + j``; platen
+contacts: ``R_p + j``); each node then sums its rows, listed in CSR form
+(``slot_ptr``, ``slot_rows``). No two threads write the same row, so the parallel
+assembly is race-free and the sums are in a fixed order: results do not depend on the
+number of threads.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import prange
+
+from .cohesive_kernels import DAMAGE, FAILED, G_I, G_II, cohesive_element, cohesive_energy
+from .config import driver, kernel
+from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
+from .triangle_kernels import triangle_internal_force, triangle_jacobian
+
+__all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
+
+#: Entries of the clock array carried between chunks.
+CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top")
+TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP = range(5)
+
+#: Entries returned by :func:`energies`.
+ENERGY_COLUMNS = ("kinetic", "strain", "cohesive_elastic", "fracture_I", "fracture_II",
+                  "damping", "contact", "friction", "min_jacobian", "max_penetration",
+                  "n_failed", "max_damage")
+
+#: Status codes of :func:`advance`.
+OK, FAILURE_EVENT, NOT_FINITE = 0, 1, 2
+
+
+@kernel
+def _gather(i, buffer, slot_ptr, slot_rows, n_resisting):
+    fx = 0.0
+    fy = 0.0
+    for s in range(slot_ptr[i], slot_ptr[i + 1]):
+        r = slot_rows[s]
+        if r < n_resisting:
+            fx -= buffer[r, 0]
+            fy -= buffer[r, 1]
+        else:
+            fx += buffer[r, 0]
+            fy += buffer[r, 1]
+    return fx, fy
+
+
+@driver
+def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
+            side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
+            friction_state, friction_work, alpha, damping_work, slot_ptr, slot_rows, buffer,
+            stop_on_failure):
+    """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
+
+    ``x, v, a`` are positions, velocities and accelerations at the current full step;
+    ``free`` (n, 2) is 1.0 for a free degree of freedom and 0.0 for a fixed one;
+    ``clock`` holds time, external work, platen forces and the top platen position.
+    The run returns early with status 1 after the step in which a cohesive element
+    failed (if ``stop_on_failure``) and with status 2 if the state is not finite.
+    """
+    n_nodes = len(x)
+    n_triangles = len(triangles)
+    n_cohesive = len(side_a)
+    n_resisting = 3 * n_triangles
+    contact_row = n_resisting + 4 * n_cohesive
+    speed = platen[SPEED]
+    y_bottom = platen[Y_BOTTOM]
+    status = OK
+    done = 0
+    for _ in range(n_steps):
+        for i in prange(n_nodes):
+            for d in range(2):
+                v[i, d] += 0.5 * dt * a[i, d]
+                x[i, d] += dt * v[i, d]
+        time = clock[TIME] + dt
+        y_top = platen[Y_TOP0] - speed * time
+        # the element loops stay in this function: prange parallelises only here
+        for t in prange(n_triangles):
+            triangle_internal_force(t, x, triangles, gradients, areas, lam, mu, buffer, 3 * t)
+        failed = 0
+        for k in prange(n_cohesive):
+            failed += cohesive_element(k, x, side_a, side_b, weights, law, state, buffer,
+                                       n_resisting + 4 * k)
+        force_top, force_bottom = platen_contact(x, v, dt, y_top, contact_nodes,
+                                                 contact_weights, platen, friction_state,
+                                                 friction_work, buffer, contact_row)
+        clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
+        clock[TIME] = time
+        clock[FORCE_TOP] = force_top
+        clock[FORCE_BOTTOM] = force_bottom
+        clock[Y_TOP] = y_top
+        height = y_top - y_bottom
+        for i in prange(n_nodes):
+            fx, fy = _gather(i, buffer, slot_ptr, slot_rows, n_resisting)
+            if alpha > 0.0:
+                relative_y = v[i, 1] + speed * (x[i, 1] - y_bottom) / height
+                c = alpha * mass[i]
+                fx -= c * v[i, 0]
+                fy -= c * relative_y
+                damping_work[i] += c * (v[i, 0] * v[i, 0] + relative_y * v[i, 1]) * dt
+            a[i, 0] = free[i, 0] * fx / mass[i]
+            a[i, 1] = free[i, 1] * fy / mass[i]
+            v[i, 0] = free[i, 0] * (v[i, 0] + 0.5 * dt * a[i, 0])
+            v[i, 1] = free[i, 1] * (v[i, 1] + 0.5 * dt * a[i, 1])
+        done += 1
+        if stop_on_failure and failed > 0:
+            status = FAILURE_EVENT
+            break
+    for i in range(n_nodes):
+        if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])
+                and math.isfinite(v[i, 0]) and math.isfinite(v[i, 1])):
+            status = NOT_FINITE
+            break
+    return status, done
+
+
+@kernel
+def energies(x, v, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
+             state, contact_nodes, contact_weights, platen, friction_state, friction_work,
+             damping_work, y_top):
+    """The energy account of the current state (J per unit thickness), in a fixed order.
+
+    Returns an array ordered as :data:`ENERGY_COLUMNS`; the fracture energies are
+    ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
+    platen penetration, the number of failed elements and the largest damage.
+    """
+    result = np.zeros(len(ENERGY_COLUMNS))
+    scratch = np.empty((3, 2))
+    kinetic = 0.0
+    for i in range(len(x)):
+        kinetic += 0.5 * mass[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+    strain = 0.0
+    min_jacobian = np.inf
+    for t in range(len(triangles)):
+        strain += triangle_internal_force(t, x, triangles, gradients, areas, lam, mu,
+                                          scratch, 0)
+        min_jacobian = min(min_jacobian, triangle_jacobian(t, x, triangles, gradients))
+    cohesive = 0.0
+    fracture_i = 0.0
+    fracture_ii = 0.0
+    n_failed = 0
+    max_damage = 0.0
+    for k in range(len(side_a)):
+        cohesive += cohesive_energy(k, x, side_a, side_b, weights, law, state)
+        fracture_i += 2.0 * weights[k] * state[k, G_I]
+        fracture_ii += 2.0 * weights[k] * state[k, G_II]
+        if state[k, FAILED] != 0.0:
+            n_failed += 1
+        max_damage = max(max_damage, state[k, DAMAGE])
+    damping = 0.0
+    for i in range(len(x)):
+        damping += damping_work[i]
+    contact, deepest = platen_energy(x, y_top, contact_nodes, contact_weights, platen,
+                                     friction_state)
+    friction = 0.0
+    for j in range(len(friction_work)):
+        friction += friction_work[j]
+    result[0] = kinetic
+    result[1] = strain
+    result[2] = cohesive
+    result[3] = fracture_i
+    result[4] = fracture_ii
+    result[5] = damping
+    result[6] = contact
+    result[7] = friction
+    result[8] = min_jacobian
+    result[9] = deepest
+    result[10] = n_failed
+    result[11] = max_damage
+    return result

@@ -1,0 +1,180 @@
+"""Materials: the elastic solid, the cohesive traction-separation law, the rock of seed 003.
+
+Examples
+--------
+>>> import fdem
+>>> round(fdem.SANDSTONE.cohesive.delta_nf / fdem.SANDSTONE.cohesive.delta_n0, 6)  # 2 GIc kn / tn0^2
+45.6
+>>> fdem.CohesiveLaw(kn=1e12, ks=1e12, tn0=5e6, ts0=18e6, GIc=1.0, GIIc=165.0)
+Traceback (most recent call last):
+...
+fdem.errors.InadmissibleLawError: mode I softening branch does not exist: ...
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from .errors import InadmissibleLawError, InvalidInputError
+
+__all__ = ["SANDSTONE", "CohesiveLaw", "Elastic", "Rock"]
+
+
+def _positive(owner: str, **values: float) -> None:
+    for name, value in values.items():
+        if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+            raise InvalidInputError(f"{owner}.{name} must be a positive finite number, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Elastic:
+    """Isotropic linear elastic solid in plane strain (SI: Pa, -, kg/m^3).
+
+    Notes
+    -----
+    Plane-strain Lame constants ``lambda = E nu / ((1 + nu)(1 - 2 nu))`` and
+    ``mu = E / (2 (1 + nu))``; P-wave speed ``sqrt((lambda + 2 mu) / rho)``; plane-strain
+    bar speed ``sqrt(E / ((1 - nu^2) rho))``.
+    """
+
+    E: float
+    nu: float
+    density: float
+
+    def __post_init__(self) -> None:
+        _positive("Elastic", E=self.E, density=self.density)
+        if not (isinstance(self.nu, int | float) and -1.0 < self.nu < 0.5):
+            raise InvalidInputError(f"Elastic.nu must lie in (-1, 0.5), got {self.nu!r}")
+
+    @property
+    def lame_lambda(self) -> float:
+        return self.E * self.nu / ((1.0 + self.nu) * (1.0 - 2.0 * self.nu))
+
+    @property
+    def shear_modulus(self) -> float:
+        return self.E / (2.0 * (1.0 + self.nu))
+
+    @property
+    def plane_strain_modulus(self) -> float:
+        """``E / (1 - nu^2)``."""
+        return self.E / (1.0 - self.nu**2)
+
+    @property
+    def p_wave_speed(self) -> float:
+        return math.sqrt((self.lame_lambda + 2.0 * self.shear_modulus) / self.density)
+
+    @property
+    def bar_wave_speed(self) -> float:
+        """Speed of a long wave in a plane-strain strip with free sides."""
+        return math.sqrt(self.plane_strain_modulus / self.density)
+
+
+@dataclass(frozen=True)
+class CohesiveLaw:
+    """Bilinear mixed-mode cohesive law of seed 003 (eqs 2-11), SI units.
+
+    Parameters
+    ----------
+    kn, ks : float
+        Penalty stiffnesses per unit area (Pa/m); the constitutive thickness is 1 (eq 2),
+        so traction = stiffness x separation.
+    tn0, ts0 : float
+        Onset tractions in pure mode I and II (Pa), the axes of the QUADS ellipse (eq 3).
+    GIc, GIIc : float
+        Fracture energies (J/m^2) that fix the pure-mode final separations (eqs 7-8).
+    power : float
+        Exponent of the power-law failure criterion (eq 11 has 2).
+
+    Raises
+    ------
+    InadmissibleLawError
+        If a final separation ``2 G / t0`` is not beyond the onset separation ``t0 / k``:
+        then the softening branch would have to go up, not down.
+    """
+
+    kn: float
+    ks: float
+    tn0: float
+    ts0: float
+    GIc: float
+    GIIc: float
+    power: float = 2.0
+
+    def __post_init__(self) -> None:
+        _positive("CohesiveLaw", kn=self.kn, ks=self.ks, tn0=self.tn0, ts0=self.ts0,
+                  GIc=self.GIc, GIIc=self.GIIc, power=self.power)
+        for mode, k, t0, g, names in (
+            ("I", self.kn, self.tn0, self.GIc, ("GIc", "tn0", "kn")),
+            ("II", self.ks, self.ts0, self.GIIc, ("GIIc", "ts0", "ks")),
+        ):
+            onset, final = t0 / k, 2.0 * g / t0
+            if not final > onset:
+                raise InadmissibleLawError(
+                    f"mode {mode} softening branch does not exist: final separation "
+                    f"2 {names[0]} / {names[1]} = {final:.4g} m is not beyond the onset "
+                    f"separation {names[1]} / {names[2]} = {onset:.4g} m; allowed is "
+                    f"{names[0]} > {names[1]}^2 / (2 {names[2]}) = {t0 * t0 / (2 * k):.4g} J/m^2 "
+                    f"(raise {names[0]} or {names[2]}, or lower {names[1]})"
+                )
+
+    @property
+    def delta_n0(self) -> float:
+        """Pure mode I onset separation ``tn0 / kn`` (m)."""
+        return self.tn0 / self.kn
+
+    @property
+    def delta_s0(self) -> float:
+        """Pure mode II onset separation ``ts0 / ks`` (m)."""
+        return self.ts0 / self.ks
+
+    @property
+    def delta_nf(self) -> float:
+        """Pure mode I final separation ``2 GIc / tn0`` (eq 7)."""
+        return 2.0 * self.GIc / self.tn0
+
+    @property
+    def delta_sf(self) -> float:
+        """Pure mode II final separation ``2 GIIc / ts0`` (eq 8)."""
+        return 2.0 * self.GIIc / self.ts0
+
+    def with_penalty(self, kn: float, ks: float | None = None) -> CohesiveLaw:
+        """The same law with other penalty stiffnesses (``ks`` keeps the ratio ks/kn if None)."""
+        ks = kn * self.ks / self.kn if ks is None else ks
+        return replace(self, kn=float(kn), ks=float(ks))
+
+    def mesh_objective(self, E: float, mesh_size: float, alpha: float = 50.0) -> CohesiveLaw:
+        """Penalty chosen from the mesh: ``kn = alpha E / h``, ``ks`` in the law's ratio.
+
+        In 1D the cohesive springs in series with elements of size h leave
+        ``1 / (1 + E / (kn h)) = alpha / (1 + alpha)`` of the intact stiffness (98 % at
+        alpha = 50); the stable time step shrinks roughly as ``1 / sqrt(1 + alpha)``
+        relative to the solid alone.
+        """
+        _positive("mesh_objective", E=E, mesh_size=mesh_size, alpha=alpha)
+        return self.with_penalty(alpha * E / mesh_size)
+
+
+@dataclass(frozen=True)
+class Rock:
+    """The particle material: its solid, its cohesive law and the platens' steel.
+
+    The platens are rigid in the solver; ``platen`` records the steel of Table 1.
+    """
+
+    solid: Elastic
+    cohesive: CohesiveLaw
+    platen: Elastic
+
+    def with_cohesive(self, cohesive: CohesiveLaw) -> Rock:
+        return replace(self, cohesive=cohesive)
+
+
+#: Table 1 of seed 003 in SI, as read in DESIGN.md: steel platens, sandstone solid,
+#: cohesive kn 9.5e12 Pa/m, ks 1.76e13 Pa/m, tn0 5 MPa, ts0 18 MPa, GIc 60 J/m^2,
+#: GIIc 165 J/m^2.
+SANDSTONE = Rock(
+    solid=Elastic(E=15e9, nu=0.3, density=2500.0),
+    cohesive=CohesiveLaw(kn=9.5e12, ks=1.76e13, tn0=5e6, ts0=18e6, GIc=60.0, GIIc=165.0),
+    platen=Elastic(E=210e9, nu=0.3, density=7800.0),
+)

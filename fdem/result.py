@@ -1,0 +1,179 @@
+"""What a run returns, and its file format (.npz arrays plus JSON metadata, no pickle).
+
+File format ``fdem-particles.result`` version 1: a NumPy ``.npz`` archive (read with
+``allow_pickle=False``) holding
+
+- ``history/<name>``: one float64 array per history column (:data:`HISTORY_COLUMNS`);
+- ``damage``, ``failed``: per cohesive element (float64, bool);
+- ``mesh/points``, ``mesh/triangles``: the intact mesh the scene was built from
+  (the cohesive mesh is rebuilt from it by :func:`fdem.insert_cohesive`, deterministic);
+- ``scene/fixed`` if the scene fixed degrees of freedom; ``state/positions``,
+  ``state/velocities`` if the scene asked for ``final_state``;
+- ``metadata``: UTF-8 JSON (uint8) with ``format``, ``version``, the scalars of the
+  result and :meth:`Scene.describe`.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .cohesive import CohesiveMesh, insert_cohesive
+from .errors import InvalidInputError
+from .materials import CohesiveLaw, Elastic
+from .mesh import TriMesh
+
+__all__ = ["FORMAT", "HISTORY_COLUMNS", "Result", "load_result"]
+
+FORMAT = "fdem-particles.result"
+VERSION = 1
+
+#: History columns, per unit thickness (N/m, J/m) and SI otherwise.
+HISTORY_COLUMNS = (
+    "time", "displacement", "force_top", "force_bottom", "external_work", "kinetic", "strain",
+    "cohesive_elastic", "fracture_I", "fracture_II", "damping", "contact", "friction",
+    "energy_error", "n_failed", "max_damage", "max_penetration",
+)
+
+_SCALARS = ("dt", "dt_limit", "dt_limiting", "steps", "wall_time", "energy_balance_error",
+            "stop_reason", "stiffness_ratio", "max_penetration")
+
+
+@dataclass(frozen=True, eq=False)
+class Result:
+    """History and final state of a run.
+
+    Attributes
+    ----------
+    history : dict of str to (n,) arrays
+        Samples taken between chunks of steps (:data:`HISTORY_COLUMNS`): time, platen
+        displacement (gap decrease), compressive forces of the top and bottom platens,
+        external work of the platens, kinetic and strain energy, cohesive elastic energy,
+        fracture dissipation by mode, damping work, contact energy (normal and tangential
+        springs), friction dissipation, relative energy balance error, failed elements,
+        largest damage, deepest platen penetration.
+    energy_balance_error : float
+        Largest relative energy balance error over the history,
+        ``|W_ext - (K + U + U_coh + G_I + G_II + W_damp + U_c + W_fric)| / max(W_ext, sum
+        of the terms' magnitudes, E_floor)`` with ``E_floor`` the strain energy of the
+        particle at a uniform strain of 1e-6 (so that round-off at the start is not
+        divided by zero).
+    dt, dt_limit : float
+        Time step used and the stable limit estimated for the scene (s).
+    dt_limiting : str
+        The term (solid, cohesive, contact) that dominates the critical row.
+    steps : int
+    wall_time : float
+        Seconds spent in the run (not in building the scene).
+    stop_reason : str
+        "displacement", "first_failure" or "max_steps".
+    damage, failed : (k,) arrays
+        Final damage and failure flag of each cohesive element.
+    stiffness_ratio : float
+        Static stiffness the cohesive penalty leaves the particle (``Scene.stiffness_ratio``).
+    scene : Scene
+    """
+
+    history: dict
+    energy_balance_error: float
+    dt: float
+    dt_limit: float
+    dt_limiting: str
+    steps: int
+    wall_time: float
+    stop_reason: str
+    damage: np.ndarray
+    failed: np.ndarray
+    stiffness_ratio: float
+    max_penetration: float
+    scene: object
+    state: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        return (f"Result(steps={self.steps}, dt={self.dt:.3g}, stop_reason={self.stop_reason!r}, "
+                f"energy_balance_error={self.energy_balance_error:.2g}, "
+                f"n_failed={int(self.failed.sum())}, wall_time={self.wall_time:.3g})")
+
+    @property
+    def force(self) -> np.ndarray:
+        """Mean of the top and bottom platen forces (N/m): the top one alone carries the
+        platen's dynamic overshoot."""
+        return 0.5 * (self.history["force_top"] + self.history["force_bottom"])
+
+    @property
+    def displacement(self) -> np.ndarray:
+        return self.history["displacement"]
+
+    def save(self, path) -> Path:
+        """Write the result to ``path`` (``.npz`` appended if missing)."""
+        path = Path(path)
+        if path.suffix != ".npz":
+            path = path.with_suffix(path.suffix + ".npz")
+        mesh = self.scene.mesh
+        intact = mesh.merged() if isinstance(mesh, CohesiveMesh) else mesh
+        arrays = {f"history/{k}": np.asarray(v, dtype=np.float64) for k, v in self.history.items()}
+        arrays.update({
+            "damage": self.damage, "failed": self.failed,
+            "mesh/points": intact.points, "mesh/triangles": intact.triangles,
+        })
+        if self.scene.fixed is not None:
+            arrays["scene/fixed"] = self.scene.fixed
+        for name, value in self.state.items():
+            arrays[f"state/{name}"] = value
+        metadata = {"format": FORMAT, "version": VERSION, "scene": self.scene.describe()}
+        metadata.update({name: _json_scalar(getattr(self, name)) for name in _SCALARS})
+        arrays["metadata"] = np.frombuffer(json.dumps(metadata).encode(), dtype=np.uint8)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "wb") as handle:
+            np.savez_compressed(handle, **arrays)
+        return path
+
+
+def _json_scalar(value):
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def load_result(path) -> Result:
+    """Read a result written by :meth:`Result.save`, rebuilding its scene (no remeshing)."""
+    from .scene import Scene, Stop
+
+    path = Path(path)
+    try:
+        archive = np.load(path, allow_pickle=False)
+    except (OSError, ValueError) as error:
+        raise InvalidInputError(f"{path} is not an fdem result file: {error}") from None
+    with archive:
+        try:
+            metadata = json.loads(bytes(archive["metadata"]).decode())
+        except (KeyError, ValueError) as error:
+            raise InvalidInputError(f"{path} has no readable metadata: {error}") from None
+        if metadata.get("format") != FORMAT or metadata.get("version") != VERSION:
+            raise InvalidInputError(
+                f"{path} is not an {FORMAT} file of version {VERSION} (format "
+                f"{metadata.get('format')!r}, version {metadata.get('version')!r})")
+        try:
+            arrays = {name: archive[name] for name in archive.files}
+            history = {name.split("/", 1)[1]: arrays[name] for name in arrays
+                       if name.startswith("history/")}
+            p = metadata["scene"]
+            intact = TriMesh(arrays["mesh/points"], arrays["mesh/triangles"])
+            mesh = insert_cohesive(intact) if p["cohesive"] else intact
+            scene = Scene(
+                mesh=mesh, solid=Elastic(**p["solid"]),
+                law=None if p["law"] is None else CohesiveLaw(**p["law"]),
+                platen_speed=p["platen_speed"], platen_penalty=p["platen_penalty"],
+                stop=Stop(**p["stop"]), damping=p["damping"], friction=p["friction"],
+                safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
+                energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
+                fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
+                info=p["info"])
+            state = {name.split("/", 1)[1]: arrays[name] for name in arrays
+                     if name.startswith("state/")}
+            return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],
+                          scene=scene, state=state,
+                          **{name: metadata[name] for name in _SCALARS})
+        except KeyError as error:
+            raise InvalidInputError(f"{path} lacks the entry {error}") from None

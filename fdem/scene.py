@@ -1,0 +1,409 @@
+"""A crushing test as a frozen description: particle mesh, materials, platens, loading, stop.
+
+Examples
+--------
+>>> import numpy as np
+>>> import fdem
+>>> theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+>>> disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+>>> scene = fdem.compression_scene(disc, mesh_size=5e-4, stop=fdem.Stop(strain=1e-3))
+>>> scene.time_step.limiting in ("solid", "cohesive", "contact")
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from functools import cached_property
+
+import numpy as np
+
+from .cohesive import CohesiveMesh, insert_cohesive
+from .errors import InvalidInputError, UnstableTimeStepError
+from .linear import lumped_masses, stiffness_ratio
+from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
+from .mesh import TriMesh, mesh_contour
+from .timestep import TimeStep, stable_time_step
+from .triangle_kernels import reference_gradients
+
+__all__ = ["OUTPUTS", "Scene", "Stop", "compression_scene"]
+
+#: Optional outputs a scene may ask for.
+OUTPUTS = frozenset({"final_state"})
+
+
+def _finite(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{name} must be a number, got {value!r}") from None
+    if not math.isfinite(value) or (positive and value <= 0) or (nonnegative and value < 0):
+        kind = "positive" if positive else "non-negative" if nonnegative else "finite"
+        raise InvalidInputError(f"{name} must be a {kind} finite number, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class Stop:
+    """When a run ends: the first of the given limits that is reached.
+
+    Parameters
+    ----------
+    displacement : float, optional
+        Platen displacement (decrease of the platen gap), m.
+    strain : float, optional
+        Platen displacement over the initial particle height.
+    first_failure : bool
+        End after the step in which the first cohesive element fails.
+    max_steps : int, optional
+        Time steps.
+    """
+
+    displacement: float | None = None
+    strain: float | None = None
+    first_failure: bool = False
+    max_steps: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.displacement is None and self.strain is None and self.max_steps is None:
+            raise InvalidInputError(
+                "Stop needs a displacement, a strain or max_steps so that a run always ends")
+        if self.displacement is not None:
+            _finite("Stop.displacement", self.displacement, positive=True)
+        if self.strain is not None:
+            strain = _finite("Stop.strain", self.strain, positive=True)
+            if strain >= 1:
+                raise InvalidInputError(f"Stop.strain must be below 1, got {strain}")
+        if self.max_steps is not None and (int(self.max_steps) != self.max_steps
+                                           or self.max_steps < 1):
+            raise InvalidInputError(f"Stop.max_steps must be a positive integer, got "
+                                    f"{self.max_steps!r}")
+
+    def displacement_limit(self, height: float) -> float:
+        limits = [d for d in (self.displacement,
+                              None if self.strain is None else self.strain * height)
+                  if d is not None]
+        return min(limits) if limits else math.inf
+
+
+#: Stop of the solver tests until the first-major-peak rule exists: 2 % platen strain.
+DEFAULT_STOP = Stop(strain=0.02)
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A particle between two rigid platens: everything a run needs, nothing more.
+
+    Parameters
+    ----------
+    mesh : CohesiveMesh or TriMesh
+        The particle; a :class:`TriMesh` is an intact body without cohesive elements.
+    solid : Elastic
+    law : CohesiveLaw or None
+        Required when ``mesh`` has cohesive elements.
+    platen_speed : float
+        Speed of the top platen (m/s); the bottom one is fixed. Both touch the particle at
+        the start (zero gap): the bottom platen at its lowest point, the top at its highest.
+    damping : float
+        Fraction of critical damping of the first compressional mode between the platens,
+        ``omega_1 = pi c_p / H``, applied as mass-proportional damping
+        ``alpha = 2 damping omega_1`` on the velocity relative to the platens' affine field.
+    friction : float
+        Coulomb coefficient between particle and platens.
+    platen_penalty : float
+        Normal (and, with friction, tangential) contact stiffness per unit length, Pa/m.
+    stop : Stop
+    safety : float
+        Time step over the stable limit, in (0, 1].
+    dt : float, optional
+        A user time step; refused above the stable limit unless ``force_dt``.
+    energy_tolerance : float
+        Relative energy balance error that stops a run with :class:`InstabilityError`.
+    outputs : tuple of str
+        Optional outputs, from :data:`OUTPUTS`.
+    fixed : (n, 2) bool array, optional
+        Degrees of freedom held at zero velocity (for verification scenes).
+    history_points : int
+        About how many history samples a run records (chunks of steps between them).
+    """
+
+    mesh: CohesiveMesh | TriMesh
+    solid: Elastic
+    law: CohesiveLaw | None
+    platen_speed: float
+    platen_penalty: float
+    stop: Stop = DEFAULT_STOP
+    damping: float = 0.0
+    friction: float = 0.0
+    safety: float = 0.8
+    dt: float | None = None
+    force_dt: bool = False
+    energy_tolerance: float = 0.05
+    outputs: tuple[str, ...] = ()
+    fixed: np.ndarray | None = None
+    history_points: int = 1000
+    info: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mesh, CohesiveMesh | TriMesh):
+            raise InvalidInputError(f"mesh must be a CohesiveMesh or TriMesh, got {type(self.mesh)}")
+        if not isinstance(self.solid, Elastic):
+            raise InvalidInputError(f"solid must be an fdem.Elastic, got {type(self.solid)}")
+        if self.n_cohesive and not isinstance(self.law, CohesiveLaw):
+            raise InvalidInputError("a mesh with cohesive elements needs a CohesiveLaw")
+        set_ = object.__setattr__
+        set_(self, "platen_speed", _finite("platen_speed", self.platen_speed, positive=True))
+        set_(self, "platen_penalty", _finite("platen_penalty", self.platen_penalty, positive=True))
+        set_(self, "damping", _finite("damping", self.damping, nonnegative=True))
+        set_(self, "friction", _finite("friction", self.friction, nonnegative=True))
+        safety = _finite("safety", self.safety, positive=True)
+        if safety > 1:
+            raise InvalidInputError(f"safety must lie in (0, 1], got {safety}")
+        set_(self, "safety", safety)
+        if self.dt is not None:
+            set_(self, "dt", _finite("dt", self.dt, positive=True))
+        set_(self, "energy_tolerance",
+             _finite("energy_tolerance", self.energy_tolerance, positive=True))
+        if not isinstance(self.stop, Stop):
+            raise InvalidInputError(f"stop must be an fdem.Stop, got {self.stop!r}")
+        outputs = tuple(self.outputs)
+        unknown = set(outputs) - OUTPUTS
+        if unknown:
+            raise InvalidInputError(f"unknown outputs {sorted(unknown)}; allowed: {sorted(OUTPUTS)}")
+        set_(self, "outputs", outputs)
+        if self.fixed is not None:
+            fixed = np.asarray(self.fixed, dtype=bool)
+            if fixed.shape != (self.n_nodes, 2):
+                raise InvalidInputError(f"fixed must have shape ({self.n_nodes}, 2), got {fixed.shape}")
+            fixed.flags.writeable = False
+            set_(self, "fixed", fixed)
+        if int(self.history_points) < 2:
+            raise InvalidInputError("history_points must be at least 2")
+        set_(self, "history_points", int(self.history_points))
+
+    def __repr__(self) -> str:
+        return (f"Scene(n_triangles={self.n_triangles}, n_cohesive={self.n_cohesive}, "
+                f"platen_speed={self.platen_speed:g}, damping={self.damping:g}, "
+                f"friction={self.friction:g}, dt={self.time_step.dt:.3g})")
+
+    # --- geometry -------------------------------------------------------------------------
+    @property
+    def points(self) -> np.ndarray:
+        return self.mesh.points
+
+    @property
+    def triangles(self) -> np.ndarray:
+        return self.mesh.triangles
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.mesh.points)
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.mesh.triangles)
+
+    @property
+    def n_cohesive(self) -> int:
+        return self.mesh.n_cohesive if isinstance(self.mesh, CohesiveMesh) else 0
+
+    @cached_property
+    def _reference(self) -> tuple[np.ndarray, np.ndarray]:
+        return reference_gradients(self.points, self.triangles)
+
+    @property
+    def areas(self) -> np.ndarray:
+        return self._reference[0]
+
+    @property
+    def gradients(self) -> np.ndarray:
+        return self._reference[1]
+
+    @cached_property
+    def masses(self) -> np.ndarray:
+        return lumped_masses(self.points, self.triangles, self.solid.density)
+
+    @cached_property
+    def area(self) -> float:
+        return float(self.areas.sum())
+
+    @property
+    def diameter(self) -> float:
+        """Area-equivalent diameter ``sqrt(4 A / pi)``."""
+        return math.sqrt(4.0 * self.area / math.pi)
+
+    @property
+    def y_bottom(self) -> float:
+        return float(self.points[:, 1].min())
+
+    @property
+    def y_top(self) -> float:
+        return float(self.points[:, 1].max())
+
+    @property
+    def height(self) -> float:
+        """Initial platen gap (the particle's extent along y)."""
+        return self.y_top - self.y_bottom
+
+    @cached_property
+    def _boundary(self) -> np.ndarray:
+        if isinstance(self.mesh, CohesiveMesh):
+            return self.mesh.boundary_nodes
+        return self.mesh.boundary_edges
+
+    @cached_property
+    def contact_nodes(self) -> np.ndarray:
+        """Nodes that may touch a platen: every node on the boundary."""
+        return np.unique(self._boundary)
+
+    @cached_property
+    def contact_weights(self) -> np.ndarray:
+        """Tributary length of each contact node: half of each adjacent boundary edge."""
+        edges = self._boundary
+        lengths = np.linalg.norm(self.points[edges[:, 1]] - self.points[edges[:, 0]], axis=1)
+        weights = np.zeros(self.n_nodes)
+        np.add.at(weights, edges, 0.5 * lengths[:, None])
+        return weights[self.contact_nodes]
+
+    # --- loading and numerics -------------------------------------------------------------
+    @property
+    def damping_coefficient(self) -> float:
+        """Mass-proportional coefficient ``alpha = 2 damping pi c_p / H`` (1/s)."""
+        return 2.0 * self.damping * math.pi * self.solid.p_wave_speed / self.height
+
+    @cached_property
+    def time_step(self) -> TimeStep:
+        """The stable limit and the step used; refuses a user step above the limit."""
+        step = stable_time_step(self)
+        if step.forced and step.dt > step.limit and not self.force_dt:
+            raise UnstableTimeStepError(
+                f"dt = {step.dt:.4g} s is above the stable limit {step.limit:.4g} s of this "
+                f"scene (limited by the {step.limiting} term); use dt <= {step.limit:.4g} s, "
+                "or leave dt unset to get safety x limit, or pass force_dt=True to run "
+                "anyway (the energy guard will stop it)")
+        return step
+
+    @cached_property
+    def stiffness_ratio(self) -> float:
+        """Static stiffness the cohesive penalty leaves the particle (1 without cohesive)."""
+        if not self.n_cohesive:
+            return 1.0
+        return stiffness_ratio(self.mesh, self.solid, self.law)
+
+    @cached_property
+    def free(self) -> np.ndarray:
+        """(n, 2) 1.0 for free and 0.0 for fixed degrees of freedom."""
+        if self.fixed is None:
+            return np.ones((self.n_nodes, 2))
+        return (~self.fixed).astype(np.float64)
+
+    @cached_property
+    def force_slots(self) -> tuple[np.ndarray, np.ndarray]:
+        """CSR (ptr, rows) of the force-buffer rows each node sums (see explicit_kernels)."""
+        tri = self.triangles.ravel()
+        nodes = [tri]
+        rows = [np.arange(len(tri))]
+        row = len(tri)
+        if self.n_cohesive:
+            m = self.mesh
+            coh = np.column_stack([m.cohesive_side_a, m.cohesive_side_b]).ravel()
+            nodes.append(coh)
+            rows.append(row + np.arange(len(coh)))
+            row += len(coh)
+        nodes.append(self.contact_nodes)
+        rows.append(row + np.arange(len(self.contact_nodes)))
+        nodes = np.concatenate(nodes)
+        rows = np.concatenate(rows)
+        order = np.lexsort((rows, nodes))
+        ptr = np.zeros(self.n_nodes + 1, dtype=np.int64)
+        np.cumsum(np.bincount(nodes, minlength=self.n_nodes), out=ptr[1:])
+        return ptr, rows[order].astype(np.int64)
+
+    @property
+    def buffer_rows(self) -> int:
+        return 3 * self.n_triangles + 4 * self.n_cohesive + len(self.contact_nodes)
+
+    def describe(self) -> dict:
+        """JSON-ready parameters of the scene (the mesh arrays are stored beside them)."""
+        return {
+            "solid": asdict(self.solid),
+            "law": None if self.law is None else asdict(self.law),
+            "cohesive": self.n_cohesive > 0,
+            "platen_speed": self.platen_speed,
+            "platen_penalty": self.platen_penalty,
+            "damping": self.damping,
+            "friction": self.friction,
+            "stop": asdict(self.stop),
+            "safety": self.safety,
+            "dt": self.dt,
+            "force_dt": self.force_dt,
+            "energy_tolerance": self.energy_tolerance,
+            "outputs": list(self.outputs),
+            "fixed": None if self.fixed is None else "stored",
+            "history_points": self.history_points,
+            "info": self.info,
+        }
+
+
+def compression_scene(
+    particle,
+    material: Rock = SANDSTONE,
+    mesh_size: float = 1e-3,
+    *,
+    platen_speed: float = 0.1,
+    damping: float = 0.0,
+    friction: float = 0.0,
+    stop: Stop = DEFAULT_STOP,
+    outputs: tuple[str, ...] = (),
+    cohesive: bool = True,
+    cohesive_penalty: str | float = "table",
+    platen_penalty: float | None = None,
+    safety: float = 0.8,
+    dt: float | None = None,
+    force_dt: bool = False,
+    energy_tolerance: float = 0.05,
+    history_points: int = 1000,
+    mesh_options: dict | None = None,
+) -> Scene:
+    """A particle compressed between two rigid flat platens.
+
+    Parameters
+    ----------
+    particle : (N, 2) array, TriMesh or CohesiveMesh
+        A closed contour in metres (meshed with gmsh at ``mesh_size``), or a mesh.
+    material : Rock
+        :data:`fdem.SANDSTONE` (Table 1 of seed 003) by default.
+    cohesive : bool
+        Insert cohesive elements on every internal edge (False: an intact elastic body).
+    cohesive_penalty : "table" or float
+        "table" keeps the material's kn and ks; a number ``alpha`` sets the mesh-objective
+        ``kn = alpha E / h`` (h the mesh size), ks in the material's ratio.
+    platen_penalty : float, optional
+        Contact stiffness per unit length (Pa/m); default ``E / ((1 - nu^2) h)``, which
+        keeps the penetration below about 1 % of h at the contact stresses of crushing.
+
+    The other parameters are those of :class:`Scene`.
+    """
+    if isinstance(particle, CohesiveMesh):
+        mesh = particle
+    else:
+        if isinstance(particle, TriMesh):
+            tri = particle
+        else:
+            tri = mesh_contour(particle, mesh_size, **(mesh_options or {}))
+        mesh = insert_cohesive(tri) if cohesive else tri
+    h = _finite("mesh_size", mesh_size, positive=True)
+    law = material.cohesive
+    if cohesive_penalty != "table":
+        law = law.mesh_objective(material.solid.E, h, _finite("cohesive_penalty",
+                                                              cohesive_penalty, positive=True))
+    if platen_penalty is None:
+        platen_penalty = material.solid.plane_strain_modulus / h
+    return Scene(
+        mesh=mesh, solid=material.solid, law=law if isinstance(mesh, CohesiveMesh) else None,
+        platen_speed=platen_speed, platen_penalty=platen_penalty, stop=stop, damping=damping,
+        friction=friction, safety=safety, dt=dt, force_dt=force_dt,
+        energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
+        info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
+    )

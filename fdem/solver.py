@@ -1,0 +1,211 @@
+"""Run a scene: chunks of explicit steps in numba, history, guards and stop checks in Python.
+
+Examples
+--------
+>>> import numpy as np
+>>> import fdem
+>>> theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+>>> disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+>>> result = fdem.crush(disc, mesh_size=5e-4, platen_speed=0.1, stop=fdem.Stop(strain=5e-4))
+>>> result.stop_reason, result.energy_balance_error < 0.01
+('displacement', True)
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import math
+import time
+
+import numpy as np
+
+from .cohesive_kernels import initial_state, law_array
+from .contact_kernels import PLATEN_COLUMNS
+from .errors import InstabilityError
+from .explicit_kernels import (
+    CLOCK_COLUMNS,
+    ENERGY_COLUMNS,
+    FAILURE_EVENT,
+    NOT_FINITE,
+    advance,
+    energies,
+)
+from .result import Result
+from .scene import Scene, compression_scene
+
+__all__ = ["crush", "run"]
+
+logger = logging.getLogger(__name__)
+
+# Energy terms on the right-hand side of the balance W_ext = sum of these.
+_BALANCE_TERMS = ("kinetic", "strain", "cohesive_elastic", "fracture_I", "fracture_II",
+                  "damping", "contact", "friction")
+
+
+class _State:
+    """The arrays a run mutates, allocated once."""
+
+    def __init__(self, scene: Scene) -> None:
+        self.x = np.array(scene.points, dtype=np.float64, order="C")
+        self.v = np.zeros_like(self.x)
+        self.a = np.zeros_like(self.x)
+        k = scene.n_cohesive
+        mesh = scene.mesh
+        if k:
+            self.side_a = np.ascontiguousarray(mesh.cohesive_side_a)
+            self.side_b = np.ascontiguousarray(mesh.cohesive_side_b)
+            self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
+            self.law = law_array(scene.law)
+        else:
+            self.side_a = np.zeros((0, 2), dtype=np.int64)
+            self.side_b = np.zeros((0, 2), dtype=np.int64)
+            self.weights = np.zeros(0)
+            self.law = np.ones(9)
+        self.state = initial_state(k)
+        nc = len(scene.contact_nodes)
+        platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
+        platen.update(y_bottom=scene.y_bottom, y_top0=scene.y_top, speed=scene.platen_speed,
+                      kp=scene.platen_penalty, mu=scene.friction,
+                      kt=scene.platen_penalty if scene.friction > 0 else 0.0)
+        self.platen = np.array([platen[c] for c in PLATEN_COLUMNS])
+        self.friction_state = np.zeros((nc, 2))
+        self.friction_work = np.zeros(nc)
+        self.damping_work = np.zeros(scene.n_nodes)
+        self.buffer = np.zeros((scene.buffer_rows, 2))
+        self.clock = np.zeros(len(CLOCK_COLUMNS))
+        self.clock[CLOCK_COLUMNS.index("y_top")] = scene.y_top
+        self.ptr, self.rows = scene.force_slots
+        self.contact_nodes = np.ascontiguousarray(scene.contact_nodes, dtype=np.int64)
+        self.contact_weights = np.ascontiguousarray(scene.contact_weights)
+        self.triangles = np.ascontiguousarray(scene.triangles)
+
+    def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
+        return advance(
+            n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, scene.free,
+            self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
+            scene.solid.shear_modulus, self.side_a, self.side_b, self.weights, self.law,
+            self.state, self.contact_nodes, self.contact_weights, self.platen,
+            self.friction_state, self.friction_work, scene.damping_coefficient,
+            self.damping_work, self.ptr, self.rows, self.buffer, stop_on_failure)
+
+    def energies(self, scene: Scene) -> dict[str, float]:
+        values = energies(
+            self.x, self.v, scene.masses, self.triangles, scene.gradients, scene.areas,
+            scene.solid.lame_lambda, scene.solid.shear_modulus, self.side_a, self.side_b,
+            self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
+            self.platen, self.friction_state, self.friction_work, self.damping_work,
+            self.clock[CLOCK_COLUMNS.index("y_top")])
+        return dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
+
+
+def _energy_floor(scene: Scene) -> float:
+    """Energies below the strain energy at a uniform strain of 1e-6 are not resolved."""
+    return 0.5 * scene.solid.plane_strain_modulus * 1e-12 * scene.area
+
+
+def _balance_error(work: float, terms: dict[str, float], floor: float) -> float:
+    """``|W_ext - sum(terms)| / max(W_ext, sum |terms|, floor)``."""
+    accounted = sum(terms[name] for name in _BALANCE_TERMS)
+    scale = max(abs(work), sum(abs(terms[name]) for name in _BALANCE_TERMS), floor)
+    return abs(work - accounted) / scale
+
+
+def run(scene: Scene, progress=None) -> Result:
+    """Run ``scene`` until its stop rule; return the :class:`Result`.
+
+    Parameters
+    ----------
+    progress : callable, optional
+        Called as ``progress(fraction)`` after every chunk, ``fraction`` in [0, 1] of the
+        displacement (or step) limit.
+
+    Raises
+    ------
+    InstabilityError
+        If the state becomes non-finite, a triangle inverts, or the relative energy
+        balance error exceeds ``scene.energy_tolerance``.
+    """
+    step = scene.time_step
+    dt = step.dt
+    state = _State(scene)
+    limit = scene.stop.displacement_limit(scene.height)
+    total_steps = math.ceil(limit / (scene.platen_speed * dt)) if math.isfinite(limit) else None
+    if scene.stop.max_steps is not None:
+        total_steps = min(total_steps or scene.stop.max_steps, scene.stop.max_steps)
+    chunk = max(1, math.ceil(total_steps / scene.history_points))
+    history = {name: [] for name in (
+        "time", "displacement", "force_top", "force_bottom", "external_work", *ENERGY_COLUMNS,
+        "energy_error")}
+    clock = dict(zip(CLOCK_COLUMNS, range(len(CLOCK_COLUMNS)), strict=True))
+
+    def record() -> dict[str, float]:
+        terms = state.energies(scene)
+        work = float(state.clock[clock["external_work"]])
+        terms["energy_error"] = _balance_error(work, terms, floor)
+        t = float(state.clock[clock["time"]])
+        sample = {"time": t, "displacement": scene.platen_speed * t,
+                  "force_top": float(state.clock[clock["force_top"]]),
+                  "force_bottom": float(state.clock[clock["force_bottom"]]),
+                  "external_work": work, **terms}
+        for name, value in sample.items():
+            history[name].append(value)
+        return sample
+
+    floor = _energy_floor(scene)
+    record()
+    steps = 0
+    reason = None
+    wall = time.perf_counter()
+    while reason is None:
+        n = min(chunk, total_steps - steps)
+        status, done = state.advance(scene, n, dt, scene.stop.first_failure)
+        steps += done
+        sample = record()
+        if status == NOT_FINITE:
+            raise InstabilityError("the state became non-finite", step=steps, dt=dt,
+                                   dt_limit=step.limit)
+        if sample["min_jacobian"] <= 0.0:
+            raise InstabilityError("a triangle inverted", step=steps, dt=dt,
+                                   dt_limit=step.limit,
+                                   energy_balance_error=sample["energy_error"])
+        if sample["energy_error"] > scene.energy_tolerance:
+            raise InstabilityError(
+                f"the energy balance error exceeded {scene.energy_tolerance:g}", step=steps,
+                dt=dt, dt_limit=step.limit, energy_balance_error=sample["energy_error"])
+        if status == FAILURE_EVENT:
+            reason = "first_failure"
+        elif steps >= total_steps:
+            reason = ("max_steps" if scene.stop.max_steps is not None
+                      and steps >= scene.stop.max_steps
+                      and scene.platen_speed * steps * dt < limit else "displacement")
+        if progress is not None:
+            progress(min(1.0, steps / total_steps))
+    wall = time.perf_counter() - wall
+    arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
+    arrays.pop("min_jacobian")
+    extra = {}
+    if "final_state" in scene.outputs:
+        extra = {"positions": state.x.copy(), "velocities": state.v.copy()}
+    logger.info("run: %d steps of %.3g s in %.3g s, energy error %.2g, stop %s", steps, dt,
+                wall, float(arrays["energy_error"].max()), reason)
+    return Result(
+        history=arrays, energy_balance_error=float(arrays["energy_error"].max()), dt=dt,
+        dt_limit=step.limit, dt_limiting=step.limiting, steps=steps, wall_time=wall,
+        stop_reason=reason, damage=state.state[:, 5].copy(),
+        failed=state.state[:, 10] != 0.0, stiffness_ratio=scene.stiffness_ratio,
+        max_penetration=float(arrays["max_penetration"].max()), scene=scene, state=extra)
+
+
+_SCENE_OPTIONS = frozenset(inspect.signature(compression_scene).parameters) - {"particle"}
+
+
+def crush(particle, progress=None, **options) -> Result:
+    """Build :func:`compression_scene` from ``particle`` and ``options`` and :func:`run` it."""
+    unknown = set(options) - _SCENE_OPTIONS
+    if unknown:
+        from .errors import InvalidInputError
+
+        raise InvalidInputError(f"unknown options {sorted(unknown)}; allowed: "
+                                f"{sorted(_SCENE_OPTIONS)}")
+    return run(compression_scene(particle, **options), progress=progress)

@@ -1,0 +1,89 @@
+"""Stable time step of the coupled system: solid, cohesive penalty springs, platen contact.
+
+Notes
+-----
+For a lumped mass ``M`` the largest eigenvalue of ``M^-1 K`` is bounded by its largest
+absolute row sum (Gershgorin), ``omega_max^2 <= max_i sum_j |K_ij| / m_i``, summed over
+every term that stiffens degree of freedom ``i``: its triangle, its cohesive node pairs
+and (for a node that may touch a platen) the contact penalties. The central-difference
+limit ``2 / omega_max`` is therefore bounded below by ``2 / sqrt(max_i ...)``, the
+estimate returned; with damping of coefficient ``alpha`` (mass proportional) it is
+multiplied by ``sqrt(1 + xi^2) - xi``, ``xi = alpha / (2 omega_max)``. Each term alone
+gives its own limit; the one that dominates the critical row is named.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .linear import cohesive_pair_blocks, triangle_stiffness
+
+__all__ = ["TimeStep", "stable_time_step"]
+
+
+class TimeStep(NamedTuple):
+    """The stable limit (s), the step used, and the limits of each term alone."""
+
+    limit: float
+    dt: float
+    safety: float
+    limiting: str
+    solid: float
+    cohesive: float
+    contact: float
+    forced: bool
+
+
+def _limit(row_sums: np.ndarray, masses: np.ndarray) -> float:
+    peak = float(np.max(row_sums / masses[:, None])) if row_sums.size else 0.0
+    return 2.0 / math.sqrt(peak) if peak > 0 else math.inf
+
+
+def row_sums(scene) -> dict[str, np.ndarray]:
+    """(n, 2) absolute row sums of the stiffness, per term."""
+    n = scene.n_nodes
+    solid = np.zeros((n, 2))
+    k_e = triangle_stiffness(scene.gradients, scene.areas, scene.solid.lame_lambda,
+                             scene.solid.shear_modulus)
+    sums = np.abs(k_e).sum(axis=2).reshape(-1, 3, 2)
+    np.add.at(solid, scene.triangles, sums)
+    cohesive = np.zeros((n, 2))
+    if scene.n_cohesive:
+        blocks, pairs = cohesive_pair_blocks(scene.mesh, scene.law.kn, scene.law.ks)
+        per_row = 2.0 * np.abs(blocks).sum(axis=2)  # the block and its negative partner
+        np.add.at(cohesive, pairs[:, 0], per_row)
+        np.add.at(cohesive, pairs[:, 1], per_row)
+    contact = np.zeros((n, 2))
+    contact[scene.contact_nodes, 1] += scene.platen_penalty * scene.contact_weights
+    if scene.friction > 0:
+        contact[scene.contact_nodes, 0] += scene.platen_penalty * scene.contact_weights
+    return {"solid": solid, "cohesive": cohesive, "contact": contact}
+
+
+def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
+    """Estimate the stable step of ``scene`` and choose the step to use.
+
+    Every node on the boundary counts the platen penalty (one platen: touching both at
+    once needs a particle one element high). ``contact=False`` leaves it out.
+    """
+    terms = row_sums(scene)
+    if not contact:
+        terms["contact"][:] = 0.0
+    masses = scene.masses
+    total = terms["solid"] + terms["cohesive"] + terms["contact"]
+    limit = _limit(total, masses)
+    critical = np.unravel_index(np.argmax(total / masses[:, None]), total.shape)
+    limiting = max(terms, key=lambda name: terms[name][critical])
+    alpha = scene.damping_coefficient
+    if alpha > 0 and math.isfinite(limit):
+        xi = alpha * limit / 4.0  # alpha / (2 omega_max) with omega_max = 2 / limit
+        limit *= math.sqrt(1.0 + xi * xi) - xi
+    forced = scene.dt is not None
+    dt = scene.dt if forced else scene.safety * limit
+    return TimeStep(limit=limit, dt=float(dt), safety=scene.safety, limiting=limiting,
+                    solid=_limit(terms["solid"], masses),
+                    cohesive=_limit(terms["cohesive"], masses),
+                    contact=_limit(terms["contact"], masses), forced=forced)
