@@ -25,8 +25,15 @@ Law (seed 003):
   ``dx_max > dx0`` (0 otherwise, 1 beyond ``dxf``), ``dnf = 2 GIc / tn0``,
   ``dsf = 2 GIIc / ts0`` (eqs 5-8); ``D = min(1, sqrt(D_n^2 + D_s^2))`` (eq 4), never
   decreasing (irreversible). A mode whose onset component is zero (pure-mode onset of
-  the other mode) has ``D_x = 1`` as soon as that mode opens at all: the limit of eqs
-  5-6 as ``dx0 -> 0``;
+  the other mode, to round-off: below 1e-9 of its pure-mode onset separation) is
+  absent and keeps ``D_x = 0``; the damage of a pure-mode onset then grows with that
+  mode alone.
+
+  Eqs 5-6 read this way are discontinuous at pure mode: for a small onset component
+  ``dx0 << dxf``, ``D_x = 1 - dx0 / dx_max`` approximately, so on a proportional path
+  with any shear at all ``D_s`` is close to ``D_n`` and ``D`` close to ``sqrt(2) D_n``,
+  and the element fails far before ``dnf``. Without the absent-mode rule eqs 5-6 give
+  ``D_s = 1`` from the first round-off shear after a pure mode I onset;
 - tractions (eqs 9-10): ``tn = (1 - D) kn dn`` in tension, ``kn dn`` in compression
   (no damage from compression), ``ts = (1 - D) ks ds``; unloading and reloading follow
   the secant ``(1 - D) k`` back to the origin;
@@ -56,6 +63,10 @@ STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_
 ONSET, DN0, DS0, DN_MAX, DS_MAX, DAMAGE, G_I, G_II, Y_I, Y_II, FAILED = range(11)
 N_STATE = 11
 
+# Onset component, relative to the pure-mode onset separation, below which a mode counts
+# as absent from the onset (pure-mode loading up to round-off).
+ABSENT = 1e-9
+
 # Columns of the law array.
 KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER = range(9)
 
@@ -73,8 +84,8 @@ def initial_state(n: int) -> np.ndarray:
 
 @kernel
 def mode_damage(d_max, d0, df):
-    """Linear-softening damage of one mode, eqs 5-6."""
-    if d_max <= d0:
+    """Linear-softening damage of one mode, eqs 5-6; 0 for a mode absent at onset."""
+    if d0 <= 0.0 or d_max <= d0:
         return 0.0
     if d_max >= df:
         return 1.0
@@ -127,6 +138,11 @@ def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
                 s[ONSET] = 1.0
                 s[DN0] = dn_pos * r
                 s[DS0] = ds_abs * r
+                # a component at round-off level is an absent mode (see notes)
+                if s[DN0] < ABSENT * law[TN0] / kn:
+                    s[DN0] = 0.0
+                if s[DS0] < ABSENT * law[TS0] / ks:
+                    s[DS0] = 0.0
                 s[DN_MAX] = dn_pos
                 s[DS_MAX] = ds_abs
         damage_old = s[DAMAGE]

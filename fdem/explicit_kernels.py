@@ -5,12 +5,17 @@ Notes
 Velocity Verlet (central difference) with the lumped mass ``m_i``:
 
     v_{n+1/2} = v_n + dt/2 a_n,   x_{n+1} = x_n + dt v_{n+1/2},
-    a_{n+1} = (f_ext + f_coh + f_c - f_int - f_damp)(x_{n+1}) / m,   v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
+    a_{n+1} = (f_coh + f_c - f_int - f_damp)(x_{n+1}) / m,
+    v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
 
 Damping is mass-proportional and acts on the velocity relative to the affine field of
 the platens, ``f_damp,i = alpha m_i (v_{n+1/2,i} - v_aff(x_i))`` with
 ``v_aff = (0, -speed (y - y_b) / (y_t - y_b))``, so it resists vibration, not the
-imposed compression; its work ``alpha m_i (v - v_aff) . v dt`` is accumulated per node.
+imposed compression. Its work (positive when it dissipates) is accumulated per node as
+the trapezoid ``(f_damp,n + f_damp,n+1) . (x_{n+1} - x_n) / 2`` (``damping_force`` keeps
+the last force acting on each node, ``-f_damp``), which is the work the leapfrog update
+does with it, so the balance with the leapfrog kinetic energy closes to round-off for a
+linear system (signed: the affine reference field may also feed energy).
 
 Every element writes its nodal forces into its own rows of one buffer (triangles: rows
 ``3 t + a``, resisting forces; cohesive elements: rows ``R_c + 4 k + j``; platen
@@ -39,7 +44,8 @@ CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top")
 TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP = range(5)
 
 #: Entries returned by :func:`energies`.
-ENERGY_COLUMNS = ("kinetic", "strain", "cohesive_elastic", "fracture_I", "fracture_II",
+ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
+                  "fracture_II",
                   "damping", "contact", "friction", "min_jacobian", "max_penetration",
                   "n_failed", "max_damage")
 
@@ -65,8 +71,8 @@ def _gather(i, buffer, slot_ptr, slot_rows, n_resisting):
 @driver
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
-            friction_state, friction_work, alpha, damping_work, slot_ptr, slot_rows, buffer,
-            stop_on_failure):
+            friction_state, friction_work, alpha, damping_force, damping_work, slot_ptr,
+            slot_rows, buffer, stop_on_failure):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -109,12 +115,19 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         height = y_top - y_bottom
         for i in prange(n_nodes):
             fx, fy = _gather(i, buffer, slot_ptr, slot_rows, n_resisting)
+            dx = 0.0
+            dy = 0.0
             if alpha > 0.0:
-                relative_y = v[i, 1] + speed * (x[i, 1] - y_bottom) / height
                 c = alpha * mass[i]
-                fx -= c * v[i, 0]
-                fy -= c * relative_y
-                damping_work[i] += c * (v[i, 0] * v[i, 0] + relative_y * v[i, 1]) * dt
+                dx = -c * v[i, 0]
+                dy = -c * (v[i, 1] + speed * (x[i, 1] - y_bottom) / height)
+                fx += dx
+                fy += dy
+                # trapezoid over the drift just made: the work the leapfrog does with it
+                damping_work[i] -= 0.5 * dt * ((damping_force[i, 0] + dx) * v[i, 0]
+                                               + (damping_force[i, 1] + dy) * v[i, 1])
+                damping_force[i, 0] = dx
+                damping_force[i, 1] = dy
             a[i, 0] = free[i, 0] * fx / mass[i]
             a[i, 1] = free[i, 1] * fy / mass[i]
             v[i, 0] = free[i, 0] * (v[i, 0] + 0.5 * dt * a[i, 0])
@@ -132,20 +145,26 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 
 
 @kernel
-def energies(x, v, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
+def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
              state, contact_nodes, contact_weights, platen, friction_state, friction_work,
              damping_work, y_top):
     """The energy account of the current state (J per unit thickness), in a fixed order.
 
-    Returns an array ordered as :data:`ENERGY_COLUMNS`; the fracture energies are
+    Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
+    ``-dt^2/8 sum m |a|^2``: added to the kinetic energy it gives the leapfrog kinetic
+    energy ``m v_{n-1/2} . v_{n+1/2} / 2``, with which the central-difference scheme
+    conserves energy exactly for a linear system (so the balance measures physics, not the
+    scheme's bounded oscillation of ``m v_n^2 / 2``). The fracture energies are
     ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
     platen penetration, the number of failed elements and the largest damage.
     """
     result = np.zeros(len(ENERGY_COLUMNS))
     scratch = np.empty((3, 2))
     kinetic = 0.0
+    shadow = 0.0
     for i in range(len(x)):
         kinetic += 0.5 * mass[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
+        shadow -= 0.125 * dt * dt * mass[i] * (a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1])
     strain = 0.0
     min_jacobian = np.inf
     for t in range(len(triangles)):
@@ -173,15 +192,16 @@ def energies(x, v, mass, triangles, gradients, areas, lam, mu, side_a, side_b, w
     for j in range(len(friction_work)):
         friction += friction_work[j]
     result[0] = kinetic
-    result[1] = strain
-    result[2] = cohesive
-    result[3] = fracture_i
-    result[4] = fracture_ii
-    result[5] = damping
-    result[6] = contact
-    result[7] = friction
-    result[8] = min_jacobian
-    result[9] = deepest
-    result[10] = n_failed
-    result[11] = max_damage
+    result[1] = shadow
+    result[2] = strain
+    result[3] = cohesive
+    result[4] = fracture_i
+    result[5] = fracture_ii
+    result[6] = damping
+    result[7] = contact
+    result[8] = friction
+    result[9] = min_jacobian
+    result[10] = deepest
+    result[11] = n_failed
+    result[12] = max_damage
     return result

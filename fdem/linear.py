@@ -22,7 +22,8 @@ from .triangle_kernels import reference_gradients
 __all__ = ["cohesive_pair_blocks", "lumped_masses", "stiffness_matrix", "triangle_stiffness"]
 
 
-def triangle_stiffness(gradients: np.ndarray, areas: np.ndarray, lam: float, mu: float) -> np.ndarray:
+def triangle_stiffness(gradients: np.ndarray, areas: np.ndarray, lam: float,
+                       mu: float) -> np.ndarray:
     """(m, 6, 6) element stiffness matrices, dofs ordered ``(a, i) -> 2 a + i``."""
     g = gradients
     eye = np.eye(2)
@@ -54,7 +55,8 @@ def lumped_masses(points: np.ndarray, triangles: np.ndarray, density: float) -> 
     return masses
 
 
-def stiffness_matrix(points, triangles, lam, mu, cohesive_mesh=None, kn=0.0, ks=0.0) -> sp.csr_matrix:
+def stiffness_matrix(points, triangles, lam, mu, cohesive_mesh=None, kn=0.0,
+                     ks=0.0) -> sp.csr_matrix:
     """Assembled (2 n, 2 n) stiffness: CSTs plus, if given, the cohesive penalty springs."""
     areas, gradients = reference_gradients(points, triangles)
     k_e = triangle_stiffness(gradients, areas, lam, mu)

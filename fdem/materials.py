@@ -3,7 +3,8 @@
 Examples
 --------
 >>> import fdem
->>> round(fdem.SANDSTONE.cohesive.delta_nf / fdem.SANDSTONE.cohesive.delta_n0, 6)  # 2 GIc kn / tn0^2
+>>> law = fdem.SANDSTONE.cohesive
+>>> round(law.delta_nf / law.delta_n0, 6)  # 2 GIc kn / tn0^2
 45.6
 >>> fdem.CohesiveLaw(kn=1e12, ks=1e12, tn0=5e6, ts0=18e6, GIc=1.0, GIIc=165.0)
 Traceback (most recent call last):
@@ -24,7 +25,8 @@ __all__ = ["SANDSTONE", "CohesiveLaw", "Elastic", "Rock"]
 def _positive(owner: str, **values: float) -> None:
     for name, value in values.items():
         if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-            raise InvalidInputError(f"{owner}.{name} must be a positive finite number, got {value!r}")
+            raise InvalidInputError(
+                f"{owner}.{name} must be a positive finite number, got {value!r}")
 
 
 @dataclass(frozen=True)

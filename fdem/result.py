@@ -57,10 +57,14 @@ class Result:
         largest damage, deepest platen penetration.
     energy_balance_error : float
         Largest relative energy balance error over the history,
-        ``|W_ext - (K + U + U_coh + G_I + G_II + W_damp + U_c + W_fric)| / max(W_ext, sum
+        ``|W_ext - (K' - K_0 + U + U_coh + G_I + G_II + W_damp + U_c + W_fric)| / max(W_ext, sum
         of the terms' magnitudes, E_floor)`` with ``E_floor`` the strain energy of the
         particle at a uniform strain of 1e-6 (so that round-off at the start is not
-        divided by zero).
+        divided by zero). ``K'`` is the leapfrog kinetic energy
+        ``m v_{n-1/2} . v_{n+1/2} / 2``, which the central-difference scheme conserves
+        exactly for a linear system; the history's ``kinetic`` is ``m v_n^2 / 2``. ``K_0``
+        is the (leapfrog) kinetic energy of the start (by default the particle starts in
+        the platens' affine velocity field, see :class:`Scene`).
     dt, dt_limit : float
         Time step used and the stable limit estimated for the scene (s).
     dt_limiting : str
@@ -169,7 +173,7 @@ def load_result(path) -> Result:
                 safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
-                info=p["info"])
+                initial_velocity=p["initial_velocity"], info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays
                      if name.startswith("state/")}
             return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],

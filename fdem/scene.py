@@ -105,6 +105,11 @@ class Scene:
     platen_speed : float
         Speed of the top platen (m/s); the bottom one is fixed. Both touch the particle at
         the start (zero gap): the bottom platen at its lowest point, the top at its highest.
+    initial_velocity : "affine" or "rest"
+        "affine" starts the particle in the platens' affine velocity field
+        ``v = (0, -speed (y - y_b) / H)``, so the platen's motion sends no impact wave
+        (of stress ``rho c_p speed``, 0.7 MPa at 0.1 m/s in sandstone) into it; "rest"
+        starts it at rest (a velocity step at the top: the wave-speed verification).
     damping : float
         Fraction of critical damping of the first compressional mode between the platens,
         ``omega_1 = pi c_p / H``, applied as mass-proportional damping
@@ -143,11 +148,13 @@ class Scene:
     outputs: tuple[str, ...] = ()
     fixed: np.ndarray | None = None
     history_points: int = 1000
+    initial_velocity: str = "affine"
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.mesh, CohesiveMesh | TriMesh):
-            raise InvalidInputError(f"mesh must be a CohesiveMesh or TriMesh, got {type(self.mesh)}")
+            raise InvalidInputError(
+                f"mesh must be a CohesiveMesh or TriMesh, got {type(self.mesh)}")
         if not isinstance(self.solid, Elastic):
             raise InvalidInputError(f"solid must be an fdem.Elastic, got {type(self.solid)}")
         if self.n_cohesive and not isinstance(self.law, CohesiveLaw):
@@ -170,14 +177,19 @@ class Scene:
         outputs = tuple(self.outputs)
         unknown = set(outputs) - OUTPUTS
         if unknown:
-            raise InvalidInputError(f"unknown outputs {sorted(unknown)}; allowed: {sorted(OUTPUTS)}")
+            raise InvalidInputError(
+                f"unknown outputs {sorted(unknown)}; allowed: {sorted(OUTPUTS)}")
         set_(self, "outputs", outputs)
         if self.fixed is not None:
             fixed = np.asarray(self.fixed, dtype=bool)
             if fixed.shape != (self.n_nodes, 2):
-                raise InvalidInputError(f"fixed must have shape ({self.n_nodes}, 2), got {fixed.shape}")
+                raise InvalidInputError(
+                    f"fixed must have shape ({self.n_nodes}, 2), got {fixed.shape}")
             fixed.flags.writeable = False
             set_(self, "fixed", fixed)
+        if self.initial_velocity not in ("affine", "rest"):
+            raise InvalidInputError(f"initial_velocity must be 'affine' or 'rest', got "
+                                    f"{self.initial_velocity!r}")
         if int(self.history_points) < 2:
             raise InvalidInputError("history_points must be at least 2")
         set_(self, "history_points", int(self.history_points))
@@ -342,6 +354,7 @@ class Scene:
             "outputs": list(self.outputs),
             "fixed": None if self.fixed is None else "stored",
             "history_points": self.history_points,
+            "initial_velocity": self.initial_velocity,
             "info": self.info,
         }
 
@@ -364,6 +377,7 @@ def compression_scene(
     force_dt: bool = False,
     energy_tolerance: float = 0.05,
     history_points: int = 1000,
+    initial_velocity: str = "affine",
     mesh_options: dict | None = None,
 ) -> Scene:
     """A particle compressed between two rigid flat platens.
@@ -405,5 +419,6 @@ def compression_scene(
         platen_speed=platen_speed, platen_penalty=platen_penalty, stop=stop, damping=damping,
         friction=friction, safety=safety, dt=dt, force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
+        initial_velocity=initial_velocity,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

@@ -38,9 +38,9 @@ __all__ = ["crush", "run"]
 
 logger = logging.getLogger(__name__)
 
-# Energy terms on the right-hand side of the balance W_ext = sum of these.
-_BALANCE_TERMS = ("kinetic", "strain", "cohesive_elastic", "fracture_I", "fracture_II",
-                  "damping", "contact", "friction")
+# Energy terms on the right-hand side of the balance W_ext = (K' - K_0) + sum of these.
+_BALANCE_TERMS = ("strain", "cohesive_elastic", "fracture_I", "fracture_II", "damping",
+                  "contact", "friction")
 
 
 class _State:
@@ -48,8 +48,18 @@ class _State:
 
     def __init__(self, scene: Scene) -> None:
         self.x = np.array(scene.points, dtype=np.float64, order="C")
+        self.dt = 0.0
         self.v = np.zeros_like(self.x)
         self.a = np.zeros_like(self.x)
+        affine = -scene.platen_speed * (self.x[:, 1] - scene.y_bottom) / scene.height
+        self.damping_force = np.zeros((scene.n_nodes, 2))
+        if scene.initial_velocity == "affine":
+            # no impact wave at t = 0, no damping force, the bottom node at rest
+            self.v[:, 1] = affine * scene.free[:, 1]
+        elif scene.damping_coefficient > 0:
+            # at rest in the moving affine field the damping acts from t = 0
+            self.damping_force[:, 1] = scene.damping_coefficient * scene.masses * affine
+            self.a[:, 1] = scene.free[:, 1] * self.damping_force[:, 1] / scene.masses
         k = scene.n_cohesive
         mesh = scene.mesh
         if k:
@@ -81,17 +91,20 @@ class _State:
         self.triangles = np.ascontiguousarray(scene.triangles)
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
+        self.dt = dt
         return advance(
             n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, scene.free,
             self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
             scene.solid.shear_modulus, self.side_a, self.side_b, self.weights, self.law,
             self.state, self.contact_nodes, self.contact_weights, self.platen,
             self.friction_state, self.friction_work, scene.damping_coefficient,
-            self.damping_work, self.ptr, self.rows, self.buffer, stop_on_failure)
+            self.damping_force, self.damping_work, self.ptr, self.rows, self.buffer,
+            stop_on_failure)
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(
-            self.x, self.v, scene.masses, self.triangles, scene.gradients, scene.areas,
+            self.x, self.v, self.a, self.dt, scene.masses, self.triangles, scene.gradients,
+            scene.areas,
             scene.solid.lame_lambda, scene.solid.shear_modulus, self.side_a, self.side_b,
             self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
             self.platen, self.friction_state, self.friction_work, self.damping_work,
@@ -104,10 +117,13 @@ def _energy_floor(scene: Scene) -> float:
     return 0.5 * scene.solid.plane_strain_modulus * 1e-12 * scene.area
 
 
-def _balance_error(work: float, terms: dict[str, float], floor: float) -> float:
-    """``|W_ext - sum(terms)| / max(W_ext, sum |terms|, floor)``."""
-    accounted = sum(terms[name] for name in _BALANCE_TERMS)
-    scale = max(abs(work), sum(abs(terms[name]) for name in _BALANCE_TERMS), floor)
+def _balance_error(work: float, terms: dict[str, float], initial_kinetic: float,
+                   floor: float) -> float:
+    """``|W_ext - (K' - K_0) - sum(terms)| / max(W_ext, |K' - K_0| + sum |terms|, floor)``."""
+    kinetic = terms["kinetic"] + terms["kinetic_shadow"] - initial_kinetic
+    accounted = kinetic + sum(terms[name] for name in _BALANCE_TERMS)
+    scale = max(abs(work), abs(kinetic) + sum(abs(terms[name]) for name in _BALANCE_TERMS),
+                floor)
     return abs(work - accounted) / scale
 
 
@@ -142,7 +158,7 @@ def run(scene: Scene, progress=None) -> Result:
     def record() -> dict[str, float]:
         terms = state.energies(scene)
         work = float(state.clock[clock["external_work"]])
-        terms["energy_error"] = _balance_error(work, terms, floor)
+        terms["energy_error"] = _balance_error(work, terms, state.initial_kinetic, floor)
         t = float(state.clock[clock["time"]])
         sample = {"time": t, "displacement": scene.platen_speed * t,
                   "force_top": float(state.clock[clock["force_top"]]),
@@ -153,6 +169,10 @@ def run(scene: Scene, progress=None) -> Result:
         return sample
 
     floor = _energy_floor(scene)
+    # leapfrog kinetic energy of the start, m v_{-1/2} . v_{1/2} / 2
+    state.dt = dt
+    state.initial_kinetic = 0.5 * float(scene.masses @ (state.v**2).sum(axis=1)) - (
+        0.125 * dt * dt * float(scene.masses @ (state.a**2).sum(axis=1)))
     record()
     steps = 0
     reason = None
@@ -184,6 +204,7 @@ def run(scene: Scene, progress=None) -> Result:
     wall = time.perf_counter() - wall
     arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
     arrays.pop("min_jacobian")
+    arrays.pop("kinetic_shadow")
     extra = {}
     if "final_state" in scene.outputs:
         extra = {"positions": state.x.copy(), "velocities": state.v.copy()}

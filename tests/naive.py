@@ -1,0 +1,419 @@
+"""Slow, obvious reference implementations of the numba kernels (test use only).
+
+Everything here is written from the mathematics stated in the kernels' module docstrings,
+one element / node at a time with plain Python floats, and never mutates its inputs: each
+function returns fresh arrays. The kernels are checked against these in test_kernels.py.
+
+- :func:`triangle_internal_force`: co-rotational CST with the polar decomposition taken
+  from ``U = sqrt(F^T F)`` by an eigen-decomposition (the kernel uses a closed-form angle);
+- :func:`cohesive_element`, :func:`cohesive_energy`: the seed 003 law of
+  ``fdem/cohesive_kernels.py``;
+- :func:`platen_contact`, :func:`platen_energy`: penalty platens with Coulomb friction;
+- :func:`energies`: the energy account in the order of ``ENERGY_COLUMNS``;
+- :func:`advance_one_step`: one velocity-Verlet step of the whole system.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from fdem.cohesive_kernels import GIC, GIIC, KN, KS, POWER, STATE_COLUMNS, TN0, TS0
+from fdem.contact_kernels import KP, KT, MU, SPEED, Y_BOTTOM, Y_TOP0
+from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS
+
+__all__ = [
+    "advance_one_step",
+    "cohesive_element",
+    "cohesive_energy",
+    "energies",
+    "platen_contact",
+    "platen_energy",
+    "polar_decomposition",
+    "triangle_internal_force",
+    "triangle_jacobian",
+]
+
+
+# --- small 2 x 2 helpers on nested lists ------------------------------------------------
+
+def _matmul(p, q):
+    return [[sum(p[i][k] * q[k][j] for k in range(2)) for j in range(2)] for i in range(2)]
+
+
+def _transpose(p):
+    return [[p[j][i] for j in range(2)] for i in range(2)]
+
+
+def _dot(u, v):
+    return u[0] * v[0] + u[1] * v[1]
+
+
+# --- triangles ----------------------------------------------------------------------------
+
+def deformation_gradient(x, triangle, gradient):
+    """``F_iJ = sum_a x_a,i g_a,J`` as a nested list."""
+    f = [[0.0, 0.0], [0.0, 0.0]]
+    for a in range(3):
+        node = int(triangle[a])
+        for i in range(2):
+            for j in range(2):
+                f[i][j] += float(x[node][i]) * float(gradient[a][j])
+    return f
+
+
+def polar_decomposition(f):
+    """``F = R U`` with ``U = sqrt(F^T F)`` (eigen-decomposition) and ``R = F U^-1``."""
+    c = np.array(_matmul(_transpose(f), f))
+    eigenvalues, vectors = np.linalg.eigh(c)
+    root = np.sqrt(eigenvalues)
+    u = (vectors * root) @ vectors.T
+    u_inverse = (vectors / root) @ vectors.T
+    r = np.array(f) @ u_inverse
+    return r.tolist(), u.tolist()
+
+
+def triangle_jacobian(x, triangles, gradients):
+    """``det F`` of every triangle, shape (m,)."""
+    result = np.empty(len(triangles))
+    for t in range(len(triangles)):
+        f = deformation_gradient(x, triangles[t], gradients[t])
+        result[t] = f[0][0] * f[1][1] - f[0][1] * f[1][0]
+    return result
+
+
+def triangle_internal_force(x, triangles, gradients, areas, lam, mu):
+    """Resisting nodal forces (m, 3, 2) and strain energies (m,) of co-rotational CSTs."""
+    m = len(triangles)
+    forces = np.zeros((m, 3, 2))
+    energy = np.zeros(m)
+    lam = float(lam)
+    mu = float(mu)
+    for t in range(m):
+        g = [[float(v) for v in row] for row in gradients[t]]
+        area = float(areas[t])
+        f = deformation_gradient(x, triangles[t], g)
+        r, u = polar_decomposition(f)
+        # Biot strain, symmetric because U is
+        e = [[u[i][j] - (1.0 if i == j else 0.0) for j in range(2)] for i in range(2)]
+        e = [[0.5 * (e[i][j] + e[j][i]) for j in range(2)] for i in range(2)]
+        trace = e[0][0] + e[1][1]
+        stress = [[lam * trace * (1.0 if i == j else 0.0) + 2.0 * mu * e[i][j]
+                   for j in range(2)] for i in range(2)]
+        piola = _matmul(r, stress)
+        for a in range(3):
+            for i in range(2):
+                forces[t, a, i] = area * sum(piola[i][j] * g[a][j] for j in range(2))
+        double_dot = sum(e[i][j] * e[i][j] for i in range(2) for j in range(2))
+        energy[t] = area * (0.5 * lam * trace * trace + mu * double_dot)
+    return forces, energy
+
+
+# --- cohesive elements -------------------------------------------------------------------
+
+def cohesive_frame(x, side_a, side_b, k):
+    """Tangent, normal and ``[(dn_a, ds_a), (dn_b, ds_b)]`` of element ``k``."""
+    node_a_a, node_b_a = int(side_a[k][0]), int(side_a[k][1])
+    node_a_b, node_b_b = int(side_b[k][0]), int(side_b[k][1])
+    mid_a = [0.5 * (float(x[node_a_a][i]) + float(x[node_a_b][i])) for i in range(2)]
+    mid_b = [0.5 * (float(x[node_b_a][i]) + float(x[node_b_b][i])) for i in range(2)]
+    chord = [mid_b[i] - mid_a[i] for i in range(2)]
+    length = math.hypot(chord[0], chord[1])
+    tangent = [chord[0] / length, chord[1] / length]
+    normal = [tangent[1], -tangent[0]]
+    pairs = []
+    for on_a, on_b in ((node_a_a, node_a_b), (node_b_a, node_b_b)):
+        separation = [float(x[on_b][i]) - float(x[on_a][i]) for i in range(2)]
+        pairs.append((_dot(separation, normal), _dot(separation, tangent)))
+    return tangent, normal, pairs
+
+
+#: A mode whose onset component is below this fraction of its pure-mode onset separation
+#: is absent from the onset (pure-mode onset of the other mode, to round-off).
+ABSENT_FRACTION = 1e-9
+
+
+def _mode_damage(d_max, d0, d_final):
+    """Eqs 5-6; a mode absent at onset (``d0 = 0``) keeps 0."""
+    if d0 == 0.0:
+        return 0.0
+    if d_max <= d0:
+        return 0.0
+    if d_max >= d_final:
+        return 1.0
+    return d_final * (d_max - d0) / (d_max * (d_final - d0))
+
+
+def cohesive_element(x, side_a, side_b, weights, law, state):
+    """One update of every cohesive element.
+
+    Returns ``(forces, new_state, failed_now)``: forces (k, 4, 2) acting on the nodes
+    ``a_A, b_A, a_B, b_B``, the updated copy of ``state`` and (k,) 1 where the element
+    failed in this update. ``state`` is not modified.
+    """
+    kn, ks = float(law[KN]), float(law[KS])
+    tn0, ts0 = float(law[TN0]), float(law[TS0])
+    gic, giic, power = float(law[GIC]), float(law[GIIC]), float(law[POWER])
+    dnf = 2.0 * gic / tn0  # eq 7
+    dsf = 2.0 * giic / ts0  # eq 8
+    n_elements = len(side_a)
+    forces = np.zeros((n_elements, 4, 2))
+    new_state = np.array(state, dtype=np.float64, copy=True)
+    failed_now = np.zeros(n_elements, dtype=np.int64)
+    for k in range(n_elements):
+        s = dict(zip(STATE_COLUMNS, (float(v) for v in state[k]), strict=True))
+        tangent, normal, pairs = cohesive_frame(x, side_a, side_b, k)
+        if s["failed"] == 0.0:
+            dn = 0.5 * (pairs[0][0] + pairs[1][0])
+            ds = 0.5 * (pairs[0][1] + pairs[1][1])
+            opening = max(dn, 0.0)  # Macaulay bracket <dn>
+            sliding = abs(ds)
+            if s["onset"] == 0.0:
+                quads = (kn * opening / tn0) ** 2 + (ks * sliding / ts0) ** 2  # eq 3
+                if quads >= 1.0:
+                    # project the crossing point back onto the ellipse along the path
+                    back = 1.0 / math.sqrt(quads)
+                    s["onset"] = 1.0
+                    s["dn0"] = opening * back
+                    s["ds0"] = sliding * back
+                    # a round-off component is an absent mode
+                    if s["dn0"] < ABSENT_FRACTION * (tn0 / kn):
+                        s["dn0"] = 0.0
+                    if s["ds0"] < ABSENT_FRACTION * (ts0 / ks):
+                        s["ds0"] = 0.0
+                    s["dn_max"] = opening
+                    s["ds_max"] = sliding
+            old_damage = s["damage"]
+            if s["onset"] != 0.0:
+                s["dn_max"] = max(s["dn_max"], opening)
+                s["ds_max"] = max(s["ds_max"], sliding)
+                damage_n = _mode_damage(s["dn_max"], s["dn0"], dnf)
+                damage_s = _mode_damage(s["ds_max"], s["ds0"], dsf)
+                damage = min(1.0, math.hypot(damage_n, damage_s))  # eq 4
+                s["damage"] = max(old_damage, damage)  # irreversible
+            y_i = sum(0.5 * kn * max(p[0], 0.0) ** 2 for p in pairs) / 2.0
+            y_ii = sum(0.5 * ks * p[1] ** 2 for p in pairs) / 2.0
+            change = s["damage"] - old_damage
+            s["G_I"] += 0.5 * (s["Y_I"] + y_i) * change  # trapezoid in D
+            s["G_II"] += 0.5 * (s["Y_II"] + y_ii) * change
+            s["Y_I"] = y_i
+            s["Y_II"] = y_ii
+            criterion = (s["G_I"] / gic) ** power + (s["G_II"] / giic) ** power  # eq 11
+            if criterion >= 1.0 or s["damage"] >= 1.0:
+                s["failed"] = 1.0
+                s["damage"] = 1.0
+                failed_now[k] = 1
+        intact = 0.0 if s["failed"] != 0.0 else 1.0 - s["damage"]
+        w = float(weights[k])
+        for p, (dn_p, ds_p) in enumerate(pairs):
+            normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0)
+            shear_traction = intact * ks * ds_p
+            for i in range(2):
+                force = w * (normal_traction * normal[i] + shear_traction * tangent[i])
+                forces[k, p, i] = force  # side A node of pair p
+                forces[k, 2 + p, i] = -force  # side B node of pair p
+        new_state[k] = [s[name] for name in STATE_COLUMNS]
+    return forces, new_state, failed_now
+
+
+def cohesive_energy(x, side_a, side_b, weights, law, state):
+    """Stored energy of every element, ``L_0 * mean over pairs of psi`` (k,)."""
+    kn, ks = float(law[KN]), float(law[KS])
+    result = np.zeros(len(side_a))
+    columns = {name: i for i, name in enumerate(STATE_COLUMNS)}
+    for k in range(len(side_a)):
+        intact = 1.0 - float(state[k][columns["damage"]])
+        _, _, pairs = cohesive_frame(x, side_a, side_b, k)
+        psi = []
+        for dn, ds in pairs:
+            free_energy = intact * (0.5 * kn * max(dn, 0.0) ** 2 + 0.5 * ks * ds * ds)
+            psi.append(free_energy + 0.5 * kn * max(-dn, 0.0) ** 2)
+        length = 2.0 * float(weights[k])
+        result[k] = length * 0.5 * (psi[0] + psi[1])
+    return result
+
+
+# --- platens -------------------------------------------------------------------------------
+
+def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
+                   friction_state, friction_work):
+    """Platen contact forces on every contact node.
+
+    Returns ``(forces (nc, 2), force_top, force_bottom, friction_state, friction_work)``
+    with new copies of the two friction arrays.
+    """
+    kp, kt, mu = float(platen[KP]), float(platen[KT]), float(platen[MU])
+    y_bottom = float(platen[Y_BOTTOM])
+    nc = len(contact_nodes)
+    forces = np.zeros((nc, 2))
+    springs = np.array(friction_state, dtype=np.float64, copy=True)
+    work = np.array(friction_work, dtype=np.float64, copy=True)
+    totals = {"top": 0.0, "bottom": 0.0}
+    for j in range(nc):
+        node = int(contact_nodes[j])
+        w = float(contact_weights[j])
+        y = float(x[node][1])
+        slip = float(v_half[node][0]) * dt  # the platens do not move sideways
+        # (side, penetration, outward direction of the platen normal on the particle)
+        for side, name, penetration, direction in ((0, "bottom", y_bottom - y, 1.0),
+                                                   (1, "top", y - y_top, -1.0)):
+            if penetration <= 0.0:
+                if mu > 0.0:
+                    springs[j, side] = 0.0  # out of contact: the spring is released
+                continue
+            normal = kp * w * penetration
+            forces[j, 1] += direction * normal
+            totals[name] += normal
+            if mu > 0.0:
+                stiffness = kt * w
+                trial = float(springs[j, side]) - stiffness * slip
+                cap = mu * normal
+                if abs(trial) > cap:
+                    plastic_slip = (abs(trial) - cap) / stiffness
+                    work[j] += cap * plastic_slip
+                    trial = math.copysign(cap, trial)
+                springs[j, side] = trial
+                forces[j, 0] += trial
+    return forces, totals["top"], totals["bottom"], springs, work
+
+
+def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_state):
+    """``(stored energy of normal and tangential springs, deepest penetration)``."""
+    kp, kt = float(platen[KP]), float(platen[KT])
+    energy = 0.0
+    deepest = 0.0
+    for j in range(len(contact_nodes)):
+        node = int(contact_nodes[j])
+        w = float(contact_weights[j])
+        y = float(x[node][1])
+        for penetration in (float(platen[Y_BOTTOM]) - y, y - y_top):
+            if penetration > 0.0:
+                energy += 0.5 * kp * w * penetration ** 2
+                deepest = max(deepest, penetration)
+        if kt > 0.0:
+            for side in range(2):
+                energy += 0.5 * float(friction_state[j][side]) ** 2 / (kt * w)
+    return energy, deepest
+
+
+# --- the whole system ----------------------------------------------------------------------
+
+def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b,
+             weights, law, state, contact_nodes, contact_weights, platen, friction_state,
+             friction_work, damping_work, y_top):
+    """The energy account as an array in the order of ``ENERGY_COLUMNS``.
+
+    ``kinetic_shadow = -dt^2 / 8 sum m |a|^2`` (with ``kinetic``, the leapfrog kinetic
+    energy ``m v_{n-1/2} . v_{n+1/2} / 2``).
+    """
+    columns = {name: i for i, name in enumerate(STATE_COLUMNS)}
+    account = dict.fromkeys(ENERGY_COLUMNS, 0.0)
+    account["kinetic"] = sum(0.5 * float(mass[i]) * (float(v[i][0]) ** 2 + float(v[i][1]) ** 2)
+                             for i in range(len(x)))
+    # m v_{n-1/2} . v_{n+1/2} / 2 - m v_n . v_n / 2 with v_{n -+ 1/2} = v_n -+ dt a_n / 2
+    account["kinetic_shadow"] = sum(
+        -0.5 * float(mass[i]) * (0.5 * dt) ** 2 * (float(a[i][0]) ** 2 + float(a[i][1]) ** 2)
+        for i in range(len(x)))
+    account["strain"] = float(sum(triangle_internal_force(x, triangles, gradients, areas,
+                                                          lam, mu)[1].tolist()))
+    account["min_jacobian"] = float(min(triangle_jacobian(x, triangles, gradients).tolist()))
+    account["cohesive_elastic"] = float(sum(
+        cohesive_energy(x, side_a, side_b, weights, law, state).tolist()))
+    for k in range(len(side_a)):
+        length = 2.0 * float(weights[k])
+        account["fracture_I"] += length * float(state[k][columns["G_I"]])
+        account["fracture_II"] += length * float(state[k][columns["G_II"]])
+        account["n_failed"] += 1.0 if state[k][columns["failed"]] != 0.0 else 0.0
+        account["max_damage"] = max(account["max_damage"], float(state[k][columns["damage"]]))
+    account["damping"] = float(sum(float(value) for value in damping_work))
+    account["contact"], account["max_penetration"] = platen_energy(
+        x, y_top, contact_nodes, contact_weights, platen, friction_state)
+    account["friction"] = float(sum(float(value) for value in friction_work))
+    return np.array([account[name] for name in ENERGY_COLUMNS])
+
+
+def advance_one_step(dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
+                     side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
+                     friction_state, friction_work, alpha, damping_force, damping_work):
+    """One velocity-Verlet step of the whole system (the inputs are not modified).
+
+    ``damping_force`` (n, 2) is the damping force that acted on each node in the previous
+    step (``-f_damp``). Returns a dict with the new ``clock, x, v, a, state,
+    friction_state, friction_work, damping_force, damping_work`` and ``n_failed``
+    (elements that failed in this step).
+    """
+    n_nodes = len(x)
+    clock_in = dict(zip(CLOCK_COLUMNS, (float(c) for c in clock), strict=True))
+    speed = float(platen[SPEED])
+    y_bottom = float(platen[Y_BOTTOM])
+
+    # half-step velocity and new positions
+    v_half = np.array([[float(v[i][d]) + 0.5 * dt * float(a[i][d]) for d in range(2)]
+                       for i in range(n_nodes)])
+    x_new = np.array([[float(x[i][d]) + dt * v_half[i][d] for d in range(2)]
+                      for i in range(n_nodes)])
+    time = clock_in["time"] + dt
+    y_top = float(platen[Y_TOP0]) - speed * time
+
+    # nodal forces at the new positions
+    force = [[0.0, 0.0] for _ in range(n_nodes)]
+    internal, _ = triangle_internal_force(x_new, triangles, gradients, areas, lam, mu)
+    for t in range(len(triangles)):
+        for corner in range(3):
+            node = int(triangles[t][corner])
+            for d in range(2):
+                force[node][d] -= internal[t, corner, d]
+    cohesive, new_state, failed_now = cohesive_element(x_new, side_a, side_b, weights, law,
+                                                       state)
+    for k in range(len(side_a)):
+        nodes = (side_a[k][0], side_a[k][1], side_b[k][0], side_b[k][1])
+        for row, node in enumerate(nodes):
+            for d in range(2):
+                force[int(node)][d] += cohesive[k, row, d]
+    contact, force_top, force_bottom, springs, friction = platen_contact(
+        x_new, v_half, dt, y_top, contact_nodes, contact_weights, platen, friction_state,
+        friction_work)
+    for j in range(len(contact_nodes)):
+        for d in range(2):
+            force[int(contact_nodes[j])][d] += contact[j, d]
+
+    # external work of the moving (top) platen, trapezoidal in its force
+    clock_out = dict(clock_in)
+    clock_out["external_work"] += 0.5 * (clock_in["force_top"] + force_top) * speed * dt
+    clock_out["time"] = time
+    clock_out["force_top"] = force_top
+    clock_out["force_bottom"] = force_bottom
+    clock_out["y_top"] = y_top
+
+    # damping on the half-step velocity relative to the platens' affine field; its work is
+    # the trapezoid of the old and new damping forces over the drift dt v_{n+1/2}
+    damping = np.array(damping_work, dtype=np.float64, copy=True)
+    damping_new = np.array(damping_force, dtype=np.float64, copy=True)
+    a_new = np.zeros((n_nodes, 2))
+    v_new = np.zeros((n_nodes, 2))
+    for i in range(n_nodes):
+        m = float(mass[i])
+        on_node = [0.0, 0.0]  # the damping force acting on the node, -f_damp
+        if alpha > 0.0:
+            affine = [0.0, -speed * (x_new[i][1] - y_bottom) / (y_top - y_bottom)]
+            on_node = [-alpha * m * (v_half[i][d] - affine[d]) for d in range(2)]
+            drift = [dt * v_half[i][d] for d in range(2)]
+            old = [float(damping_force[i][d]) for d in range(2)]
+            damping[i] -= 0.5 * _dot([old[d] + on_node[d] for d in range(2)], drift)
+            damping_new[i] = on_node
+        for d in range(2):
+            a_new[i, d] = float(free[i][d]) * (force[i][d] + on_node[d]) / m
+            v_new[i, d] = float(free[i][d]) * (v_half[i][d] + 0.5 * dt * a_new[i, d])
+    return {
+        "clock": np.array([clock_out[name] for name in CLOCK_COLUMNS]),
+        "x": x_new,
+        "v": v_new,
+        "a": a_new,
+        "state": new_state,
+        "friction_state": springs,
+        "friction_work": friction,
+        "damping_force": damping_new,
+        "damping_work": damping,
+        "n_failed": int(failed_now.sum()),
+    }

@@ -1,0 +1,237 @@
+"""One cohesive element between two triangles, driven along prescribed separation paths.
+
+Closed forms: pure-mode onset at tn0 / ts0, final separation 2 G / t0, dissipation G;
+mixed-mode onset on the QUADS ellipse and the dissipation of the law as implemented
+(eqs 4-6 with path onset components), integrated independently here.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import fdem
+from fdem.cohesive_kernels import DAMAGE, FAILED, G_I, G_II, cohesive_element, initial_state
+from fdem.cohesive_kernels import law_array as make_law_array
+
+LAW = fdem.SANDSTONE.cohesive
+LENGTH = 1e-3
+
+
+def _element():
+    """Two triangles sharing the edge (0, 0)-(L, 0); their cohesive element."""
+    tri = fdem.TriMesh(np.array([[0.0, 0.0], [LENGTH, 0.0], [0.5 * LENGTH, LENGTH],
+                                 [0.5 * LENGTH, -LENGTH]]),
+                       np.array([[0, 1, 2], [1, 0, 3]]))
+    return fdem.insert_cohesive(tri)
+
+
+def drive(path, law=LAW, angle=0.0):
+    """Impose separations ``path`` (n, 2) = (normal, shear) on the element, in a frame
+    rotated by ``angle``; return tractions (n, 2), the state after each step, failure step."""
+    mesh = _element()
+    assert mesh.n_cohesive == 1
+    side_a, side_b = mesh.cohesive_side_a, mesh.cohesive_side_b
+    normal, tangent = mesh.cohesive_normals[0], mesh.cohesive_tangents[0]
+    rotation = np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+    base = mesh.points @ rotation.T
+    n_rot, t_rot = rotation @ normal, rotation @ tangent
+    weights = 0.5 * mesh.cohesive_lengths
+    law_values = make_law_array(law)
+    state = initial_state(1)
+    out = np.zeros((4, 2))
+    tractions = np.zeros((len(path), 2))
+    states = np.zeros((len(path), state.shape[1]))
+    failed_at = None
+    for i, (dn, ds) in enumerate(path):
+        x = base.copy()
+        x[side_b[0]] += dn * n_rot + ds * t_rot
+        if cohesive_element(0, x, side_a, side_b, weights, law_values, state, out, 0) and (
+                failed_at is None):
+            failed_at = i
+        force_on_a = out[0]  # pair a, side A: +w (tn n + ts t)
+        tractions[i] = [force_on_a @ n_rot / weights[0], force_on_a @ t_rot / weights[0]]
+        states[i] = state[0]
+    return tractions, states, failed_at
+
+
+def _work(path, tractions):
+    """Work of the tractions along the path, trapezoidal, per unit area."""
+    increments = np.diff(path, axis=0)
+    mean = 0.5 * (tractions[1:] + tractions[:-1])
+    return float(np.sum(mean * increments))
+
+
+@pytest.mark.parametrize("mode", ["I", "II"])
+@pytest.mark.parametrize("angle", [0.0, 1.1])
+def test_pure_mode(mode, angle):
+    if mode == "I":
+        t0, final, g_c, column = LAW.tn0, LAW.delta_nf, LAW.GIc, 0
+    else:
+        t0, final, g_c, column = LAW.ts0, LAW.delta_sf, LAW.GIIc, 1
+    opening = np.linspace(0.0, 1.2 * final, 40001)
+    path = np.zeros((len(opening), 2))
+    path[:, column] = opening
+    tractions, states, failed_at = drive(path, angle=angle)
+    peak = np.abs(tractions[:, column]).max()
+    assert peak == pytest.approx(t0, rel=0.01)
+    assert np.abs(tractions[:, 1 - column]).max() < 1e-6 * t0  # no coupling in pure mode
+    assert failed_at is not None
+    assert opening[failed_at] == pytest.approx(final, rel=0.01)
+    dissipated = states[-1, G_I] + states[-1, G_II]
+    assert dissipated == pytest.approx(g_c, rel=0.01)
+    assert states[-1, G_II if mode == "I" else G_I] < 1e-12 * g_c
+    # the work done on the element equals what it dissipated (nothing stored after failure)
+    assert _work(path, tractions) == pytest.approx(g_c, rel=0.01)
+    # only round-off compression (the penalty a failed face keeps) is left
+    assert np.abs(tractions[failed_at + 1:]).max() < 1e-6 * t0
+
+
+def _expected_mixed(beta, law=LAW):
+    """Onset and dissipation of the implemented law on the proportional path ds = beta dn.
+
+    With ``delta = lam (c, s)``, ``(c, s) = (1, beta) / sqrt(1 + beta^2)``: onset at
+    ``lam0`` on the QUADS ellipse, then ``D_n = dnf (lam - lam0) / (lam (dnf - lam0 c))``,
+    ``D_s = dsf (lam - lam0) / (lam (dsf - lam0 s))`` (each 1 beyond its final
+    separation), ``D = min(1, sqrt(D_n^2 + D_s^2))``, ``dG_I = kn (lam c)^2 / 2 dD``,
+    ``dG_II = ks (lam s)^2 / 2 dD``, failure when ``(G_I/GIc)^2 + (G_II/GIIc)^2 = 1`` or
+    ``D = 1``. Integrated on a grid 100 times finer than the element is driven on.
+    """
+    c, s = 1.0 / math.hypot(1.0, beta), beta / math.hypot(1.0, beta)
+    lam0 = 1.0 / math.hypot(law.kn * c / law.tn0, law.ks * s / law.ts0)
+    dnf, dsf = law.delta_nf, law.delta_sf
+
+    def damage(lam):
+        lam = np.asarray(lam, dtype=float)
+        dn = np.where(lam * c >= dnf, 1.0, dnf * (lam - lam0) / (lam * (dnf - lam0 * c)))
+        ds = np.where(lam * s >= dsf, 1.0, dsf * (lam - lam0) / (lam * (dsf - lam0 * s)))
+        return np.minimum(1.0, np.hypot(dn, ds))
+
+    # D(lam) on a fine grid from onset to D = 1, and the dissipation integrals along it
+    lam_one = lam0
+    while damage(lam_one) < 1.0:
+        lam_one *= 1.01
+    lam = np.linspace(lam0, lam_one, 2_000_001)
+    d = damage(lam)
+    y_mid = 0.5 * (lam[1:] ** 2 + lam[:-1] ** 2) * 0.5
+    increments = np.diff(d)
+    g1 = np.concatenate([[0.0], np.cumsum(law.kn * c * c * y_mid * increments)])
+    g2 = np.concatenate([[0.0], np.cumsum(law.ks * s * s * y_mid * increments)])
+    criterion = (g1 / law.GIc) ** 2 + (g2 / law.GIIc) ** 2
+    end = int(np.argmax((criterion >= 1.0) | (d >= 1.0)))
+    return lam0, (c, s), lam[end], g1[end], g2[end]
+
+
+@pytest.mark.parametrize("beta", [0.3, 1.0, 3.0])
+def test_mixed_mode_onset_on_quads_ellipse_and_dissipation(beta):
+    lam0, (c, s), lam_fail, g1, g2 = _expected_mixed(beta)
+    lam = np.linspace(0.0, 1.1 * lam_fail, 60001)
+    path = np.column_stack([lam * c, lam * s])
+    tractions, states, failed_at = drive(path)
+    onset = int(np.argmax(states[:, DAMAGE] > 0))
+    tn, ts = tractions[onset - 1]
+    quads = (tn / LAW.tn0) ** 2 + (ts / LAW.ts0) ** 2
+    assert quads == pytest.approx(1.0, abs=0.01)
+    assert lam[onset] == pytest.approx(lam0, rel=0.01)
+    assert failed_at is not None
+    assert lam[failed_at] == pytest.approx(lam_fail, rel=0.01)
+    assert states[-1, G_I] == pytest.approx(g1, rel=0.01)
+    assert states[-1, G_II] == pytest.approx(g2, rel=0.01)
+    assert _work(path, tractions) == pytest.approx(g1 + g2, rel=0.01)
+
+
+def test_mixed_mode_law_is_not_camanho_davila():
+    """The implemented combination D = sqrt(Dn^2 + Ds^2) dissipates less than the
+    effective-displacement law at the same mode mix (REFERENCE.md): a documented fact."""
+    beta = 1.0
+    _, _, _, g1, g2 = _expected_mixed(beta)
+    alpha = 2.0
+    camanho = (1 + beta**2) * ((1 / LAW.GIc) ** alpha
+                               + (beta**2 / LAW.GIIc) ** alpha) ** (-1 / alpha)
+    assert g1 + g2 < camanho
+
+
+def test_any_shear_at_onset_makes_the_law_brittle():
+    """Eqs 4-6 with path onset components: a 1e-4 shear ratio already ends the element
+    near 3.3 onset separations with 7 % of GIc dissipated (pure mode I: 45, 100 %). This
+    documents the law as read (module notes of fdem.cohesive_kernels); it is not a fit."""
+    lam0, _, lam_fail, g1, g2 = _expected_mixed(1e-4)
+    assert lam_fail / lam0 == pytest.approx(3.3, abs=0.1)
+    assert g1 / LAW.GIc == pytest.approx(0.073, abs=0.002)
+    opening = np.linspace(0, 4 * lam0, 20001)
+    path = np.column_stack([opening, 1e-4 * opening])
+    _, states, failed_at = drive(path)
+    assert failed_at is not None
+    assert states[-1, G_I] == pytest.approx(g1, rel=0.01)
+
+
+def test_unloading_and_reloading_follow_the_degraded_stiffness():
+    peak_opening = 0.3 * LAW.delta_nf
+    up = np.linspace(0.0, peak_opening, 4001)
+    down = np.linspace(peak_opening, 0.0, 2001)[1:]
+    again = np.linspace(0.0, 0.5 * LAW.delta_nf, 4001)[1:]
+    opening = np.concatenate([up, down, again])
+    path = np.column_stack([opening, np.zeros_like(opening)])
+    tractions, states, _ = drive(path)
+    d_at_peak = states[len(up) - 1, DAMAGE]
+    assert 0.0 < d_at_peak < 1.0
+    unload = slice(len(up), len(up) + len(down) - 1)
+    np.testing.assert_allclose(states[unload, DAMAGE], d_at_peak, rtol=0, atol=0)
+    secant = (1.0 - d_at_peak) * LAW.kn
+    np.testing.assert_allclose(tractions[unload, 0], secant * opening[unload], rtol=1e-9)
+    # reloading: same secant until the previous maximum, then softening resumes
+    reload = len(up) + len(down)
+    below = reload + np.flatnonzero(opening[reload:] < peak_opening * (1 - 1e-9))
+    np.testing.assert_allclose(tractions[below, 0], secant * opening[below], rtol=1e-9)
+    assert states[-1, DAMAGE] > d_at_peak
+
+
+def test_pure_compression_causes_no_damage():
+    closing = -np.linspace(0.0, 50 * LAW.delta_n0, 2001)
+    path = np.column_stack([closing, np.zeros_like(closing)])
+    tractions, states, failed_at = drive(path)
+    assert failed_at is None
+    assert np.all(states[:, DAMAGE] == 0.0)
+    assert np.all(states[:, FAILED] == 0.0)
+    np.testing.assert_allclose(tractions[:, 0], LAW.kn * closing, rtol=1e-12, atol=1e-6)
+
+
+def test_failed_element_keeps_its_compression_penalty():
+    opening = np.concatenate([np.linspace(0.0, 1.1 * LAW.delta_nf, 20001),
+                              np.linspace(1.1 * LAW.delta_nf, -LAW.delta_n0, 2001)])
+    path = np.column_stack([opening, np.zeros_like(opening)])
+    tractions, states, failed_at = drive(path)
+    assert failed_at is not None
+    after = np.arange(failed_at + 1, len(opening))
+    expected = np.where(opening[after] < 0, LAW.kn * opening[after], 0.0)
+    np.testing.assert_allclose(tractions[after, 0], expected, rtol=1e-12, atol=1e-6)
+
+
+def test_inadmissible_laws_are_refused_with_the_allowed_range():
+    with pytest.raises(fdem.InadmissibleLawError, match="mode I softening"):
+        fdem.CohesiveLaw(kn=1e12, ks=1e12, tn0=5e6, ts0=1e6, GIc=5.0, GIIc=165.0)
+    # delta_f == delta_0 exactly is refused as well
+    kn = 1e12
+    tn0 = 5e6
+    with pytest.raises(fdem.InadmissibleLawError, match="GIc >"):
+        fdem.CohesiveLaw(kn=kn, ks=1e13, tn0=tn0, ts0=18e6, GIc=tn0**2 / (2 * kn), GIIc=165.0)
+    with pytest.raises(fdem.InadmissibleLawError, match="mode II"):
+        fdem.CohesiveLaw(kn=9.5e12, ks=1e10, tn0=5e6, ts0=18e6, GIc=60.0, GIIc=1.0)
+    with pytest.raises(fdem.InvalidInputError, match="positive"):
+        fdem.CohesiveLaw(kn=-1.0, ks=1e13, tn0=5e6, ts0=18e6, GIc=60.0, GIIc=165.0)
+
+
+def test_sandstone_is_table1_in_si():
+    rock = fdem.SANDSTONE
+    assert (rock.solid.E, rock.solid.nu, rock.solid.density) == (15e9, 0.3, 2500.0)
+    assert (rock.platen.E, rock.platen.nu, rock.platen.density) == (210e9, 0.3, 7800.0)
+    law = rock.cohesive
+    assert (law.kn, law.ks, law.tn0, law.ts0, law.GIc, law.GIIc, law.power) == (
+        9.5e12, 1.76e13, 5e6, 18e6, 60.0, 165.0, 2.0)
+
+
+def test_mesh_objective_penalty():
+    law = LAW.mesh_objective(15e9, 1e-3, alpha=50.0)
+    assert law.kn == pytest.approx(50 * 15e9 / 1e-3)
+    assert law.ks / law.kn == pytest.approx(LAW.ks / LAW.kn)
+    assert (law.tn0, law.GIc) == (LAW.tn0, LAW.GIc)

@@ -1,0 +1,242 @@
+"""The explicit solver on closed-form cases: wave speeds, energy balance, guards, files."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+import fdem
+
+ROCK = fdem.SANDSTONE
+
+
+def _disc(radius, n=400):
+    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+
+
+def _strip(width, height):
+    return np.array([[0.0, 0.0], [width, 0.0], [width, height], [0.0, height]])
+
+
+def _arrival(time, force, level):
+    """First time ``force`` reaches ``level``, linearly interpolated between samples."""
+    i = int(np.argmax(force >= level))
+    assert i > 0 and force[i] >= level
+    fraction = (level - force[i - 1]) / (force[i] - force[i - 1])
+    return time[i - 1] + fraction * (time[i] - time[i - 1])
+
+
+@pytest.mark.parametrize("sides", ["rollers", "free"])
+def test_wave_speed_in_a_strip(sides):
+    """A velocity step at the top of an intact strip: the front reaches the fixed bottom
+    platen after H / c, c the P-wave speed with rollers on the sides, the plane-strain bar
+    speed with free sides; the impedance ``F = rho c v W`` of the front checks c again."""
+    # thin and long: the front's dispersion delays its mid-level by under 1.5 % of H / c
+    width, height, size = 1e-3, 100e-3, 0.5e-3
+    speed = 0.1
+    solid = ROCK.solid
+    c = solid.p_wave_speed if sides == "rollers" else solid.bar_wave_speed
+    transit = height / c
+    scene = fdem.compression_scene(
+        _strip(width, height), mesh_size=size, cohesive=False, platen_speed=speed,
+        stop=fdem.Stop(displacement=1.5 * transit * speed), history_points=3000,
+        initial_velocity="rest")
+    if sides == "rollers":
+        x = scene.points[:, 0]
+        fixed = np.zeros((scene.n_nodes, 2), dtype=bool)
+        fixed[:, 0] = (np.abs(x) < 1e-9) | (np.abs(x - width) < 1e-9)
+        scene = dataclasses.replace(scene, fixed=fixed)
+    result = fdem.run(scene)
+    h = result.history
+    impedance = solid.density * c * speed * width
+    # the top force reaches the impedance plateau; the bottom one doubles it on reflection
+    t_top = _arrival(h["time"], h["force_top"], 0.5 * impedance)
+    t_bottom = _arrival(h["time"], h["force_bottom"], impedance)
+    measured = height / (t_bottom - t_top)
+    assert measured == pytest.approx(c, rel=0.02)
+    window = (h["time"] > t_top + 0.2 * transit) & (h["time"] < t_bottom - 0.2 * transit)
+    plateau = np.median(h["force_top"][window])
+    assert plateau / (solid.density * speed * width) == pytest.approx(c, rel=0.02)
+    assert result.energy_balance_error < 0.01
+
+
+@pytest.fixture(scope="module")
+def small_disc():
+    """A 2 mm disc meshed at 0.25 mm: small enough for every test to rerun it."""
+    return fdem.mesh_contour(_disc(1e-3), 0.25e-3)
+
+
+@pytest.mark.parametrize("start, damping", [("affine", 0.0), ("affine", 0.5), ("rest", 0.5)])
+def test_elastic_disc_compression_conserves_energy(small_disc, start, damping):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,
+                                   stop=fdem.Stop(strain=0.005), damping=damping,
+                                   initial_velocity=start, history_points=3000)
+    result = fdem.run(scene)
+    assert result.stop_reason == "displacement"
+    assert result.energy_balance_error < 0.01
+    h = result.history
+    assert h["displacement"][-1] == pytest.approx(0.005 * scene.height, rel=0.01)
+    # the work went into strain energy and the platen penalty springs, not into motion
+    work = h["external_work"][-1]
+    if damping == 0:
+        assert h["strain"][-1] + h["contact"][-1] == pytest.approx(work, rel=1e-3)
+    if start == "affine":
+        assert abs(h["kinetic"][-1] - h["kinetic"][0]) < 1e-3 * work
+        assert abs(h["damping"][-1]) < 1e-2 * work
+    assert result.dt == pytest.approx(0.8 * result.dt_limit)
+    assert result.stiffness_ratio == 1.0
+
+
+def test_energy_balance_up_to_the_first_failed_element(small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.1,
+                                   stop=fdem.Stop(strain=0.05, first_failure=True))
+    result = fdem.run(scene)
+    assert result.stop_reason == "first_failure"
+    assert result.failed.sum() >= 1
+    assert result.energy_balance_error < 0.02
+    h = result.history
+    assert h["fracture_I"][-1] + h["fracture_II"][-1] > 0
+    assert h["damping"][-1] != 0.0  # accounted (signed: the affine field can feed energy)
+    assert 0.0 < result.stiffness_ratio < 1.0
+
+
+def test_friction_work_is_accounted(small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, friction=0.5, damping=0.1,
+                                   stop=fdem.Stop(strain=0.01))
+    result = fdem.run(scene)
+    assert result.energy_balance_error < 0.01
+    assert result.history["friction"][-1] >= 0.0
+
+
+def test_rotation_of_platen_contact_does_not_move_a_resting_particle(small_disc):
+    """Zero gap at the start: with the top platen held (max_steps at zero speed is not
+    allowed), a tiny speed gives forces proportional to the displacement."""
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,
+                                   platen_speed=1e-3, stop=fdem.Stop(max_steps=50))
+    result = fdem.run(scene)
+    assert result.stop_reason == "max_steps"
+    assert result.history["force_bottom"][0] == 0.0
+
+
+def test_result_round_trip(tmp_path, small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.1,
+                                   stop=fdem.Stop(strain=0.004), outputs=("final_state",))
+    result = fdem.run(scene)
+    path = result.save(tmp_path / "run")
+    assert path.suffix == ".npz"
+    loaded = fdem.load_result(path)
+    for name, values in result.history.items():
+        np.testing.assert_array_equal(loaded.history[name], values)
+    np.testing.assert_array_equal(loaded.damage, result.damage)
+    np.testing.assert_array_equal(loaded.failed, result.failed)
+    np.testing.assert_array_equal(loaded.state["positions"], result.state["positions"])
+    for name in ("dt", "dt_limit", "dt_limiting", "steps", "energy_balance_error",
+                 "stop_reason", "stiffness_ratio"):
+        assert getattr(loaded, name) == getattr(result, name)
+    np.testing.assert_array_equal(loaded.scene.points, scene.points)
+    assert loaded.scene.describe() == scene.describe()
+    # the loaded scene runs again to the same history, bitwise
+    again = fdem.run(loaded.scene)
+    np.testing.assert_array_equal(again.history["force_top"], result.history["force_top"])
+
+
+def test_malformed_result_files_are_refused(tmp_path):
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    with pytest.raises(fdem.InvalidInputError, match="not an fdem result"):
+        fdem.load_result(bad)
+    other = tmp_path / "other.npz"
+    np.savez(other, metadata=np.frombuffer(b'{"format": "x", "version": 1}', dtype=np.uint8))
+    with pytest.raises(fdem.InvalidInputError, match="format 'x'"):
+        fdem.load_result(other)
+
+
+def test_user_time_step_above_the_limit_is_refused(small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3)
+    limit = scene.time_step.limit
+    too_large = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=1.01 * limit)
+    with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit"):
+        _ = too_large.time_step
+    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=1.01 * limit, force_dt=True)
+    assert forced.time_step.dt == pytest.approx(1.01 * limit)
+    ok = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=0.5 * limit)
+    assert ok.time_step.dt == 0.5 * limit
+
+
+def test_time_step_reports_its_terms(small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3)
+    step = scene.time_step
+    assert step.limit <= min(step.solid, step.cohesive, step.contact)
+    stiff = fdem.compression_scene(small_disc, mesh_size=0.25e-3,
+                                   material=ROCK.with_cohesive(ROCK.cohesive.with_penalty(
+                                       100 * ROCK.cohesive.kn)))
+    assert stiff.time_step.limiting == "cohesive"
+    assert stiff.time_step.limit < 0.5 * step.limit
+    damped = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.5)
+    assert damped.time_step.limit < step.limit
+
+
+def test_stiffness_loss_of_table1_penalty_is_reported():
+    """The soft Table 1 penalty leaves a disc a fraction of its stiffness that falls as the
+    mesh is refined (REFERENCE.md: 1D estimate 1 / (1 + E / (kn h))); the mesh-objective
+    penalty keeps most of it."""
+    disc = _disc(5e-3, 800)
+    ratios = []
+    for size in (2e-3, 1e-3, 0.5e-3):
+        scene = fdem.compression_scene(disc, mesh_size=size)
+        ratios.append(scene.stiffness_ratio)
+    assert ratios[0] > ratios[1] > ratios[2]
+    one_d = [1.0 / (1.0 + ROCK.solid.E / (ROCK.cohesive.kn * h)) for h in (2e-3, 1e-3, 0.5e-3)]
+    for ratio, estimate in zip(ratios, one_d, strict=True):
+        assert 0.3 * estimate < ratio < estimate
+    objective = fdem.compression_scene(disc, mesh_size=1e-3, cohesive_penalty=50.0)
+    assert objective.stiffness_ratio > 0.9
+    assert objective.time_step.limit < fdem.compression_scene(disc, mesh_size=1e-3).time_step.limit
+
+
+@pytest.mark.parametrize("options, message", [
+    ({"platen_speed": 0.0}, "platen_speed must be a positive"),
+    ({"damping": -1.0}, "damping must be a non-negative"),
+    ({"friction": float("nan")}, "friction must be a non-negative"),
+    ({"safety": 1.5}, "safety must lie in"),
+    ({"outputs": ("movie",)}, "unknown outputs"),
+    ({"energy_tolerance": 0.0}, "energy_tolerance must be a positive"),
+])
+def test_bad_scene_options_are_refused(small_disc, options, message):
+    with pytest.raises(fdem.InvalidInputError, match=message):
+        fdem.compression_scene(small_disc, mesh_size=0.25e-3, **options)
+
+
+def test_bad_stops_and_materials_are_refused(small_disc):
+    with pytest.raises(fdem.InvalidInputError, match="always ends"):
+        fdem.Stop()
+    with pytest.raises(fdem.InvalidInputError, match="below 1"):
+        fdem.Stop(strain=1.5)
+    with pytest.raises(fdem.InvalidInputError, match="nu must lie"):
+        fdem.Elastic(E=1e9, nu=0.5, density=1000.0)
+    with pytest.raises(fdem.InvalidInputError, match="unknown options"):
+        fdem.crush(small_disc, mesh_size=0.25e-3, speed=1.0)
+
+
+def test_instability_error_says_what_to_change(small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.002))
+    limit = scene.time_step.limit
+    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=3.0 * limit,
+                                    force_dt=True, stop=fdem.Stop(strain=0.002))
+    with pytest.raises(fdem.InstabilityError) as info:
+        fdem.run(forced)
+    error = info.value
+    assert error.dt == pytest.approx(3.0 * limit)
+    assert error.dt_limit == pytest.approx(limit)
+    assert error.step > 0
+    assert "lower the time step" in str(error)
+
+
+def test_runs_are_reproducible(small_disc):
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.1,
+                                   stop=fdem.Stop(strain=0.004))
+    first, second = fdem.run(scene), fdem.run(scene)
+    np.testing.assert_array_equal(first.history["force_top"], second.history["force_top"])
+    assert math.isfinite(first.wall_time)
