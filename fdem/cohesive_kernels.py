@@ -43,6 +43,14 @@ Law (seed 003):
   ``dG_I = Y_I dD`` and ``dG_II = Y_II dD`` (trapezoidal in D over a step). These are the
   G_I and G_II of eq 11; the element fails when
   ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1`` or ``D = 1``;
+- ``mixed_mode="effective"`` (the option of :class:`fdem.CohesiveLaw`) replaces eqs 4-6
+  by the effective-separation law of Abaqus COH2D4 (Camanho and Davila 2002), the
+  implementation seed 003 ran: ``dm = sqrt(<dn>^2 + ds^2)``, onset on the QUADS
+  ellipse as above, mixed-mode final separation from the power-law criterion with the
+  mode mix of the onset (:func:`_effective_onset`), and
+  ``D = dmf (dm_max - dm0) / (dm_max (dmf - dm0))``. On a proportional path it
+  dissipates ``G_c`` of eq 11 exactly. State columns: ``dn0`` holds ``dm0``, ``ds0``
+  holds ``dmf``, ``dn_max`` holds ``dm_max``;
 - a failed element carries no tension and no shear; its compression penalty stays, so
   closing faces still push apart (face contact until fragment contact takes over).
 """
@@ -68,13 +76,14 @@ N_STATE = 11
 ABSENT = 1e-9
 
 # Columns of the law array.
-KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER = range(9)
+KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE = range(10)
 
 
 def law_array(law) -> np.ndarray:
     """The law's constants in the order the kernels read them."""
     return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
-                     law.GIc, law.GIIc, law.power], dtype=np.float64)
+                     law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective")],
+                    dtype=np.float64)
 
 
 def initial_state(n: int) -> np.ndarray:
@@ -90,6 +99,25 @@ def mode_damage(d_max, d0, df):
     if d_max >= df:
         return 1.0
     return df * (d_max - d0) / (d_max * (df - d0))
+
+
+@kernel
+def _effective_onset(dn0, ds0, law):
+    """Effective onset and final separations of the power-law mixed-mode law.
+
+    ``dm0 = |(dn0, ds0)|``; with the onset energy fractions ``m_I = kn dn0^2 / e``,
+    ``m_II = ks ds0^2 / e`` (``e = kn dn0^2 + ks ds0^2``) the mixed-mode toughness is
+    ``G_c = ((m_I / GIc)^p + (m_II / GIIc)^p)^(-1/p)`` and ``dmf = 2 G_c dm0 / e``, so
+    that the triangle under the effective traction-separation curve is ``G_c``.
+    """
+    e_i = law[KN] * dn0 * dn0
+    e_ii = law[KS] * ds0 * ds0
+    energy = e_i + e_ii
+    p = law[POWER]
+    toughness = ((e_i / energy / law[GIC]) ** p + (e_ii / energy / law[GIIC]) ** p) ** (-1.0 / p)
+    dm0 = math.sqrt(dn0 * dn0 + ds0 * ds0)
+    # an inadmissible mix (checked in Python for the law) would fail at once
+    return dm0, max(2.0 * toughness * dm0 / energy, dm0 * (1.0 + 1e-12))
 
 
 @kernel
@@ -124,52 +152,65 @@ def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
     tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(k, x, side_a, side_b)
     kn = law[KN]
     ks = law[KS]
-    s = state[k]
     failed_now = 0
-    if s[FAILED] == 0.0:
+    if state[k, FAILED] == 0.0:
         dn = 0.5 * (dn_a + dn_b)
         ds = 0.5 * (ds_a + ds_b)
         dn_pos = max(dn, 0.0)
         ds_abs = abs(ds)
-        if s[ONSET] == 0.0:
+        effective = law[EFFECTIVE] != 0.0
+        if state[k, ONSET] == 0.0:
             q = (kn * dn_pos / law[TN0]) ** 2 + (ks * ds_abs / law[TS0]) ** 2
             if q >= 1.0:
                 r = 1.0 / math.sqrt(q)
-                s[ONSET] = 1.0
-                s[DN0] = dn_pos * r
-                s[DS0] = ds_abs * r
-                # a component at round-off level is an absent mode (see notes)
-                if s[DN0] < ABSENT * law[TN0] / kn:
-                    s[DN0] = 0.0
-                if s[DS0] < ABSENT * law[TS0] / ks:
-                    s[DS0] = 0.0
-                s[DN_MAX] = dn_pos
-                s[DS_MAX] = ds_abs
-        damage_old = s[DAMAGE]
-        if s[ONSET] != 0.0:
-            s[DN_MAX] = max(s[DN_MAX], dn_pos)
-            s[DS_MAX] = max(s[DS_MAX], ds_abs)
-            d_n = mode_damage(s[DN_MAX], s[DN0], law[DNF])
-            d_s = mode_damage(s[DS_MAX], s[DS0], law[DSF])
-            damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
+                state[k, ONSET] = 1.0
+                dn0 = dn_pos * r
+                ds0 = ds_abs * r
+                if effective:
+                    state[k, DN0], state[k, DS0] = _effective_onset(dn0, ds0, law)
+                    state[k, DN_MAX] = math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs)
+                else:
+                    # a component at round-off level is an absent mode (see notes)
+                    state[k, DN0] = 0.0 if dn0 < ABSENT * law[TN0] / kn else dn0
+                    state[k, DS0] = 0.0 if ds0 < ABSENT * law[TS0] / ks else ds0
+                    state[k, DN_MAX] = dn_pos
+                    state[k, DS_MAX] = ds_abs
+        damage_old = state[k, DAMAGE]
+        if state[k, ONSET] != 0.0:
+            if effective:
+                state[k, DN_MAX] = max(state[k, DN_MAX],
+                                       math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs))
+                damage = mode_damage(state[k, DN_MAX], state[k, DN0], state[k, DS0])
+            else:
+                state[k, DN_MAX] = max(state[k, DN_MAX], dn_pos)
+                state[k, DS_MAX] = max(state[k, DS_MAX], ds_abs)
+                d_n = mode_damage(state[k, DN_MAX], state[k, DN0], law[DNF])
+                d_s = mode_damage(state[k, DS_MAX], state[k, DS0], law[DSF])
+                damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
             if damage > damage_old:
-                s[DAMAGE] = damage
+                state[k, DAMAGE] = damage
         pa = max(dn_a, 0.0)
         pb = max(dn_b, 0.0)
         y_i = 0.25 * kn * (pa * pa + pb * pb)
         y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
-        increment = s[DAMAGE] - damage_old
+        increment = state[k, DAMAGE] - damage_old
         if increment > 0.0:
-            s[G_I] += 0.5 * (y_i + s[Y_I]) * increment
-            s[G_II] += 0.5 * (y_ii + s[Y_II]) * increment
-        s[Y_I] = y_i
-        s[Y_II] = y_ii
-        criterion = (s[G_I] / law[GIC]) ** law[POWER] + (s[G_II] / law[GIIC]) ** law[POWER]
-        if s[DAMAGE] >= 1.0 or criterion >= 1.0:
-            s[FAILED] = 1.0
-            s[DAMAGE] = 1.0
-            failed_now = 1
-    remaining = 1.0 - s[DAMAGE]
+            state[k, G_I] += 0.5 * (y_i + state[k, Y_I]) * increment
+            state[k, G_II] += 0.5 * (y_ii + state[k, Y_II]) * increment
+            # eq 11 can only become true when G_I or G_II grew
+            ratio_i = state[k, G_I] / law[GIC]
+            ratio_ii = state[k, G_II] / law[GIIC]
+            if law[POWER] == 2.0:
+                criterion = ratio_i * ratio_i + ratio_ii * ratio_ii
+            else:
+                criterion = ratio_i ** law[POWER] + ratio_ii ** law[POWER]
+            if state[k, DAMAGE] >= 1.0 or criterion >= 1.0:
+                state[k, FAILED] = 1.0
+                state[k, DAMAGE] = 1.0
+                failed_now = 1
+        state[k, Y_I] = y_i
+        state[k, Y_II] = y_ii
+    remaining = 1.0 - state[k, DAMAGE]
     w = weights[k]
     # traction at pair a, then pair b
     tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)

@@ -8,10 +8,13 @@ Velocity Verlet (central difference) with the lumped mass ``m_i``:
     a_{n+1} = (f_coh + f_c - f_int - f_damp)(x_{n+1}) / m,
     v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
 
-Damping is mass-proportional and acts on the velocity relative to the affine field of
-the platens, ``f_damp,i = alpha m_i (v_{n+1/2,i} - v_aff(x_i))`` with
-``v_aff = (0, -speed (y - y_b) / (y_t - y_b))``, so it resists vibration, not the
-imposed compression. Its work (positive when it dissipates) is accumulated per node as
+Damping is mass-proportional, ``f_damp,i = alpha m_i (v_{n+1/2,i} - v_ref,i)``, on the
+velocity relative to a reference: with ``tau = 0`` the affine field of the platens
+``v_aff = (0, -speed (y - y_b) / (y_t - y_b))``; with ``tau > 0`` each node's own running
+mean velocity ``v_ref += (v_{n+1/2} - v_ref) dt / tau`` (kept in ``reference``), which a
+steady quasi-static velocity field follows, so that damping resists vibration, not the
+compression, even where the particle does not deform affinely. Its work (positive when
+it dissipates) is accumulated per node as
 the trapezoid ``(f_damp,n + f_damp,n+1) . (x_{n+1} - x_n) / 2`` (``damping_force`` keeps
 the last force acting on each node, ``-f_damp``), which is the work the leapfrog update
 does with it, so the balance with the leapfrog kinetic energy closes to round-off for a
@@ -71,8 +74,8 @@ def _gather(i, buffer, slot_ptr, slot_rows, n_resisting):
 @driver
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
-            friction_state, friction_work, alpha, damping_force, damping_work, slot_ptr,
-            slot_rows, buffer, stop_on_failure):
+            friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
+            slot_ptr, slot_rows, buffer, stop_on_failure):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -119,8 +122,14 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             dy = 0.0
             if alpha > 0.0:
                 c = alpha * mass[i]
-                dx = -c * v[i, 0]
-                dy = -c * (v[i, 1] + speed * (x[i, 1] - y_bottom) / height)
+                if tau > 0.0:
+                    dx = -c * (v[i, 0] - reference[i, 0])
+                    dy = -c * (v[i, 1] - reference[i, 1])
+                    reference[i, 0] += (v[i, 0] - reference[i, 0]) * (dt / tau)
+                    reference[i, 1] += (v[i, 1] - reference[i, 1]) * (dt / tau)
+                else:
+                    dx = -c * v[i, 0]
+                    dy = -c * (v[i, 1] + speed * (x[i, 1] - y_bottom) / height)
                 fx += dx
                 fy += dy
                 # trapezoid over the drift just made: the work the leapfrog does with it

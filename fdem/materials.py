@@ -17,6 +17,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import numpy as np
+
 from .errors import InadmissibleLawError, InvalidInputError
 
 __all__ = ["SANDSTONE", "CohesiveLaw", "Elastic", "Rock"]
@@ -87,6 +89,13 @@ class CohesiveLaw:
         Fracture energies (J/m^2) that fix the pure-mode final separations (eqs 7-8).
     power : float
         Exponent of the power-law failure criterion (eq 11 has 2).
+    mixed_mode : "seed003" or "effective"
+        "seed003": damage ``D = sqrt(D_n^2 + D_s^2)`` from the per-mode eqs 4-6, as the
+        paper writes it; with any mode mix at onset an element then fails near 3.3 onset
+        separations and dissipates about 7 % of GIc (17.8 % of GIIc in mode II) instead of
+        all of it (:mod:`fdem.cohesive_kernels`). "effective": the effective-separation
+        law of Abaqus COH2D4 (what seed 003 ran), which dissipates the power-law
+        mixed-mode toughness of eq 11 on any proportional path. Pure modes agree.
 
     Raises
     ------
@@ -102,8 +111,12 @@ class CohesiveLaw:
     GIc: float
     GIIc: float
     power: float = 2.0
+    mixed_mode: str = "seed003"
 
     def __post_init__(self) -> None:
+        if self.mixed_mode not in ("seed003", "effective"):
+            raise InvalidInputError(
+                f"CohesiveLaw.mixed_mode must be 'seed003' or 'effective', got {self.mixed_mode!r}")
         _positive("CohesiveLaw", kn=self.kn, ks=self.ks, tn0=self.tn0, ts0=self.ts0,
                   GIc=self.GIc, GIIc=self.GIIc, power=self.power)
         for mode, k, t0, g, names in (
@@ -119,6 +132,25 @@ class CohesiveLaw:
                     f"{names[0]} > {names[1]}^2 / (2 {names[2]}) = {t0 * t0 / (2 * k):.4g} J/m^2 "
                     f"(raise {names[0]} or {names[2]}, or lower {names[1]})"
                 )
+
+        if self.mixed_mode == "effective":
+            self._check_mixed_modes()
+
+    def _check_mixed_modes(self) -> None:
+        """The effective law needs ``2 G_c > e`` (final beyond onset) at every mode mix."""
+        phi = np.linspace(0.0, 0.5 * math.pi, 181)
+        e_i = self.tn0**2 / self.kn * np.cos(phi) ** 2
+        e_ii = self.ts0**2 / self.ks * np.sin(phi) ** 2
+        energy = e_i + e_ii
+        with np.errstate(divide="ignore"):
+            toughness = ((e_i / energy / self.GIc) ** self.power
+                         + (e_ii / energy / self.GIIc) ** self.power) ** (-1.0 / self.power)
+        bad = 2.0 * toughness <= energy
+        if np.any(bad):
+            angle = math.degrees(phi[np.argmax(bad)])
+            raise InadmissibleLawError(
+                f"mixed-mode softening branch does not exist at onset angle {angle:.0f} deg "
+                "on the QUADS ellipse: 2 G_c <= onset energy there; raise GIc and GIIc")
 
     @property
     def delta_n0(self) -> float:

@@ -173,7 +173,8 @@ def load_result(path) -> Result:
                 safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
-                initial_velocity=p["initial_velocity"], info=p["info"])
+                initial_velocity=p["initial_velocity"],
+                damping_reference=p["damping_reference"], info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays
                      if name.startswith("state/")}
             return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],

@@ -113,7 +113,13 @@ class Scene:
     damping : float
         Fraction of critical damping of the first compressional mode between the platens,
         ``omega_1 = pi c_p / H``, applied as mass-proportional damping
-        ``alpha = 2 damping omega_1`` on the velocity relative to the platens' affine field.
+        ``alpha = 2 damping omega_1`` on the velocity relative to a reference.
+    damping_reference : "affine" or "mean"
+        "affine": the platens' affine velocity field. It carries a steady load where the
+        particle does not deform affinely (a disc loaded at two points: about 3 % of the
+        force at 10 % of the first-damage load, damping 0.2, 0.1 m/s). "mean": each node's
+        running mean velocity over the fundamental period ``2 H / c_p``, which the
+        quasi-static motion follows, so only vibration is damped.
     friction : float
         Coulomb coefficient between particle and platens.
     platen_penalty : float
@@ -149,6 +155,7 @@ class Scene:
     fixed: np.ndarray | None = None
     history_points: int = 1000
     initial_velocity: str = "affine"
+    damping_reference: str = "mean"
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -190,6 +197,9 @@ class Scene:
         if self.initial_velocity not in ("affine", "rest"):
             raise InvalidInputError(f"initial_velocity must be 'affine' or 'rest', got "
                                     f"{self.initial_velocity!r}")
+        if self.damping_reference not in ("affine", "mean"):
+            raise InvalidInputError(f"damping_reference must be 'affine' or 'mean', got "
+                                    f"{self.damping_reference!r}")
         if int(self.history_points) < 2:
             raise InvalidInputError("history_points must be at least 2")
         set_(self, "history_points", int(self.history_points))
@@ -284,6 +294,14 @@ class Scene:
         """Mass-proportional coefficient ``alpha = 2 damping pi c_p / H`` (1/s)."""
         return 2.0 * self.damping * math.pi * self.solid.p_wave_speed / self.height
 
+    @property
+    def damping_time(self) -> float:
+        """Averaging time of the "mean" damping reference: the fundamental period
+        ``2 H / c_p`` (0 for the "affine" reference)."""
+        if self.damping_reference == "affine":
+            return 0.0
+        return 2.0 * self.height / self.solid.p_wave_speed
+
     @cached_property
     def time_step(self) -> TimeStep:
         """The stable limit and the step used; refuses a user step above the limit."""
@@ -355,6 +373,7 @@ class Scene:
             "fixed": None if self.fixed is None else "stored",
             "history_points": self.history_points,
             "initial_velocity": self.initial_velocity,
+            "damping_reference": self.damping_reference,
             "info": self.info,
         }
 
@@ -365,7 +384,7 @@ def compression_scene(
     mesh_size: float = 1e-3,
     *,
     platen_speed: float = 0.1,
-    damping: float = 0.0,
+    damping: float = 0.1,
     friction: float = 0.0,
     stop: Stop = DEFAULT_STOP,
     outputs: tuple[str, ...] = (),
@@ -378,6 +397,7 @@ def compression_scene(
     energy_tolerance: float = 0.05,
     history_points: int = 1000,
     initial_velocity: str = "affine",
+    damping_reference: str = "mean",
     mesh_options: dict | None = None,
 ) -> Scene:
     """A particle compressed between two rigid flat platens.
@@ -419,6 +439,6 @@ def compression_scene(
         platen_speed=platen_speed, platen_penalty=platen_penalty, stop=stop, damping=damping,
         friction=friction, safety=safety, dt=dt, force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
-        initial_velocity=initial_velocity,
+        initial_velocity=initial_velocity, damping_reference=damping_reference,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

@@ -53,10 +53,12 @@ class _State:
         self.a = np.zeros_like(self.x)
         affine = -scene.platen_speed * (self.x[:, 1] - scene.y_bottom) / scene.height
         self.damping_force = np.zeros((scene.n_nodes, 2))
-        if scene.initial_velocity == "affine":
+        if scene.initial_velocity == "affine" and scene.damping_reference == "affine":
             # no impact wave at t = 0, no damping force, the bottom node at rest
             self.v[:, 1] = affine * scene.free[:, 1]
-        elif scene.damping_coefficient > 0:
+        elif scene.initial_velocity == "affine":
+            self.v[:, 1] = affine * scene.free[:, 1]
+        elif scene.damping_coefficient > 0 and scene.damping_reference == "affine":
             # at rest in the moving affine field the damping acts from t = 0
             self.damping_force[:, 1] = scene.damping_coefficient * scene.masses * affine
             self.a[:, 1] = scene.free[:, 1] * self.damping_force[:, 1] / scene.masses
@@ -71,7 +73,7 @@ class _State:
             self.side_a = np.zeros((0, 2), dtype=np.int64)
             self.side_b = np.zeros((0, 2), dtype=np.int64)
             self.weights = np.zeros(0)
-            self.law = np.ones(9)
+            self.law = np.ones(10)
         self.state = initial_state(k)
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
@@ -82,6 +84,7 @@ class _State:
         self.friction_state = np.zeros((nc, 2))
         self.friction_work = np.zeros(nc)
         self.damping_work = np.zeros(scene.n_nodes)
+        self.reference = self.v.copy()  # running mean velocity (damping_reference "mean")
         self.buffer = np.zeros((scene.buffer_rows, 2))
         self.clock = np.zeros(len(CLOCK_COLUMNS))
         self.clock[CLOCK_COLUMNS.index("y_top")] = scene.y_top
@@ -98,7 +101,8 @@ class _State:
             scene.solid.shear_modulus, self.side_a, self.side_b, self.weights, self.law,
             self.state, self.contact_nodes, self.contact_weights, self.platen,
             self.friction_state, self.friction_work, scene.damping_coefficient,
-            self.damping_force, self.damping_work, self.ptr, self.rows, self.buffer,
+            scene.damping_time, self.reference, self.damping_force, self.damping_work,
+            self.ptr, self.rows, self.buffer,
             stop_on_failure)
 
     def energies(self, scene: Scene) -> dict[str, float]:

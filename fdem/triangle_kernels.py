@@ -5,6 +5,7 @@ Notes
 With reference shape-function gradients ``g_a`` (a = 0, 1, 2) the deformation gradient
 is ``F = sum_a x_a (x) g_a``. Its polar rotation in 2D is ``R(theta)`` with
 ``theta = atan2(F_10 - F_01, F_00 + F_11)``, so ``U = R^T F`` is the symmetric stretch.
+(``cos theta`` and ``sin theta`` are the normalised ``F_00 + F_11`` and ``F_10 - F_01``).
 The strain is the Biot strain ``e = U - I``, the stress ``s = lambda tr(e) I + 2 mu e``
 (plane-strain Lame constants), the first Piola-Kirchhoff stress ``P = R s`` (exact for an
 isotropic energy, because ``s`` and ``U`` are coaxial), the internal nodal force
@@ -55,9 +56,12 @@ def triangle_internal_force(t, x, triangles, gradients, areas, lam, mu, out, row
     f01 = x[i0, 0] * g[0, 1] + x[i1, 0] * g[1, 1] + x[i2, 0] * g[2, 1]
     f10 = x[i0, 1] * g[0, 0] + x[i1, 1] * g[1, 0] + x[i2, 1] * g[2, 0]
     f11 = x[i0, 1] * g[0, 1] + x[i1, 1] * g[1, 1] + x[i2, 1] * g[2, 1]
-    theta = math.atan2(f10 - f01, f00 + f11)
-    c = math.cos(theta)
-    s = math.sin(theta)
+    # cos and sin of the polar angle atan2(f10 - f01, f00 + f11), without trigonometry
+    c = f00 + f11
+    s = f10 - f01
+    norm = math.sqrt(c * c + s * s)
+    c /= norm
+    s /= norm
     # U = R^T F (symmetric up to round-off; its symmetric part is used)
     u00 = c * f00 + s * f10
     u01 = c * f01 + s * f11

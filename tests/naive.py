@@ -335,12 +335,15 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
 
 def advance_one_step(dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
                      side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
-                     friction_state, friction_work, alpha, damping_force, damping_work):
+                     friction_state, friction_work, alpha, tau, reference, damping_force,
+                     damping_work):
     """One velocity-Verlet step of the whole system (the inputs are not modified).
 
     ``damping_force`` (n, 2) is the damping force that acted on each node in the previous
-    step (``-f_damp``). Returns a dict with the new ``clock, x, v, a, state,
-    friction_state, friction_work, damping_force, damping_work`` and ``n_failed``
+    step (``-f_damp``); ``tau > 0`` damps relative to each node's running mean velocity
+    ``reference`` (updated as ``r += (v_half - r) dt / tau``), ``tau = 0`` relative to the
+    platens' affine field. Returns a dict with the new ``clock, x, v, a, state,
+    friction_state, friction_work, reference, damping_force, damping_work`` and ``n_failed``
     (elements that failed in this step).
     """
     n_nodes = len(x)
@@ -390,14 +393,20 @@ def advance_one_step(dt, clock, x, v, a, mass, free, triangles, gradients, areas
     # the trapezoid of the old and new damping forces over the drift dt v_{n+1/2}
     damping = np.array(damping_work, dtype=np.float64, copy=True)
     damping_new = np.array(damping_force, dtype=np.float64, copy=True)
+    reference_new = np.array(reference, dtype=np.float64, copy=True)
     a_new = np.zeros((n_nodes, 2))
     v_new = np.zeros((n_nodes, 2))
     for i in range(n_nodes):
         m = float(mass[i])
         on_node = [0.0, 0.0]  # the damping force acting on the node, -f_damp
         if alpha > 0.0:
-            affine = [0.0, -speed * (x_new[i][1] - y_bottom) / (y_top - y_bottom)]
-            on_node = [-alpha * m * (v_half[i][d] - affine[d]) for d in range(2)]
+            if tau > 0.0:
+                target = [float(reference[i][d]) for d in range(2)]
+                for d in range(2):
+                    reference_new[i, d] = target[d] + (v_half[i][d] - target[d]) * dt / tau
+            else:
+                target = [0.0, -speed * (x_new[i][1] - y_bottom) / (y_top - y_bottom)]
+            on_node = [-alpha * m * (v_half[i][d] - target[d]) for d in range(2)]
             drift = [dt * v_half[i][d] for d in range(2)]
             old = [float(damping_force[i][d]) for d in range(2)]
             damping[i] -= 0.5 * _dot([old[d] + on_node[d] for d in range(2)], drift)
@@ -413,6 +422,7 @@ def advance_one_step(dt, clock, x, v, a, mass, free, triangles, gradients, areas
         "state": new_state,
         "friction_state": springs,
         "friction_work": friction,
+        "reference": reference_new,
         "damping_force": damping_new,
         "damping_work": damping,
         "n_failed": int(failed_now.sum()),

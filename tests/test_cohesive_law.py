@@ -5,6 +5,7 @@ mixed-mode onset on the QUADS ellipse and the dissipation of the law as implemen
 (eqs 4-6 with path onset components), integrated independently here.
 """
 
+import dataclasses
 import math
 
 import numpy as np
@@ -64,7 +65,8 @@ def _work(path, tractions):
 
 @pytest.mark.parametrize("mode", ["I", "II"])
 @pytest.mark.parametrize("angle", [0.0, 1.1])
-def test_pure_mode(mode, angle):
+@pytest.mark.parametrize("mixed_mode", ["seed003", "effective"])
+def test_pure_mode(mode, angle, mixed_mode):
     if mode == "I":
         t0, final, g_c, column = LAW.tn0, LAW.delta_nf, LAW.GIc, 0
     else:
@@ -72,7 +74,8 @@ def test_pure_mode(mode, angle):
     opening = np.linspace(0.0, 1.2 * final, 40001)
     path = np.zeros((len(opening), 2))
     path[:, column] = opening
-    tractions, states, failed_at = drive(path, angle=angle)
+    law = dataclasses.replace(LAW, mixed_mode=mixed_mode)
+    tractions, states, failed_at = drive(path, law=law, angle=angle)
     peak = np.abs(tractions[:, column]).max()
     assert peak == pytest.approx(t0, rel=0.01)
     assert np.abs(tractions[:, 1 - column]).max() < 1e-6 * t0  # no coupling in pure mode
@@ -163,6 +166,36 @@ def test_any_shear_at_onset_makes_the_law_brittle():
     _, states, failed_at = drive(path)
     assert failed_at is not None
     assert states[-1, G_I] == pytest.approx(g1, rel=0.01)
+
+
+@pytest.mark.parametrize("beta", [0.3, 1.0, 3.0])
+def test_effective_law_dissipates_the_power_law_toughness(beta):
+    """Abaqus-style effective separation: on a proportional path the element dissipates
+    G_c = ((m_I / GIc)^2 + (m_II / GIIc)^2)^(-1/2), m the onset energy fractions, and
+    fails where eq 11 is met."""
+    law = dataclasses.replace(LAW, mixed_mode="effective")
+    c, s = 1.0 / math.hypot(1.0, beta), beta / math.hypot(1.0, beta)
+    lam0 = 1.0 / math.hypot(law.kn * c / law.tn0, law.ks * s / law.ts0)
+    e_i, e_ii = law.kn * (lam0 * c) ** 2, law.ks * (lam0 * s) ** 2
+    g_c = ((e_i / (e_i + e_ii) / law.GIc) ** 2 + (e_ii / (e_i + e_ii) / law.GIIc) ** 2) ** -0.5
+    lam_f = 2.0 * g_c * lam0 / (e_i + e_ii)
+    lam = np.linspace(0.0, 1.1 * lam_f, 60001)
+    path = np.column_stack([lam * c, lam * s])
+    tractions, states, failed_at = drive(path, law=law)
+    onset = int(np.argmax(states[:, DAMAGE] > 0))
+    tn, ts = tractions[onset - 1]
+    assert (tn / law.tn0) ** 2 + (ts / law.ts0) ** 2 == pytest.approx(1.0, abs=0.01)
+    assert failed_at is not None
+    assert lam[failed_at] == pytest.approx(lam_f, rel=0.01)
+    g1, g2 = states[-1, G_I], states[-1, G_II]
+    assert g1 + g2 == pytest.approx(g_c, rel=0.01)
+    assert (g1 / law.GIc) ** 2 + (g2 / law.GIIc) ** 2 == pytest.approx(1.0, abs=0.02)
+    assert _work(path, tractions) == pytest.approx(g_c, rel=0.01)
+
+
+def test_unknown_mixed_mode_is_refused():
+    with pytest.raises(fdem.InvalidInputError, match="mixed_mode"):
+        dataclasses.replace(LAW, mixed_mode="abaqus")
 
 
 def test_unloading_and_reloading_follow_the_degraded_stiffness():

@@ -587,6 +587,7 @@ def system(square):
         "law": s.law, "state": state, "contact_nodes": nodes, "contact_weights": w,
         "platen": platen, "friction_state": friction_state,
         "friction_work": rng.uniform(0.0, 1e-9, len(nodes)), "alpha": scene.damping_coefficient,
+        "tau": 0.0, "reference": v + rng.normal(0.0, 1e-3, (n, 2)),
         "damping_force": rng.normal(0.0, 1.0, (n, 2)) * scene.damping_coefficient
         * writeable(scene.masses)[:, None] * 0.05,
         "damping_work": rng.uniform(0.0, 1e-9, n), "slot_ptr": s.ptr, "slot_rows": s.rows,
@@ -597,9 +598,10 @@ def system(square):
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
                    "areas", "lam", "mu", "side_a", "side_b", "weights", "law", "state",
                    "contact_nodes", "contact_weights", "platen", "friction_state",
-                   "friction_work", "alpha", "damping_force", "damping_work")
-MUTATED = ("clock", "x", "v", "a", "state", "friction_state", "friction_work", "damping_force",
-           "damping_work")
+                   "friction_work", "alpha", "tau", "reference", "damping_force",
+                   "damping_work")
+MUTATED = ("clock", "x", "v", "a", "state", "friction_state", "friction_work", "reference",
+           "damping_force", "damping_work")
 
 
 def run_kernel(system, n_steps, stop_on_failure=False):
@@ -611,7 +613,8 @@ def run_kernel(system, n_steps, stop_on_failure=False):
         arrays["areas"], arrays["lam"], arrays["mu"], arrays["side_a"], arrays["side_b"],
         arrays["weights"], arrays["law"], arrays["state"], arrays["contact_nodes"],
         arrays["contact_weights"], arrays["platen"], arrays["friction_state"],
-        arrays["friction_work"], arrays["alpha"], arrays["damping_force"],
+        arrays["friction_work"], arrays["alpha"], arrays["tau"], arrays["reference"],
+        arrays["damping_force"],
         arrays["damping_work"], arrays["slot_ptr"], arrays["slot_rows"], arrays["buffer"],
         stop_on_failure)
     return status, done, {name: arrays[name] for name in MUTATED}
@@ -644,7 +647,9 @@ def compare_systems(name, got, expected):
 
 
 @pytest.mark.parametrize("n_steps", [1, 5])
-def test_advance_matches_naive_steps(system, n_steps):
+@pytest.mark.parametrize("tau", [0.0, 3e-6])
+def test_advance_matches_naive_steps(system, n_steps, tau):
+    system = {**system, "tau": tau}
     before = {name: np.copy(value) for name, value in system.items()}
     status, done, got = run_kernel(system, n_steps)
     done_naive, failed, expected = run_naive(system, n_steps)

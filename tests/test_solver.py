@@ -42,7 +42,7 @@ def test_wave_speed_in_a_strip(sides):
     scene = fdem.compression_scene(
         _strip(width, height), mesh_size=size, cohesive=False, platen_speed=speed,
         stop=fdem.Stop(displacement=1.5 * transit * speed), history_points=3000,
-        initial_velocity="rest")
+        initial_velocity="rest", damping=0.0)
     if sides == "rollers":
         x = scene.points[:, 0]
         fixed = np.zeros((scene.n_nodes, 2), dtype=bool)

@@ -1,0 +1,106 @@
+"""Stable time step: the Gershgorin estimate against the exact limit of an independent system.
+
+The exact central-difference limit of the undamped linear system is ``2 / omega_max`` with
+``omega_max^2`` the largest eigenvalue of ``M^-1 K``, here of ``M^-1/2 K M^-1/2`` for the
+scikit-fem stiffness and lumped mass on the scene's own nodes (``skfem_system`` in
+conftest.py), the cohesive penalty springs included and the platen contact left out.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+import fdem
+from fdem.timestep import stable_time_step
+
+SMALL = (1e-3, 5e-4)  # radius, mesh size: a 2 mm disc, ~40 triangles
+LARGE = (0.025, 2e-3)  # the 50 mm disc
+
+
+def disc(radius: float, n: int = 4000) -> np.ndarray:
+    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+
+
+def scene_of(size, **options) -> fdem.Scene:
+    radius, h = size
+    options.setdefault("damping", 0.0)  # the undamped limit is the one compared
+    return fdem.compression_scene(disc(radius), mesh_size=h, **options)
+
+
+def exact_limit(scene, skfem_system) -> float:
+    """``2 / omega_max`` of the undamped system without contact."""
+    stiffness, masses = skfem_system(scene)
+    scale = sp.diags(1.0 / np.sqrt(masses))
+    top = spla.eigsh(scale @ stiffness @ scale, k=1, which="LA", return_eigenvectors=False)
+    return 2.0 / math.sqrt(float(top[0]))
+
+
+@pytest.fixture(scope="module")
+def small_limit(skfem_system) -> float:
+    return exact_limit(scene_of(SMALL), skfem_system)
+
+
+@pytest.mark.parametrize("size", [SMALL, LARGE], ids=["2mm-disc-h0.5mm", "50mm-disc-h2mm"])
+@pytest.mark.parametrize("cohesive", [True, False], ids=["cohesive", "intact"])
+def test_estimate_is_a_safe_fraction_of_the_exact_limit(size, cohesive, skfem_system):
+    scene = scene_of(size, cohesive=cohesive)
+    assert scene.damping_coefficient == 0.0
+    estimate = stable_time_step(scene, contact=False)
+    exact = exact_limit(scene, skfem_system)
+    ratio = estimate.limit / exact
+    print(f"\n{size} cohesive={cohesive}: estimate {estimate.limit:.4g} s, exact "
+          f"{exact:.4g} s, ratio {ratio:.3f} (limited by {estimate.limiting})")
+    assert 0.5 <= ratio <= 1.0
+
+
+def test_step_above_the_limit_is_refused_unless_forced():
+    limit = scene_of(SMALL).time_step.limit
+    refused = scene_of(SMALL, dt=1.5 * limit, stop=fdem.Stop(strain=1e-3))
+    with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit"):
+        refused.time_step  # noqa: B018
+    with pytest.raises(fdem.UnstableTimeStepError):
+        fdem.run(refused)
+    forced = scene_of(SMALL, dt=1.5 * limit, force_dt=True)
+    assert forced.time_step.dt == 1.5 * limit
+    assert forced.time_step.forced and forced.time_step.limit == limit
+    at_limit = scene_of(SMALL, dt=limit)
+    assert at_limit.time_step.dt == limit
+
+
+@pytest.mark.parametrize("factor", [1.5, 1.15])
+def test_forced_step_above_the_exact_limit_is_stopped(factor, small_limit):
+    scene = scene_of(SMALL, dt=factor * small_limit, force_dt=True,
+                     stop=fdem.Stop(strain=1e-3))
+    assert scene.energy_tolerance == 0.05
+    with pytest.raises(fdem.InstabilityError) as caught:
+        fdem.run(scene)
+    print(f"\nforced dt = {factor} x exact limit: {caught.value.reason} at step "
+          f"{caught.value.step}, energy error {caught.value.energy_balance_error:.3g}")
+
+
+@pytest.mark.parametrize("factor", [1.5, 1.15])
+def test_forced_step_above_the_exact_limit_is_really_unstable(factor, small_limit):
+    """Control: with the energy guard out of the way the run still breaks down."""
+    scene = scene_of(SMALL, dt=factor * small_limit, force_dt=True,
+                     stop=fdem.Stop(strain=1e-3), energy_tolerance=1e9)
+    with pytest.raises(fdem.InstabilityError, match="non-finite|inverted") as caught:
+        fdem.run(scene)
+    print(f"\nforced dt = {factor} x exact limit, no energy guard: {caught.value.reason} "
+          f"at step {caught.value.step}")
+
+
+def test_forced_step_just_below_the_exact_limit_runs(small_limit):
+    """Control: the guard does not stop a stable run whose step the estimate refuses."""
+    scene = scene_of(SMALL, dt=0.95 * small_limit, force_dt=True, stop=fdem.Stop(strain=1e-3))
+    assert scene.time_step.dt > scene.time_step.limit
+    result = fdem.run(scene)
+    print(f"\nforced dt = 0.95 x exact limit ({scene.time_step.dt / scene.time_step.limit:.3f} x "
+          f"estimate): {result.steps} steps, energy error {result.energy_balance_error:.2e}")
+    assert result.stop_reason == "displacement"
+    assert result.energy_balance_error < 1e-3
