@@ -61,9 +61,10 @@ import math
 
 import numpy as np
 
-from .config import kernel
+from .config import kernel, outlined
 
-__all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_energy", "law_array"]
+__all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_elements", "cohesive_energy",
+           "law_array"]
 
 #: Columns of the per-element state array.
 STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
@@ -76,13 +77,14 @@ N_STATE = 11
 ABSENT = 1e-9
 
 # Columns of the law array.
-KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE = range(10)
+KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0 = range(12)
 
 
 def law_array(law) -> np.ndarray:
     """The law's constants in the order the kernels read them."""
     return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
-                     law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective")],
+                     law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective"),
+                     law.kn / law.tn0, law.ks / law.ts0],
                     dtype=np.float64)
 
 
@@ -102,7 +104,7 @@ def mode_damage(d_max, d0, df):
 
 
 @kernel
-def _effective_onset(dn0, ds0, law):
+def _effective_onset(dn0, ds0, kn, ks, g_ic, g_iic, p):
     """Effective onset and final separations of the power-law mixed-mode law.
 
     ``dm0 = |(dn0, ds0)|``; with the onset energy fractions ``m_I = kn dn0^2 / e``,
@@ -110,132 +112,155 @@ def _effective_onset(dn0, ds0, law):
     ``G_c = ((m_I / GIc)^p + (m_II / GIIc)^p)^(-1/p)`` and ``dmf = 2 G_c dm0 / e``, so
     that the triangle under the effective traction-separation curve is ``G_c``.
     """
-    e_i = law[KN] * dn0 * dn0
-    e_ii = law[KS] * ds0 * ds0
+    e_i = kn * dn0 * dn0
+    e_ii = ks * ds0 * ds0
     energy = e_i + e_ii
-    p = law[POWER]
-    toughness = ((e_i / energy / law[GIC]) ** p + (e_ii / energy / law[GIIC]) ** p) ** (-1.0 / p)
+    toughness = ((e_i / energy / g_ic) ** p + (e_ii / energy / g_iic) ** p) ** (-1.0 / p)
     dm0 = math.sqrt(dn0 * dn0 + ds0 * ds0)
     # an inadmissible mix (checked in Python for the law) would fail at once
     return dm0, max(2.0 * toughness * dm0 / energy, dm0 * (1.0 + 1e-12))
 
 
 @kernel
-def _frame(k, x, side_a, side_b):
-    """Current tangent and the separations at the two node pairs of element ``k``."""
-    a_a = side_a[k, 0]
-    b_a = side_a[k, 1]
-    a_b = side_b[k, 0]
-    b_b = side_b[k, 1]
-    tx = 0.5 * (x[b_a, 0] + x[b_b, 0] - x[a_a, 0] - x[a_b, 0])
-    ty = 0.5 * (x[b_a, 1] + x[b_b, 1] - x[a_a, 1] - x[a_b, 1])
-    length = math.sqrt(tx * tx + ty * ty)
-    tx /= length
-    ty /= length
+def _frame(xaa, yaa, xba, yba, xab, yab, xbb, ybb):
+    """Current tangent and normal, and the separations at the two node pairs."""
+    tx = 0.5 * (xba + xbb - xaa - xab)
+    ty = 0.5 * (yba + ybb - yaa - yab)
+    inverse = 1.0 / math.sqrt(tx * tx + ty * ty)
+    tx *= inverse
+    ty *= inverse
     nx = ty
     ny = -tx
-    dax = x[a_b, 0] - x[a_a, 0]
-    day = x[a_b, 1] - x[a_a, 1]
-    dbx = x[b_b, 0] - x[b_a, 0]
-    dby = x[b_b, 1] - x[b_a, 1]
+    dax = xab - xaa
+    day = yab - yaa
+    dbx = xbb - xba
+    dby = ybb - yba
     return (tx, ty, nx, ny, dax * nx + day * ny, dax * tx + day * ty,
             dbx * nx + dby * ny, dbx * tx + dby * ty)
 
 
 @kernel
-def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
-    """Update element ``k``'s damage and write its nodal forces; return 1 if it failed now.
+def _element_frame(k, x, side_a, side_b):
+    a_a = side_a[k, 0]
+    b_a = side_a[k, 1]
+    a_b = side_b[k, 0]
+    b_b = side_b[k, 1]
+    return _frame(x[a_a, 0], x[a_a, 1], x[b_a, 0], x[b_a, 1], x[a_b, 0], x[a_b, 1],
+                  x[b_b, 0], x[b_b, 1])
 
-    ``out[row : row + 4]`` receives the forces on nodes ``a_A, b_A, a_B, b_B`` (forces
-    acting on the nodes, not resisting forces).
+
+@outlined
+def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, row):
+    """Update the damage of elements ``start <= k < stop`` and write their nodal forces.
+
+    ``out[row + 4 k : row + 4 k + 4]`` receives the forces on nodes ``a_A, b_A, a_B, b_B``
+    of element ``k`` (forces acting on the nodes, not resisting forces). Returns the
+    number of elements that failed in this call. One call handles a block of elements:
+    the body touches the arrays only by indexing, so no array reference is counted per
+    element.
     """
-    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(k, x, side_a, side_b)
+    failed = 0
     kn = law[KN]
     ks = law[KS]
-    failed_now = 0
-    if state[k, FAILED] == 0.0:
-        dn = 0.5 * (dn_a + dn_b)
-        ds = 0.5 * (ds_a + ds_b)
-        dn_pos = max(dn, 0.0)
-        ds_abs = abs(ds)
-        effective = law[EFFECTIVE] != 0.0
-        if state[k, ONSET] == 0.0:
-            q = (kn * dn_pos / law[TN0]) ** 2 + (ks * ds_abs / law[TS0]) ** 2
-            if q >= 1.0:
-                r = 1.0 / math.sqrt(q)
-                state[k, ONSET] = 1.0
-                dn0 = dn_pos * r
-                ds0 = ds_abs * r
-                if effective:
-                    state[k, DN0], state[k, DS0] = _effective_onset(dn0, ds0, law)
-                    state[k, DN_MAX] = math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs)
+    for k in range(start, stop):
+        base = row + 4 * k
+        a_a = side_a[k, 0]
+        b_a = side_a[k, 1]
+        a_b = side_b[k, 0]
+        b_b = side_b[k, 1]
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(
+            x[a_a, 0], x[a_a, 1], x[b_a, 0], x[b_a, 1], x[a_b, 0], x[a_b, 1], x[b_b, 0], x[b_b, 1])
+        failed_now = 0
+        if state[k, FAILED] == 0.0:
+            dn = 0.5 * (dn_a + dn_b)
+            ds = 0.5 * (ds_a + ds_b)
+            dn_pos = max(dn, 0.0)
+            ds_abs = abs(ds)
+            if state[k, ONSET] == 0.0:
+                q = (law[KN_TN0] * dn_pos) ** 2 + (law[KS_TS0] * ds_abs) ** 2
+                if q >= 1.0:
+                    r = 1.0 / math.sqrt(q)
+                    state[k, ONSET] = 1.0
+                    dn0 = dn_pos * r
+                    ds0 = ds_abs * r
+                    if law[EFFECTIVE] != 0.0:
+                        state[k, DN0], state[k, DS0] = _effective_onset(
+                            dn0, ds0, kn, ks, law[GIC], law[GIIC], law[POWER])
+                        state[k, DN_MAX] = math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs)
+                    else:
+                        # a component at round-off level is an absent mode (see notes)
+                        state[k, DN0] = 0.0 if dn0 < ABSENT * law[TN0] / kn else dn0
+                        state[k, DS0] = 0.0 if ds0 < ABSENT * law[TS0] / ks else ds0
+                        state[k, DN_MAX] = dn_pos
+                        state[k, DS_MAX] = ds_abs
+            damage_old = state[k, DAMAGE]
+            if state[k, ONSET] != 0.0:
+                if law[EFFECTIVE] != 0.0:
+                    state[k, DN_MAX] = max(state[k, DN_MAX],
+                                           math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs))
+                    damage = mode_damage(state[k, DN_MAX], state[k, DN0], state[k, DS0])
                 else:
-                    # a component at round-off level is an absent mode (see notes)
-                    state[k, DN0] = 0.0 if dn0 < ABSENT * law[TN0] / kn else dn0
-                    state[k, DS0] = 0.0 if ds0 < ABSENT * law[TS0] / ks else ds0
-                    state[k, DN_MAX] = dn_pos
-                    state[k, DS_MAX] = ds_abs
-        damage_old = state[k, DAMAGE]
-        if state[k, ONSET] != 0.0:
-            if effective:
-                state[k, DN_MAX] = max(state[k, DN_MAX],
-                                       math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs))
-                damage = mode_damage(state[k, DN_MAX], state[k, DN0], state[k, DS0])
-            else:
-                state[k, DN_MAX] = max(state[k, DN_MAX], dn_pos)
-                state[k, DS_MAX] = max(state[k, DS_MAX], ds_abs)
-                d_n = mode_damage(state[k, DN_MAX], state[k, DN0], law[DNF])
-                d_s = mode_damage(state[k, DS_MAX], state[k, DS0], law[DSF])
-                damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
-            if damage > damage_old:
-                state[k, DAMAGE] = damage
-        pa = max(dn_a, 0.0)
-        pb = max(dn_b, 0.0)
-        y_i = 0.25 * kn * (pa * pa + pb * pb)
-        y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
-        increment = state[k, DAMAGE] - damage_old
-        if increment > 0.0:
-            state[k, G_I] += 0.5 * (y_i + state[k, Y_I]) * increment
-            state[k, G_II] += 0.5 * (y_ii + state[k, Y_II]) * increment
-            # eq 11 can only become true when G_I or G_II grew
-            ratio_i = state[k, G_I] / law[GIC]
-            ratio_ii = state[k, G_II] / law[GIIC]
-            if law[POWER] == 2.0:
-                criterion = ratio_i * ratio_i + ratio_ii * ratio_ii
-            else:
-                criterion = ratio_i ** law[POWER] + ratio_ii ** law[POWER]
-            if state[k, DAMAGE] >= 1.0 or criterion >= 1.0:
-                state[k, FAILED] = 1.0
-                state[k, DAMAGE] = 1.0
-                failed_now = 1
-        state[k, Y_I] = y_i
-        state[k, Y_II] = y_ii
-    remaining = 1.0 - state[k, DAMAGE]
-    w = weights[k]
-    # traction at pair a, then pair b
-    tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
-    ts = remaining * ks * ds_a
-    fx = w * (tn * nx + ts * tx)
-    fy = w * (tn * ny + ts * ty)
-    out[row, 0] = fx
-    out[row, 1] = fy
-    out[row + 2, 0] = -fx
-    out[row + 2, 1] = -fy
-    tn = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0)
-    ts = remaining * ks * ds_b
-    fx = w * (tn * nx + ts * tx)
-    fy = w * (tn * ny + ts * ty)
-    out[row + 1, 0] = fx
-    out[row + 1, 1] = fy
-    out[row + 3, 0] = -fx
-    out[row + 3, 1] = -fy
-    return failed_now
+                    state[k, DN_MAX] = max(state[k, DN_MAX], dn_pos)
+                    state[k, DS_MAX] = max(state[k, DS_MAX], ds_abs)
+                    d_n = mode_damage(state[k, DN_MAX], state[k, DN0], law[DNF])
+                    d_s = mode_damage(state[k, DS_MAX], state[k, DS0], law[DSF])
+                    damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
+                if damage > damage_old:
+                    state[k, DAMAGE] = damage
+            pa = max(dn_a, 0.0)
+            pb = max(dn_b, 0.0)
+            y_i = 0.25 * kn * (pa * pa + pb * pb)
+            y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
+            increment = state[k, DAMAGE] - damage_old
+            if increment > 0.0:
+                state[k, G_I] += 0.5 * (y_i + state[k, Y_I]) * increment
+                state[k, G_II] += 0.5 * (y_ii + state[k, Y_II]) * increment
+                # eq 11 can only become true when G_I or G_II grew
+                ratio_i = state[k, G_I] / law[GIC]
+                ratio_ii = state[k, G_II] / law[GIIC]
+                if law[POWER] == 2.0:
+                    criterion = ratio_i * ratio_i + ratio_ii * ratio_ii
+                else:
+                    criterion = ratio_i ** law[POWER] + ratio_ii ** law[POWER]
+                if state[k, DAMAGE] >= 1.0 or criterion >= 1.0:
+                    state[k, FAILED] = 1.0
+                    state[k, DAMAGE] = 1.0
+                    failed_now = 1
+            state[k, Y_I] = y_i
+            state[k, Y_II] = y_ii
+        remaining = 1.0 - state[k, DAMAGE]
+        w = weights[k]
+        # traction at pair a, then pair b
+        tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
+        ts = remaining * ks * ds_a
+        fx = w * (tn * nx + ts * tx)
+        fy = w * (tn * ny + ts * ty)
+        out[base, 0] = fx
+        out[base, 1] = fy
+        out[base + 2, 0] = -fx
+        out[base + 2, 1] = -fy
+        tn = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0)
+        ts = remaining * ks * ds_b
+        fx = w * (tn * nx + ts * tx)
+        fy = w * (tn * ny + ts * ty)
+        out[base + 1, 0] = fx
+        out[base + 1, 1] = fy
+        out[base + 3, 0] = -fx
+        out[base + 3, 1] = -fy
+        failed += failed_now
+    return failed
+
+
+@kernel
+def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
+    """Element ``k`` alone, forces to ``out[row : row + 4]``; 1 if it failed now."""
+    return cohesive_elements(k, k + 1, x, side_a, side_b, weights, law, state, out, row - 4 * k)
 
 
 @kernel
 def cohesive_energy(k, x, side_a, side_b, weights, law, state):
     """Elastic energy stored in element ``k``: ``w sum_p psi_p`` (see module notes)."""
-    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(k, x, side_a, side_b)
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
     kn = law[KN]
     ks = law[KS]
     remaining = 1.0 - state[k, DAMAGE]

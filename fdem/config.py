@@ -22,7 +22,8 @@ import numba
 PARALLEL = os.environ.get("FDEM_SERIAL", "0") != "1"
 
 #: Options of every compiled function.
-COMMON = {"cache": True, "fastmath": False, "error_model": "numpy", "nogil": True}
+COMMON = {"cache": True, "fastmath": {"contract", "arcp", "reassoc"}, "error_model": "numpy",
+          "nogil": True}
 
 #: The small element kernels are inlined into their callers at numba IR level: a call
 #: with a dozen array arguments per element costs more than the element itself.
@@ -33,3 +34,7 @@ DRIVER = {**COMMON, "parallel": PARALLEL}
 
 kernel = numba.njit(**KERNEL)
 driver = numba.njit(**DRIVER)
+
+#: A function compiled on its own and called (a block kernel: one call per block of
+#: elements, so array arguments are reference-counted once per block, not per element).
+outlined = numba.njit(**COMMON)

@@ -22,8 +22,9 @@ linear system (signed: the affine reference field may also feed energy).
 
 Every element writes its nodal forces into its own rows of one buffer (triangles: rows
 ``3 t + a``, resisting forces; cohesive elements: rows ``R_c + 4 k + j``; platen
-contacts: ``R_p + j``); each node then sums its rows, listed in CSR form
-(``slot_ptr``, ``slot_rows``). No two threads write the same row, so the parallel
+contacts: ``R_p + j``); each node then sums its rows from a fixed-width table
+(``slot_table``, with ``slot_sign`` -1 for resisting rows, +1 for the others and 0 for
+padding). No two threads write the same row, so the parallel
 assembly is race-free and the sums are in a fixed order: results do not depend on the
 number of threads.
 """
@@ -35,10 +36,10 @@ import math
 import numpy as np
 from numba import prange
 
-from .cohesive_kernels import DAMAGE, FAILED, G_I, G_II, cohesive_element, cohesive_energy
-from .config import driver, kernel
+from .cohesive_kernels import DAMAGE, FAILED, G_I, G_II, cohesive_elements, cohesive_energy
+from .config import driver, kernel, outlined
 from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
-from .triangle_kernels import triangle_internal_force, triangle_jacobian
+from .triangle_kernels import triangle_forces, triangle_jacobian
 
 __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
 
@@ -52,34 +53,82 @@ ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fr
                   "damping", "contact", "friction", "min_jacobian", "max_penetration",
                   "n_failed", "max_damage")
 
+#: Elements per block of the parallel loops (one kernel call per block).
+BLOCK = 256
+
 #: Status codes of :func:`advance`.
 OK, FAILURE_EVENT, NOT_FINITE = 0, 1, 2
 
 
-@kernel
-def _gather(i, buffer, slot_ptr, slot_rows, n_resisting):
-    fx = 0.0
-    fy = 0.0
-    for s in range(slot_ptr[i], slot_ptr[i + 1]):
-        r = slot_rows[s]
-        if r < n_resisting:
-            fx -= buffer[r, 0]
-            fy -= buffer[r, 1]
+@outlined
+def _kick_drift(start, stop, dt, x, v, a):
+    """``v += dt/2 a``, ``x += dt v`` for nodes ``start <= i < stop``."""
+    for i in range(start, stop):
+        for d in range(2):
+            v[i, d] += 0.5 * dt * a[i, d]
+            x[i, d] += dt * v[i, d]
+
+
+@outlined
+def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, slot_sign, alpha,
+                  tau, reference, damping_force, damping_work, speed, y_bottom, height, last):
+    relax = dt / tau if tau > 0.0 else 0.0
+    """Sum each node's force rows, add damping, and finish the step for nodes in the block.
+
+    On entry ``v`` holds ``v_{n+1/2}``; the new acceleration gives ``v_{n+1}``, and unless
+    ``last`` the next half kick and drift follow at once (leapfrog), so a step makes one
+    pass over the nodes.
+    """
+    for i in range(start, stop):
+        fx = 0.0
+        fy = 0.0
+        # fixed width, signs instead of branches: no mispredicted loop exits
+        for s in range(slot_table.shape[1]):
+            r = slot_table[i, s]
+            fx += slot_sign[i, s] * buffer[r, 0]
+            fy += slot_sign[i, s] * buffer[r, 1]
+        if alpha > 0.0:
+            c = alpha * mass[i]
+            if tau > 0.0:
+                dx = -c * (v[i, 0] - reference[i, 0])
+                dy = -c * (v[i, 1] - reference[i, 1])
+                reference[i, 0] += (v[i, 0] - reference[i, 0]) * relax
+                reference[i, 1] += (v[i, 1] - reference[i, 1]) * relax
+            else:
+                dx = -c * v[i, 0]
+                dy = -c * (v[i, 1] + speed * (x[i, 1] - y_bottom) / height)
+            fx += dx
+            fy += dy
+            # trapezoid over the drift just made: the work the leapfrog does with it
+            damping_work[i] -= 0.5 * dt * ((damping_force[i, 0] + dx) * v[i, 0]
+                                           + (damping_force[i, 1] + dy) * v[i, 1])
+            damping_force[i, 0] = dx
+            damping_force[i, 1] = dy
+        # free[i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
+        # velocity starts at 0 and so stays 0)
+        a[i, 0] = free[i, 0] * fx
+        a[i, 1] = free[i, 1] * fy
+        if last:
+            v[i, 0] += 0.5 * dt * a[i, 0]
+            v[i, 1] += 0.5 * dt * a[i, 1]
         else:
-            fx += buffer[r, 0]
-            fy += buffer[r, 1]
-    return fx, fy
+            # v_{n+3/2} = v_{n+1/2} + dt a_{n+1}, then the drift of the next step
+            v[i, 0] += dt * a[i, 0]
+            v[i, 1] += dt * a[i, 1]
+            x[i, 0] += dt * v[i, 0]
+            x[i, 1] += dt * v[i, 1]
 
 
 @driver
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
-            slot_ptr, slot_rows, buffer, stop_on_failure):
+            slot_table, slot_sign, buffer, stop_on_failure):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
-    ``free`` (n, 2) is 1.0 for a free degree of freedom and 0.0 for a fixed one;
+    ``free`` (n, 2) is ``1 / m_i`` for a free degree of freedom and 0.0 for a fixed one
+    (whose velocity must start at 0);
     ``clock`` holds time, external work, platen forces and the top platen position.
     The run returns early with status 1 after the step in which a cohesive element
     failed (if ``stop_on_failure``) and with status 2 if the state is not finite.
@@ -89,24 +138,27 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     n_cohesive = len(side_a)
     n_resisting = 3 * n_triangles
     contact_row = n_resisting + 4 * n_cohesive
+    triangle_blocks = (n_triangles + BLOCK - 1) // BLOCK
+    cohesive_blocks = (n_cohesive + BLOCK - 1) // BLOCK
     speed = platen[SPEED]
     y_bottom = platen[Y_BOTTOM]
     status = OK
     done = 0
-    for _ in range(n_steps):
-        for i in prange(n_nodes):
-            for d in range(2):
-                v[i, d] += 0.5 * dt * a[i, d]
-                x[i, d] += dt * v[i, d]
+    node_blocks = (n_nodes + BLOCK - 1) // BLOCK
+    for b in prange(node_blocks):
+        _kick_drift(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, x, v, a)
+    for step in range(n_steps):
         time = clock[TIME] + dt
         y_top = platen[Y_TOP0] - speed * time
         # the element loops stay in this function: prange parallelises only here
-        for t in prange(n_triangles):
-            triangle_internal_force(t, x, triangles, gradients, areas, lam, mu, buffer, 3 * t)
+        for b in prange(triangle_blocks):
+            triangle_forces(b * BLOCK, min((b + 1) * BLOCK, n_triangles), x, triangles,
+                            gradients, areas, lam, mu, buffer, 0)
         failed = 0
-        for k in prange(n_cohesive):
-            failed += cohesive_element(k, x, side_a, side_b, weights, law, state, buffer,
-                                       n_resisting + 4 * k)
+        for b in prange(cohesive_blocks):
+            failed += cohesive_elements(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), x,
+                                        side_a, side_b, weights, law, state, buffer,
+                                        n_resisting)
         force_top, force_bottom = platen_contact(x, v, dt, y_top, contact_nodes,
                                                  contact_weights, platen, friction_state,
                                                  friction_work, buffer, contact_row)
@@ -115,34 +167,15 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         clock[FORCE_TOP] = force_top
         clock[FORCE_BOTTOM] = force_bottom
         clock[Y_TOP] = y_top
-        height = y_top - y_bottom
-        for i in prange(n_nodes):
-            fx, fy = _gather(i, buffer, slot_ptr, slot_rows, n_resisting)
-            dx = 0.0
-            dy = 0.0
-            if alpha > 0.0:
-                c = alpha * mass[i]
-                if tau > 0.0:
-                    dx = -c * (v[i, 0] - reference[i, 0])
-                    dy = -c * (v[i, 1] - reference[i, 1])
-                    reference[i, 0] += (v[i, 0] - reference[i, 0]) * (dt / tau)
-                    reference[i, 1] += (v[i, 1] - reference[i, 1]) * (dt / tau)
-                else:
-                    dx = -c * v[i, 0]
-                    dy = -c * (v[i, 1] + speed * (x[i, 1] - y_bottom) / height)
-                fx += dx
-                fy += dy
-                # trapezoid over the drift just made: the work the leapfrog does with it
-                damping_work[i] -= 0.5 * dt * ((damping_force[i, 0] + dx) * v[i, 0]
-                                               + (damping_force[i, 1] + dy) * v[i, 1])
-                damping_force[i, 0] = dx
-                damping_force[i, 1] = dy
-            a[i, 0] = free[i, 0] * fx / mass[i]
-            a[i, 1] = free[i, 1] * fy / mass[i]
-            v[i, 0] = free[i, 0] * (v[i, 0] + 0.5 * dt * a[i, 0])
-            v[i, 1] = free[i, 1] * (v[i, 1] + 0.5 * dt * a[i, 1])
         done += 1
-        if stop_on_failure and failed > 0:
+        stop = stop_on_failure and failed > 0
+        # the last step ends on full-step velocities; the others go on to the next drift
+        last = stop or step == n_steps - 1
+        for b in prange(node_blocks):
+            _update_nodes(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, x, v, a, mass, free,
+                          buffer, slot_table, slot_sign, alpha, tau, reference, damping_force,
+                          damping_work, speed, y_bottom, y_top - y_bottom, last)
+        if stop:
             status = FAILURE_EVENT
             break
     for i in range(n_nodes):
@@ -177,8 +210,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     strain = 0.0
     min_jacobian = np.inf
     for t in range(len(triangles)):
-        strain += triangle_internal_force(t, x, triangles, gradients, areas, lam, mu,
-                                          scratch, 0)
+        strain += triangle_forces(t, t + 1, x, triangles, gradients, areas, lam, mu, scratch,
+                                  -3 * t)
         min_jacobian = min(min_jacobian, triangle_jacobian(t, x, triangles, gradients))
     cohesive = 0.0
     fracture_i = 0.0

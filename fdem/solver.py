@@ -73,7 +73,7 @@ class _State:
             self.side_a = np.zeros((0, 2), dtype=np.int64)
             self.side_b = np.zeros((0, 2), dtype=np.int64)
             self.weights = np.zeros(0)
-            self.law = np.ones(10)
+            self.law = np.ones(12)
         self.state = initial_state(k)
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
@@ -89,6 +89,8 @@ class _State:
         self.clock = np.zeros(len(CLOCK_COLUMNS))
         self.clock[CLOCK_COLUMNS.index("y_top")] = scene.y_top
         self.ptr, self.rows = scene.force_slots
+        self.table, self.sign = scene.force_table
+        self.inverse_mass = scene.free / scene.masses[:, None]
         self.contact_nodes = np.ascontiguousarray(scene.contact_nodes, dtype=np.int64)
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)
         self.triangles = np.ascontiguousarray(scene.triangles)
@@ -96,13 +98,13 @@ class _State:
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         self.dt = dt
         return advance(
-            n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, scene.free,
+            n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, self.inverse_mass,
             self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
             scene.solid.shear_modulus, self.side_a, self.side_b, self.weights, self.law,
             self.state, self.contact_nodes, self.contact_weights, self.platen,
             self.friction_state, self.friction_work, scene.damping_coefficient,
             scene.damping_time, self.reference, self.damping_force, self.damping_work,
-            self.ptr, self.rows, self.buffer,
+            self.table, self.sign, self.buffer,
             stop_on_failure)
 
     def energies(self, scene: Scene) -> dict[str, float]:

@@ -19,9 +19,9 @@ import math
 
 import numpy as np
 
-from .config import kernel
+from .config import kernel, outlined
 
-__all__ = ["reference_gradients", "triangle_internal_force"]
+__all__ = ["reference_gradients", "triangle_forces", "triangle_internal_force"]
 
 
 def reference_gradients(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -42,47 +42,68 @@ def reference_gradients(points: np.ndarray, triangles: np.ndarray) -> tuple[np.n
     return np.ascontiguousarray(area), gradients
 
 
+@outlined
+def triangle_forces(start, stop, x, triangles, gradients, areas, lam, mu, out, row):
+    """Internal forces of triangles ``start <= t < stop`` to ``out[row + 3 t + a]``.
+
+    The forces are the resisting forces ``f_int`` (the solver subtracts them). Returns the
+    strain energy of the block. One call handles a block of triangles: the body touches
+    the arrays only by indexing, so no array reference is counted per triangle.
+    """
+    energy = 0.0
+    for t in range(start, stop):
+        i0 = triangles[t, 0]
+        i1 = triangles[t, 1]
+        i2 = triangles[t, 2]
+        g00 = gradients[t, 0, 0]
+        g01 = gradients[t, 0, 1]
+        g10 = gradients[t, 1, 0]
+        g11 = gradients[t, 1, 1]
+        g20 = gradients[t, 2, 0]
+        g21 = gradients[t, 2, 1]
+        f00 = x[i0, 0] * g00 + x[i1, 0] * g10 + x[i2, 0] * g20
+        f01 = x[i0, 0] * g01 + x[i1, 0] * g11 + x[i2, 0] * g21
+        f10 = x[i0, 1] * g00 + x[i1, 1] * g10 + x[i2, 1] * g20
+        f11 = x[i0, 1] * g01 + x[i1, 1] * g11 + x[i2, 1] * g21
+        # cos and sin of the polar angle atan2(f10 - f01, f00 + f11), without trigonometry
+        c = f00 + f11
+        s = f10 - f01
+        inverse = 1.0 / math.sqrt(c * c + s * s)
+        c *= inverse
+        s *= inverse
+        # U = R^T F (symmetric up to round-off; its symmetric part is used)
+        u00 = c * f00 + s * f10
+        u01 = c * f01 + s * f11
+        u10 = -s * f00 + c * f10
+        u11 = -s * f01 + c * f11
+        e00 = u00 - 1.0
+        e11 = u11 - 1.0
+        e01 = 0.5 * (u01 + u10)
+        trace = e00 + e11
+        s00 = lam * trace + 2.0 * mu * e00
+        s11 = lam * trace + 2.0 * mu * e11
+        s01 = 2.0 * mu * e01
+        area = areas[t]
+        p00 = area * (c * s00 - s * s01)
+        p01 = area * (c * s01 - s * s11)
+        p10 = area * (s * s00 + c * s01)
+        p11 = area * (s * s01 + c * s11)
+        base = row + 3 * t
+        out[base, 0] = p00 * g00 + p01 * g01
+        out[base, 1] = p10 * g00 + p11 * g01
+        out[base + 1, 0] = p00 * g10 + p01 * g11
+        out[base + 1, 1] = p10 * g10 + p11 * g11
+        out[base + 2, 0] = p00 * g20 + p01 * g21
+        out[base + 2, 1] = p10 * g20 + p11 * g21
+        energy += area * (0.5 * lam * trace * trace
+                          + mu * (e00 * e00 + e11 * e11 + 2.0 * e01 * e01))
+    return energy
+
+
 @kernel
 def triangle_internal_force(t, x, triangles, gradients, areas, lam, mu, out, row):
-    """Write the internal force of triangle ``t`` to ``out[row : row + 3]``; return its energy.
-
-    The forces are the resisting forces ``f_int`` (the solver subtracts them).
-    """
-    i0 = triangles[t, 0]
-    i1 = triangles[t, 1]
-    i2 = triangles[t, 2]
-    g = gradients[t]
-    f00 = x[i0, 0] * g[0, 0] + x[i1, 0] * g[1, 0] + x[i2, 0] * g[2, 0]
-    f01 = x[i0, 0] * g[0, 1] + x[i1, 0] * g[1, 1] + x[i2, 0] * g[2, 1]
-    f10 = x[i0, 1] * g[0, 0] + x[i1, 1] * g[1, 0] + x[i2, 1] * g[2, 0]
-    f11 = x[i0, 1] * g[0, 1] + x[i1, 1] * g[1, 1] + x[i2, 1] * g[2, 1]
-    # cos and sin of the polar angle atan2(f10 - f01, f00 + f11), without trigonometry
-    c = f00 + f11
-    s = f10 - f01
-    norm = math.sqrt(c * c + s * s)
-    c /= norm
-    s /= norm
-    # U = R^T F (symmetric up to round-off; its symmetric part is used)
-    u00 = c * f00 + s * f10
-    u01 = c * f01 + s * f11
-    u10 = -s * f00 + c * f10
-    u11 = -s * f01 + c * f11
-    e00 = u00 - 1.0
-    e11 = u11 - 1.0
-    e01 = 0.5 * (u01 + u10)
-    trace = e00 + e11
-    s00 = lam * trace + 2.0 * mu * e00
-    s11 = lam * trace + 2.0 * mu * e11
-    s01 = 2.0 * mu * e01
-    area = areas[t]
-    p00 = area * (c * s00 - s * s01)
-    p01 = area * (c * s01 - s * s11)
-    p10 = area * (s * s00 + c * s01)
-    p11 = area * (s * s01 + c * s11)
-    for a in range(3):
-        out[row + a, 0] = p00 * g[a, 0] + p01 * g[a, 1]
-        out[row + a, 1] = p10 * g[a, 0] + p11 * g[a, 1]
-    return area * (0.5 * lam * trace * trace + mu * (e00 * e00 + e11 * e11 + 2.0 * e01 * e01))
+    """Triangle ``t`` alone: forces to ``out[row : row + 3]``; returns its strain energy."""
+    return triangle_forces(t, t + 1, x, triangles, gradients, areas, lam, mu, out, row - 3 * t)
 
 
 @kernel

@@ -8,6 +8,9 @@ table2
     The nine Table 2 libraries of seed 003 (20 particles each by default).
 library
     One library for given targets.
+bench
+    Speed of the explicit solver (``python -m studies bench --help``; the same as
+    ``python -m studies.bench_solver``).
 """
 
 from __future__ import annotations
@@ -48,10 +51,19 @@ def _parser() -> argparse.ArgumentParser:
     lib.add_argument("--seed", type=int, default=0)
     lib.add_argument("--out", type=Path, required=True, help="library file (.npz)")
     lib.add_argument("--figure", type=Path, help="also draw the library to this image")
+
+    sub.add_parser("bench", add_help=False,
+                   help="solver speed: ns per element-step, threads, numpy baseline, compile, "
+                        "memory (options: python -m studies bench --help)")
     return p
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["bench"]:
+        from .bench_solver import main as bench
+
+        return bench(argv[1:])
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")

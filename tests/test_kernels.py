@@ -590,7 +590,7 @@ def system(square):
         "tau": 0.0, "reference": v + rng.normal(0.0, 1e-3, (n, 2)),
         "damping_force": rng.normal(0.0, 1.0, (n, 2)) * scene.damping_coefficient
         * writeable(scene.masses)[:, None] * 0.05,
-        "damping_work": rng.uniform(0.0, 1e-9, n), "slot_ptr": s.ptr, "slot_rows": s.rows,
+        "damping_work": rng.uniform(0.0, 1e-9, n), "slot_table": s.table, "slot_sign": s.sign,
         "buffer": s.buffer,
     }
 
@@ -609,13 +609,14 @@ def run_kernel(system, n_steps, stop_on_failure=False):
               and value.dtype == np.float64 else value for name, value in system.items()}
     status, done = advance(
         n_steps, arrays["dt"], arrays["clock"], arrays["x"], arrays["v"], arrays["a"],
-        arrays["mass"], arrays["free"], arrays["triangles"], arrays["gradients"],
+        arrays["mass"], arrays["free"] / arrays["mass"][:, None], arrays["triangles"],
+        arrays["gradients"],
         arrays["areas"], arrays["lam"], arrays["mu"], arrays["side_a"], arrays["side_b"],
         arrays["weights"], arrays["law"], arrays["state"], arrays["contact_nodes"],
         arrays["contact_weights"], arrays["platen"], arrays["friction_state"],
         arrays["friction_work"], arrays["alpha"], arrays["tau"], arrays["reference"],
         arrays["damping_force"],
-        arrays["damping_work"], arrays["slot_ptr"], arrays["slot_rows"], arrays["buffer"],
+        arrays["damping_work"], arrays["slot_table"], arrays["slot_sign"], arrays["buffer"],
         stop_on_failure)
     return status, done, {name: arrays[name] for name in MUTATED}
 
