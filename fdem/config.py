@@ -5,24 +5,25 @@ the kernels it inlines: after editing an element kernel, delete ``fdem/__pycache
 (a fresh clone always compiles afresh).
 
 ``cache=True`` keeps the compiled kernels on disk so a second process starts in well
-under a second; ``fastmath`` stays off so results are bitwise reproducible and NaN checks
-work; ``error_model="numpy"`` lets a division by zero give inf (caught by the guards in
-Python) instead of raising inside a kernel.
-
-Set ``FDEM_SERIAL=1`` in the environment to compile the step drivers without
-``parallel=True`` (for profiling or platforms without a threading layer).
+under a second. Of the fast-math flags only ``contract`` (fused multiply-add) and
+``arcp`` (reciprocal instead of division) are on: no ``nnan``/``ninf``, so the NaN and
+infinity guards work, and no reassociation, so a sum is evaluated in the order written.
+Results are bitwise reproducible for one machine and numba version, and independent of
+the number of threads. ``error_model="numpy"`` lets a division by zero give inf (caught
+by the guards in Python) instead of raising inside a kernel.
 """
 
 from __future__ import annotations
 
-import os
-
 import numba
 
-PARALLEL = os.environ.get("FDEM_SERIAL", "0") != "1"
+#: Scenes with fewer elements (triangles + cohesive) than this run their parallel loops on
+#: one thread: below it the barriers of the parallel regions cost more than they save
+#: (measured on 2 cores: 0.91 x at 780 elements, 1.1 x at 2900, 1.3 x at 11500).
+PARALLEL_MIN_ELEMENTS = 2000
 
 #: Options of every compiled function.
-COMMON = {"cache": True, "fastmath": {"contract", "arcp", "reassoc"}, "error_model": "numpy",
+COMMON = {"cache": True, "fastmath": {"contract", "arcp"}, "error_model": "numpy",
           "nogil": True}
 
 #: The small element kernels are inlined into their callers at numba IR level: a call
@@ -30,7 +31,7 @@ COMMON = {"cache": True, "fastmath": {"contract", "arcp", "reassoc"}, "error_mod
 KERNEL = {**COMMON, "inline": "always"}
 
 #: Options of the drivers that loop over elements and time steps.
-DRIVER = {**COMMON, "parallel": PARALLEL}
+DRIVER = {**COMMON, "parallel": True}
 
 kernel = numba.njit(**KERNEL)
 driver = numba.njit(**DRIVER)

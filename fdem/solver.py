@@ -2,7 +2,8 @@
 
 Examples
 --------
->>> import numpy as np
+>>> import numba
+import numpy as np
 >>> import fdem
 >>> theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
 >>> disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
@@ -18,9 +19,11 @@ import logging
 import math
 import time
 
+import numba
 import numpy as np
 
 from .cohesive_kernels import initial_state, law_array
+from .config import PARALLEL_MIN_ELEMENTS
 from .contact_kernels import PLATEN_COLUMNS
 from .errors import InstabilityError
 from .explicit_kernels import (
@@ -97,6 +100,16 @@ class _State:
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         self.dt = dt
+        if scene.n_triangles + scene.n_cohesive < PARALLEL_MIN_ELEMENTS:
+            threads = numba.get_num_threads()
+            numba.set_num_threads(1)
+            try:
+                return self._advance(scene, n_steps, dt, stop_on_failure)
+            finally:
+                numba.set_num_threads(threads)
+        return self._advance(scene, n_steps, dt, stop_on_failure)
+
+    def _advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         return advance(
             n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, self.inverse_mass,
             self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
