@@ -181,9 +181,11 @@ class CohesiveLaw:
         """Penalty chosen from the mesh: ``kn = alpha E / h``, ``ks`` in the law's ratio.
 
         In 1D the cohesive springs in series with elements of size h leave
-        ``1 / (1 + E / (kn h)) = alpha / (1 + alpha)`` of the intact stiffness (98 % at
-        alpha = 50); the stable time step shrinks roughly as ``1 / sqrt(1 + alpha)``
-        relative to the solid alone.
+        ``1 / (1 + E / (kn h)) = alpha / (1 + alpha)`` of the intact stiffness. Measured on
+        the 50 mm disc (``python -m studies.penalty_report``): alpha = 10 keeps 86 % and
+        alpha = 50 keeps 97 % of the stiffness (Table 1's kn: 43 / 27 / 16 % at 2 / 1 /
+        0.5 mm), at a stable time step of 0.24 and 0.11 times the intact one (Table 1's
+        kn: 0.58-0.69).
         """
         _positive("mesh_objective", E=E, mesh_size=mesh_size, alpha=alpha)
         return self.with_penalty(alpha * E / mesh_size)

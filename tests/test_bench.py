@@ -8,3 +8,11 @@ def test_bench_quick_runs_and_reports(capsys):
     out = capsys.readouterr().out
     assert "ns per (triangle + cohesive element) per time step" in out
     assert "bitwise identical: yes" in out  # 1 thread and all threads agree
+
+
+def test_penalty_report_runs(capsys):
+    from studies.penalty_report import main as report
+
+    assert report(["--sizes", "2e-3", "--radius", "5e-3", "--alpha", "50"]) == 0
+    out = capsys.readouterr().out
+    assert "Table 1" in out and "alpha 50" in out
