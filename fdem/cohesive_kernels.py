@@ -40,7 +40,8 @@ Law (seed 003):
 - dissipation (the choice where the paper is silent): the free energy per unit length is
   ``psi = (1 - D) (Y_I + Y_II) + kn <-dn>^2 / 2`` with ``Y_I = kn <dn>^2 / 2`` and
   ``Y_II = ks ds^2 / 2`` (averaged over the two node pairs), so the dissipation is
-  ``dG_I = Y_I dD`` and ``dG_II = Y_II dD`` (trapezoidal in D over a step). These are the
+  ``dG_I = Y_I dD`` and ``dG_II = Y_II dD`` (trapezoidal in D over a step; Y is stored
+  from the onset on, and the onset step's trapezoid starts from its own Y). These are the
   G_I and G_II of eq 11; the element fails when
   ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1`` or ``D = 1``;
 - ``mixed_mode="effective"`` (the option of :class:`fdem.CohesiveLaw`) replaces eqs 4-6
@@ -207,10 +208,18 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
                     damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
                 if damage > damage_old:
                     state[k, DAMAGE] = damage
-            pa = max(dn_a, 0.0)
-            pb = max(dn_b, 0.0)
-            y_i = 0.25 * kn * (pa * pa + pb * pb)
-            y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
+            # Y is kept from the onset on (before it D does not change); at the onset step
+            # the trapezoid in D starts from the current Y
+            y_i = 0.0
+            y_ii = 0.0
+            if state[k, ONSET] != 0.0:
+                pa = max(dn_a, 0.0)
+                pb = max(dn_b, 0.0)
+                y_i = 0.25 * kn * (pa * pa + pb * pb)
+                y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
+                if damage_old == 0.0 and state[k, Y_I] == 0.0 and state[k, Y_II] == 0.0:
+                    state[k, Y_I] = y_i
+                    state[k, Y_II] = y_ii
             increment = state[k, DAMAGE] - damage_old
             if increment > 0.0:
                 state[k, G_I] += 0.5 * (y_i + state[k, Y_I]) * increment
@@ -226,8 +235,9 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
                     state[k, FAILED] = 1.0
                     state[k, DAMAGE] = 1.0
                     failed_now = 1
-            state[k, Y_I] = y_i
-            state[k, Y_II] = y_ii
+            if state[k, ONSET] != 0.0:
+                state[k, Y_I] = y_i
+                state[k, Y_II] = y_ii
         remaining = 1.0 - state[k, DAMAGE]
         w = weights[k]
         # traction at pair a, then pair b

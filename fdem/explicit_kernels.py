@@ -20,13 +20,12 @@ the last force acting on each node, ``-f_damp``), which is the work the leapfrog
 does with it, so the balance with the leapfrog kinetic energy closes to round-off for a
 linear system (signed: the affine reference field may also feed energy).
 
-Every element writes its nodal forces into its own rows of one buffer (triangles: rows
-``3 t + a``, resisting forces; cohesive elements: rows ``R_c + 4 k + j``; platen
-contacts: ``R_p + j``); each node then sums its rows from a fixed-width table
-(``slot_table``, with ``slot_sign`` -1 for resisting rows, +1 for the others and 0 for
-padding). No two threads write the same row, so the parallel
-assembly is race-free and the sums are in a fixed order: results do not depend on the
-number of threads.
+Every element writes the forces acting on its nodes into its own rows of one buffer
+(triangles: rows ``3 t + a``; cohesive elements: rows ``R_c + 4 k + j``; platen
+contacts: ``R_p + j``); each node then sums its rows from a fixed-width int32 table
+(``slot_table``, padded with the buffer's last row, which stays zero). No two threads
+write the same row, so the parallel assembly is race-free and the sums are in a fixed
+order: results do not depend on the number of threads.
 """
 
 from __future__ import annotations
@@ -70,8 +69,8 @@ def _kick_drift(start, stop, dt, x, v, a):
 
 
 @outlined
-def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, slot_sign, alpha,
-                  tau, reference, damping_force, damping_work, speed, y_bottom, height, last):
+def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
+                  reference, damping_force, damping_work, speed, y_bottom, height, last):
     relax = dt / tau if tau > 0.0 else 0.0
     """Sum each node's force rows, add damping, and finish the step for nodes in the block.
 
@@ -82,11 +81,11 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, slot
     for i in range(start, stop):
         fx = 0.0
         fy = 0.0
-        # fixed width, signs instead of branches: no mispredicted loop exits
+        # fixed width (padding reads a zero row): no mispredicted loop exits
         for s in range(slot_table.shape[1]):
             r = slot_table[i, s]
-            fx += slot_sign[i, s] * buffer[r, 0]
-            fy += slot_sign[i, s] * buffer[r, 1]
+            fx += buffer[r, 0]
+            fy += buffer[r, 1]
         if alpha > 0.0:
             c = alpha * mass[i]
             if tau > 0.0:
@@ -123,7 +122,7 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, slot
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
-            slot_table, slot_sign, buffer, stop_on_failure):
+            slot_table, buffer, stop_on_failure):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -173,7 +172,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         last = stop or step == n_steps - 1
         for b in prange(node_blocks):
             _update_nodes(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, x, v, a, mass, free,
-                          buffer, slot_table, slot_sign, alpha, tau, reference, damping_force,
+                          buffer, slot_table, alpha, tau, reference, damping_force,
                           damping_work, speed, y_bottom, y_top - y_bottom, last)
         if stop:
             status = FAILURE_EVENT

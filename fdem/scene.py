@@ -351,25 +351,21 @@ class Scene:
         return ptr, rows[order].astype(np.int64)
 
     @cached_property
-    def force_table(self) -> tuple[np.ndarray, np.ndarray]:
-        """Fixed-width (n, s) rows and signs of :attr:`force_slots` (padding: row 0, sign 0).
-
-        The sign is -1 for the triangles' resisting forces and +1 for the others.
-        """
+    def force_table(self) -> np.ndarray:
+        """Fixed-width (n, s) int32 rows of :attr:`force_slots`, padded with the zero row."""
         ptr, rows = self.force_slots
         counts = np.diff(ptr)
         width = int(counts.max())
-        table = np.zeros((self.n_nodes, width), dtype=np.int64)
-        sign = np.zeros((self.n_nodes, width))
+        table = np.full((self.n_nodes, width), self.buffer_rows - 1, dtype=np.int32)
         position = np.arange(len(rows)) - np.repeat(ptr[:-1], counts)
         nodes = np.repeat(np.arange(self.n_nodes), counts)
         table[nodes, position] = rows
-        sign[nodes, position] = np.where(rows < 3 * self.n_triangles, -1.0, 1.0)
-        return table, sign
+        return table
 
     @property
     def buffer_rows(self) -> int:
-        return 3 * self.n_triangles + 4 * self.n_cohesive + len(self.contact_nodes)
+        """Rows of the force buffer; the last one is never written (zero padding)."""
+        return 3 * self.n_triangles + 4 * self.n_cohesive + len(self.contact_nodes) + 1
 
     def describe(self) -> dict:
         """JSON-ready parameters of the scene (the mesh arrays are stored beside them)."""

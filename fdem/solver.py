@@ -92,7 +92,7 @@ class _State:
         self.clock = np.zeros(len(CLOCK_COLUMNS))
         self.clock[CLOCK_COLUMNS.index("y_top")] = scene.y_top
         self.ptr, self.rows = scene.force_slots
-        self.table, self.sign = scene.force_table
+        self.table = scene.force_table
         self.inverse_mass = scene.free / scene.masses[:, None]
         self.contact_nodes = np.ascontiguousarray(scene.contact_nodes, dtype=np.int64)
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)
@@ -117,7 +117,7 @@ class _State:
             self.state, self.contact_nodes, self.contact_weights, self.platen,
             self.friction_state, self.friction_work, scene.damping_coefficient,
             scene.damping_time, self.reference, self.damping_force, self.damping_work,
-            self.table, self.sign, self.buffer,
+            self.table, self.buffer,
             stop_on_failure)
 
     def energies(self, scene: Scene) -> dict[str, float]:

@@ -9,8 +9,9 @@ is ``F = sum_a x_a (x) g_a``. Its polar rotation in 2D is ``R(theta)`` with
 The strain is the Biot strain ``e = U - I``, the stress ``s = lambda tr(e) I + 2 mu e``
 (plane-strain Lame constants), the first Piola-Kirchhoff stress ``P = R s`` (exact for an
 isotropic energy, because ``s`` and ``U`` are coaxial), the internal nodal force
-``f_a = A_0 P g_a`` and the strain energy ``A_0 (lambda/2 tr(e)^2 + mu e:e)``. A rigid
-motion gives ``U = I`` to round-off, hence no stress; small strains give the linear CST.
+``f_a = A_0 P g_a`` (the kernels write ``-f_a``, the force on the node) and the strain
+energy ``A_0 (lambda/2 tr(e)^2 + mu e:e)``. A rigid motion gives ``U = I`` to round-off,
+hence no stress; small strains give the linear CST.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ def reference_gradients(points: np.ndarray, triangles: np.ndarray) -> tuple[np.n
 def triangle_forces(start, stop, x, triangles, gradients, areas, lam, mu, out, row):
     """Internal forces of triangles ``start <= t < stop`` to ``out[row + 3 t + a]``.
 
-    The forces are the resisting forces ``f_int`` (the solver subtracts them). Returns the
+    Written are the forces acting on the nodes, ``-f_int`` (so that the solver only adds
+    buffer rows). Returns the
     strain energy of the block. One call handles a block of triangles: the body touches
     the arrays only by indexing, so no array reference is counted per triangle.
     """
@@ -84,10 +86,11 @@ def triangle_forces(start, stop, x, triangles, gradients, areas, lam, mu, out, r
         s11 = lam * trace + 2.0 * mu * e11
         s01 = 2.0 * mu * e01
         area = areas[t]
-        p00 = area * (c * s00 - s * s01)
-        p01 = area * (c * s01 - s * s11)
-        p10 = area * (s * s00 + c * s01)
-        p11 = area * (s * s01 + c * s11)
+        # minus A P: the forces act against the stress
+        p00 = -area * (c * s00 - s * s01)
+        p01 = -area * (c * s01 - s * s11)
+        p10 = -area * (s * s00 + c * s01)
+        p11 = -area * (s * s01 + c * s11)
         base = row + 3 * t
         out[base, 0] = p00 * g00 + p01 * g01
         out[base, 1] = p10 * g00 + p11 * g01
@@ -102,7 +105,7 @@ def triangle_forces(start, stop, x, triangles, gradients, areas, lam, mu, out, r
 
 @kernel
 def triangle_internal_force(t, x, triangles, gradients, areas, lam, mu, out, row):
-    """Triangle ``t`` alone: forces to ``out[row : row + 3]``; returns its strain energy."""
+    """Triangle ``t`` alone: forces ``-f_int`` to ``out[row : row + 3]``; returns its energy."""
     return triangle_forces(t, t + 1, x, triangles, gradients, areas, lam, mu, out, row - 3 * t)
 
 

@@ -192,13 +192,19 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
                 damage_s = _mode_damage(s["ds_max"], s["ds0"], dsf)
                 damage = min(1.0, math.hypot(damage_n, damage_s))  # eq 4
                 s["damage"] = max(old_damage, damage)  # irreversible
-            y_i = sum(0.5 * kn * max(p[0], 0.0) ** 2 for p in pairs) / 2.0
-            y_ii = sum(0.5 * ks * p[1] ** 2 for p in pairs) / 2.0
+            # Y is stored from the onset on; the onset step's trapezoid starts from its Y
+            y_i = y_ii = 0.0
+            if s["onset"] != 0.0:
+                y_i = sum(0.5 * kn * max(p[0], 0.0) ** 2 for p in pairs) / 2.0
+                y_ii = sum(0.5 * ks * p[1] ** 2 for p in pairs) / 2.0
+                if old_damage == 0.0 and s["Y_I"] == 0.0 and s["Y_II"] == 0.0:
+                    s["Y_I"], s["Y_II"] = y_i, y_ii
             change = s["damage"] - old_damage
             s["G_I"] += 0.5 * (s["Y_I"] + y_i) * change  # trapezoid in D
             s["G_II"] += 0.5 * (s["Y_II"] + y_ii) * change
-            s["Y_I"] = y_i
-            s["Y_II"] = y_ii
+            if s["onset"] != 0.0:
+                s["Y_I"] = y_i
+                s["Y_II"] = y_ii
             criterion = (s["G_I"] / gic) ** power + (s["G_II"] / giic) ** power  # eq 11
             if criterion >= 1.0 or s["damage"] >= 1.0:
                 s["failed"] = 1.0

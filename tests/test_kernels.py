@@ -114,7 +114,8 @@ def kernel_triangles(x, triangles, gradients, areas):
                                             3 * t + 1)
         jacobian[t] = triangle_jacobian(t, x, triangles, gradients)
     assert np.all(np.isnan(out[[0, -1]])), "rows outside the triangle's own were written"
-    return out[1:-1].reshape(m, 3, 2), energy, jacobian
+    # the kernel writes the forces on the nodes, -f_int
+    return -out[1:-1].reshape(m, 3, 2), energy, jacobian
 
 
 def test_naive_polar_decomposition_is_the_polar_decomposition():
@@ -590,7 +591,7 @@ def system(square):
         "tau": 0.0, "reference": v + rng.normal(0.0, 1e-3, (n, 2)),
         "damping_force": rng.normal(0.0, 1.0, (n, 2)) * scene.damping_coefficient
         * writeable(scene.masses)[:, None] * 0.05,
-        "damping_work": rng.uniform(0.0, 1e-9, n), "slot_table": s.table, "slot_sign": s.sign,
+        "damping_work": rng.uniform(0.0, 1e-9, n), "slot_table": s.table,
         "buffer": s.buffer,
     }
 
@@ -616,7 +617,7 @@ def run_kernel(system, n_steps, stop_on_failure=False):
         arrays["contact_weights"], arrays["platen"], arrays["friction_state"],
         arrays["friction_work"], arrays["alpha"], arrays["tau"], arrays["reference"],
         arrays["damping_force"],
-        arrays["damping_work"], arrays["slot_table"], arrays["slot_sign"], arrays["buffer"],
+        arrays["damping_work"], arrays["slot_table"], arrays["buffer"],
         stop_on_failure)
     return status, done, {name: arrays[name] for name in MUTATED}
 
