@@ -2,8 +2,7 @@
 
 Examples
 --------
->>> import numba
-import numpy as np
+>>> import numpy as np
 >>> import fdem
 >>> theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
 >>> disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
