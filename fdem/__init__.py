@@ -30,6 +30,7 @@ from .errors import (
     UnstableTimeStepError,
 )
 from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
+from .measures import Fragments, Peak, first_major_peak
 from .mesh import MeshQuality, TriMesh, mesh_contour
 from .result import Result, load_result
 from .scene import Scene, Stop, compression_scene
@@ -41,6 +42,8 @@ __all__ = [
     "CohesiveLaw",
     "CohesiveMesh",
     "Elastic",
+    "Fragments",
+    "Peak",
     "InadmissibleLawError",
     "InstabilityError",
     "Result",
@@ -51,6 +54,7 @@ __all__ = [
     "UnstableTimeStepError",
     "compression_scene",
     "crush",
+    "first_major_peak",
     "load_result",
     "run",
     "FdemError",

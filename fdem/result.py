@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ import numpy as np
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError
 from .materials import CohesiveLaw, Elastic
+from .measures import Fragments, Peak, first_major_peak, fragments
 from .mesh import TriMesh
 
 __all__ = ["FORMAT", "HISTORY_COLUMNS", "Result", "load_result"]
@@ -73,7 +75,7 @@ class Result:
     wall_time : float
         Seconds spent in the run (not in building the scene).
     stop_reason : str
-        "displacement", "first_failure" or "max_steps".
+        "displacement", "first_failure", "post_peak" or "max_steps".
     damage, failed : (k,) arrays
         Final damage and failure flag of each cohesive element.
     stiffness_ratio : float
@@ -110,6 +112,68 @@ class Result:
     @property
     def displacement(self) -> np.ndarray:
         return self.history["displacement"]
+
+    # --- crushing measures (definitions in fdem.measures) ------------------------------------
+    @cached_property
+    def peak(self) -> Peak:
+        """First major peak of the mean platen force (:func:`fdem.measures.first_major_peak`)."""
+        return first_major_peak(self.force)
+
+    @property
+    def peak_force(self) -> float:
+        """``F'``: the first major peak of the mean platen force (N/m); nan if none yet."""
+        return self.peak.force if self.peak.found else float("nan")
+
+    @property
+    def peak_forces_top_bottom(self) -> tuple[float, float]:
+        """Largest top and bottom platen forces up to the drop that marks the peak (N/m)."""
+        end = self.peak.drop_index
+        return (float(self.history["force_top"][:end].max()),
+                float(self.history["force_bottom"][:end].max()))
+
+    @property
+    def displacement_at_peak(self) -> float:
+        return float(self.history["displacement"][self.peak.index]) if self.peak.found \
+            else float("nan")
+
+    @property
+    def strain_at_peak(self) -> float:
+        """Platen displacement at the peak over the initial particle height."""
+        return self.displacement_at_peak / self.scene.height
+
+    @property
+    def crushing_strength(self) -> float:
+        """``0.9 F' / d`` (Pa), d the area-equivalent diameter (2D reading of eq 26)."""
+        return 0.9 * self.peak_force / self.scene.diameter
+
+    @property
+    def brazilian_strength(self) -> float:
+        """``2 F' / (pi d)`` (Pa)."""
+        return 2.0 * self.peak_force / (np.pi * self.scene.diameter)
+
+    @property
+    def elastic_energy_at_peak(self) -> float:
+        """Strain plus cohesive elastic energy at the peak sample (J/m); nan if no peak."""
+        if not self.peak.found:
+            return float("nan")
+        i = self.peak.index
+        return float(self.history["strain"][i] + self.history["cohesive_elastic"][i])
+
+    @cached_property
+    def fragments(self) -> Fragments:
+        """Fragments at the end of the run (:func:`fdem.measures.fragments`)."""
+        mesh = self.scene.mesh
+        if not isinstance(mesh, CohesiveMesh):
+            area = float(self.scene.area)
+            return Fragments(labels=np.zeros(mesh.n_triangles, dtype=np.int64),
+                             areas=np.array([area]), n_fragments=1, n_pieces=1,
+                             min_fraction=1e-3)
+        return fragments(mesh, self.failed)
+
+    @property
+    def n_fragments(self) -> int:
+        """Fragments of at least 0.1 % of the particle's area at the end of the run."""
+        return self.fragments.n_fragments
 
     def save(self, path) -> Path:
         """Write the result to ``path`` (``.npz`` appended if missing)."""
@@ -173,6 +237,7 @@ def load_result(path) -> Result:
                 safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
+                history_strain=p["history_strain"],
                 initial_velocity=p["initial_velocity"],
                 damping_reference=p["damping_reference"], info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

@@ -58,12 +58,17 @@ class Stop:
         End after the step in which the first cohesive element fails.
     max_steps : int, optional
         Time steps.
+    post_peak : float, optional
+        End once the (smoothed) mean platen force has fallen to this fraction of the first
+        major peak after it (:func:`fdem.measures.first_major_peak`); below 0.8, since the
+        peak itself is marked by a 20 % drop.
     """
 
     displacement: float | None = None
     strain: float | None = None
     first_failure: bool = False
     max_steps: int | None = None
+    post_peak: float | None = None
 
     def __post_init__(self) -> None:
         if self.displacement is None and self.strain is None and self.max_steps is None:
@@ -75,6 +80,12 @@ class Stop:
             strain = _finite("Stop.strain", self.strain, positive=True)
             if strain >= 1:
                 raise InvalidInputError(f"Stop.strain must be below 1, got {strain}")
+        if self.post_peak is not None:
+            fraction = _finite("Stop.post_peak", self.post_peak, positive=True)
+            if fraction >= 0.8:
+                raise InvalidInputError(
+                    f"Stop.post_peak must lie in (0, 0.8) (the peak is marked by a 20 % drop), "
+                    f"got {fraction}")
         if self.max_steps is not None and (int(self.max_steps) != self.max_steps
                                            or self.max_steps < 1):
             raise InvalidInputError(f"Stop.max_steps must be a positive integer, got "
@@ -87,8 +98,8 @@ class Stop:
         return min(limits) if limits else math.inf
 
 
-#: Stop of the solver tests until the first-major-peak rule exists: 2 % platen strain.
-DEFAULT_STOP = Stop(strain=0.02)
+#: Default stop: the force has fallen to half the first major peak, or 5 % platen strain.
+DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,7 +147,11 @@ class Scene:
     fixed : (n, 2) bool array, optional
         Degrees of freedom held at zero velocity (for verification scenes).
     history_points : int
-        About how many history samples a run records (chunks of steps between them).
+        About how many history samples a run records up to its displacement limit (chunks
+        of steps between them) ...
+    history_strain : float
+        ... and at least one sample per this platen strain (default 1e-5), so that a
+        peak far below the limit is resolved.
     """
 
     mesh: CohesiveMesh | TriMesh
@@ -154,6 +169,7 @@ class Scene:
     outputs: tuple[str, ...] = ()
     fixed: np.ndarray | None = None
     history_points: int = 1000
+    history_strain: float = 1e-5
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
     info: dict = field(default_factory=dict)
@@ -194,6 +210,8 @@ class Scene:
                     f"fixed must have shape ({self.n_nodes}, 2), got {fixed.shape}")
             fixed.flags.writeable = False
             set_(self, "fixed", fixed)
+        set_(self, "history_strain",
+             _finite("history_strain", self.history_strain, positive=True))
         if self.initial_velocity not in ("affine", "rest"):
             raise InvalidInputError(f"initial_velocity must be 'affine' or 'rest', got "
                                     f"{self.initial_velocity!r}")
@@ -385,6 +403,7 @@ class Scene:
             "outputs": list(self.outputs),
             "fixed": None if self.fixed is None else "stored",
             "history_points": self.history_points,
+            "history_strain": self.history_strain,
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
             "info": self.info,

@@ -33,6 +33,7 @@ from .explicit_kernels import (
     advance,
     energies,
 )
+from .measures import PEAK_WINDOW, first_major_peak
 from .result import Result
 from .scene import Scene, compression_scene
 
@@ -145,6 +146,16 @@ def _balance_error(work: float, terms: dict[str, float], initial_kinetic: float,
     return abs(work - accounted) / scale
 
 
+def _past_peak(history: dict, fraction: float) -> bool:
+    """True once the smoothed mean force is down to ``fraction`` of the first major peak."""
+    force = 0.5 * (np.asarray(history["force_top"]) + np.asarray(history["force_bottom"]))
+    peak = first_major_peak(force)
+    if not peak.found:
+        return False
+    tail = force[-PEAK_WINDOW:].mean()
+    return bool(tail <= fraction * peak.force)
+
+
 def run(scene: Scene, progress=None) -> Result:
     """Run ``scene`` until its stop rule; return the :class:`Result`.
 
@@ -167,7 +178,10 @@ def run(scene: Scene, progress=None) -> Result:
     total_steps = math.ceil(limit / (scene.platen_speed * dt)) if math.isfinite(limit) else None
     if scene.stop.max_steps is not None:
         total_steps = min(total_steps or scene.stop.max_steps, scene.stop.max_steps)
-    chunk = max(1, math.ceil(total_steps / scene.history_points))
+    # a sample at least every 1e-5 of platen strain, so that the peak is resolved even when
+    # the stop limit is far beyond it
+    fine = scene.history_strain * scene.height / (scene.platen_speed * dt)
+    chunk = max(1, min(math.ceil(total_steps / scene.history_points), math.ceil(fine)))
     history = {name: [] for name in (
         "time", "displacement", "force_top", "force_bottom", "external_work", *ENERGY_COLUMNS,
         "energy_error")}
@@ -213,6 +227,8 @@ def run(scene: Scene, progress=None) -> Result:
                 dt=dt, dt_limit=step.limit, energy_balance_error=sample["energy_error"])
         if status == FAILURE_EVENT:
             reason = "first_failure"
+        elif scene.stop.post_peak is not None and _past_peak(history, scene.stop.post_peak):
+            reason = "post_peak"
         elif steps >= total_steps:
             reason = ("max_steps" if scene.stop.max_steps is not None
                       and steps >= scene.stop.max_steps

@@ -1,0 +1,130 @@
+"""Crushing measures of a run: first major peak, strengths, fragments, stored energy.
+
+Definitions
+-----------
+first major peak
+    Of the mean ``F = (F_top + F_bottom) / 2`` of the platen forces (the top force alone
+    carries the platen's dynamic overshoot). ``F`` is smoothed by a centred moving average
+    over ``window`` samples; the peak is the largest raw ``F`` before the first sample at
+    which the smoothed force has fallen below its running maximum by more than ``drop``
+    (default 20 %) of the largest smoothed force of the history. A small local load drop
+    (a face failing under a platen) or noise below that fraction of the peak is not a
+    major peak; a first peak followed by a higher one is still the first. No such drop in
+    the history: no peak (``Peak.found`` is False and the values are those of the largest
+    force so far). The drop is measured against the history's largest force, not the
+    running one, so that noise on a small force at the start is not a peak.
+crushing strength
+    ``0.9 F' / d`` (the 2D reading of seed 003 eq 26: eq 26 for a prism whose length
+    equals d), ``F'`` the peak force per unit thickness, ``d`` the area-equivalent diameter.
+Brazilian strength
+    ``2 F' / (pi d)`` (splitting tensile stress of a disc under a line load).
+fragments
+    Connected components of the triangles over the intact cohesive elements
+    (``scipy.sparse.csgraph``); ``n_fragments`` counts those of at least
+    ``min_fraction`` (default 0.1 %) of the particle's area, ``n_pieces`` all of them.
+elastic energy at peak
+    Strain energy of the triangles plus elastic energy of the cohesive springs at the
+    peak sample (seed 003 section 4.2: the energy stored before breakage), J/m.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
+
+from .errors import InvalidInputError
+
+__all__ = ["Fragments", "Peak", "first_major_peak", "fragments"]
+
+#: Default relative drop after the first major peak.
+PEAK_DROP = 0.2
+#: Default smoothing window (samples).
+PEAK_WINDOW = 5
+
+
+class Peak(NamedTuple):
+    """The first major peak of a force history."""
+
+    found: bool
+    index: int
+    force: float
+    drop_index: int  # first sample where the smoothed force is below (1 - drop) x its maximum
+
+
+def _smoothed(force: np.ndarray, window: int) -> np.ndarray:
+    if window <= 1 or len(force) < window:
+        return force
+    kernel = np.ones(window) / window
+    padded = np.pad(force, (window // 2, window - 1 - window // 2), mode="edge")
+    return np.convolve(padded, kernel, mode="valid")
+
+
+def first_major_peak(force, drop: float = PEAK_DROP, window: int = PEAK_WINDOW) -> Peak:
+    """The first major peak of ``force`` (see the module notes for the rule)."""
+    force = np.asarray(force, dtype=np.float64)
+    if force.ndim != 1 or len(force) == 0 or not np.all(np.isfinite(force)):
+        raise InvalidInputError("force must be a non-empty 1D array of finite values")
+    if not 0.0 < drop < 1.0:
+        raise InvalidInputError(f"drop must lie in (0, 1), got {drop}")
+    if int(window) != window or window < 1:
+        raise InvalidInputError(f"window must be a positive integer, got {window}")
+    smooth = _smoothed(force, int(window))
+    running = np.maximum.accumulate(smooth)
+    scale = running[-1]
+    below = np.flatnonzero(smooth < running - drop * scale) if scale > 0 else np.array([])
+    end = int(below[0]) if below.size else len(force)
+    index = int(np.argmax(force[:end]))
+    return Peak(found=bool(below.size), index=index, force=float(force[index]),
+                drop_index=end)
+
+
+class Fragments(NamedTuple):
+    """Fragments of a particle, largest first."""
+
+    labels: np.ndarray  # (m,) fragment of each triangle, 0 the largest
+    areas: np.ndarray  # (n_pieces,) area of each fragment, descending
+    n_fragments: int  # fragments of at least min_fraction of the area
+    n_pieces: int  # all connected pieces
+    min_fraction: float
+
+    @property
+    def diameters(self) -> np.ndarray:
+        """Area-equivalent diameters ``sqrt(4 A / pi)`` of the fragments, descending."""
+        return np.sqrt(4.0 * self.areas / math.pi)
+
+    @property
+    def mass_fractions(self) -> np.ndarray:
+        """Area (mass, for one density) fraction of each fragment, descending."""
+        return self.areas / self.areas.sum()
+
+
+def fragments(cohesive_mesh, failed, min_fraction: float = 1e-3) -> Fragments:
+    """Connected components of the triangles over the intact cohesive elements."""
+    failed = np.asarray(failed, dtype=bool)
+    if failed.shape != (cohesive_mesh.n_cohesive,):
+        raise InvalidInputError(f"failed must have {cohesive_mesh.n_cohesive} entries, "
+                                f"got shape {failed.shape}")
+    if not 0.0 <= min_fraction < 1.0:
+        raise InvalidInputError(f"min_fraction must lie in [0, 1), got {min_fraction}")
+    m = cohesive_mesh.n_triangles
+    pairs = cohesive_mesh.cohesive_triangles[~failed]
+    graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    n_pieces, labels = connected_components(graph, directed=False)
+    corners = cohesive_mesh.points[cohesive_mesh.triangles]
+    edge_1, edge_2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    tri_area = 0.5 * (edge_1[:, 0] * edge_2[:, 1] - edge_1[:, 1] * edge_2[:, 0])
+    areas = np.bincount(labels, weights=tri_area, minlength=n_pieces)
+    # relabel by decreasing area, ties by first triangle (deterministic)
+    first = np.full(n_pieces, m)
+    np.minimum.at(first, labels, np.arange(m))
+    order = np.lexsort((first, -areas))
+    rank = np.empty(n_pieces, dtype=np.int64)
+    rank[order] = np.arange(n_pieces)
+    areas = areas[order]
+    count = int(np.sum(areas >= min_fraction * areas.sum()))
+    return Fragments(labels=rank[labels], areas=areas, n_fragments=count, n_pieces=n_pieces,
+                     min_fraction=min_fraction)

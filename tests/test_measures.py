@@ -1,0 +1,145 @@
+"""Crushing measures: the first-major-peak rule on synthetic curves, fragments by flood fill."""
+
+from collections import deque
+
+import numpy as np
+import pytest
+
+import fdem
+from fdem.measures import first_major_peak, fragments
+
+
+def _ramp_peak_drop(n=600, peak_at=300, peak=1.0):
+    """Linear rise to ``peak`` at ``peak_at``, then a fall to 30 % over 30 samples."""
+    force = np.empty(n)
+    force[: peak_at + 1] = np.linspace(0.0, peak, peak_at + 1)
+    fall = np.linspace(peak, 0.3 * peak, 31)[1:]
+    force[peak_at + 1: peak_at + 31] = fall
+    force[peak_at + 31:] = 0.3 * peak
+    return force
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_noise_of_five_percent_creates_no_peak(seed):
+    rng = np.random.default_rng(seed)
+    clean = _ramp_peak_drop()
+    noisy = clean + rng.uniform(-0.05, 0.05, clean.shape)
+    peak = first_major_peak(noisy)
+    assert peak.found
+    assert abs(peak.index - 300) <= 5  # the genuine peak, not an early noise maximum
+    assert peak.force == pytest.approx(1.0, abs=0.05)
+    # noise alone on a rising curve: no peak at all
+    rising = np.linspace(0.0, 1.0, 600) + rng.uniform(-0.05, 0.05, 600)
+    assert not first_major_peak(rising).found
+
+
+def test_first_peak_is_reported_before_a_higher_second_one():
+    first = _ramp_peak_drop(n=400, peak_at=150, peak=1.0)[:250]
+    second = np.linspace(0.3, 1.4, 200)
+    force = np.concatenate([first, second, np.linspace(1.4, 0.2, 50)])
+    peak = first_major_peak(force)
+    assert peak.found and peak.index == 150 and peak.force == pytest.approx(1.0)
+
+
+def test_a_small_local_load_drop_is_not_the_major_peak():
+    force = np.linspace(0.0, 1.0, 300)
+    force[100:110] -= 0.08 * force[100]  # an 8 % local drop, recovered
+    force = np.concatenate([force, np.linspace(1.0, 0.2, 40)])
+    peak = first_major_peak(force)
+    assert peak.found and peak.index == 299
+
+
+def test_peak_rule_refuses_bad_input():
+    with pytest.raises(fdem.InvalidInputError, match="finite"):
+        first_major_peak([0.0, np.nan, 1.0])
+    with pytest.raises(fdem.InvalidInputError, match="drop"):
+        first_major_peak([0.0, 1.0], drop=1.5)
+    with pytest.raises(fdem.InvalidInputError, match="post_peak"):
+        fdem.Stop(strain=0.01, post_peak=0.9)
+
+
+def _flood_fill(mesh, failed):
+    """Independent labelling: breadth-first search over intact cohesive elements."""
+    neighbours = [[] for _ in range(mesh.n_triangles)]
+    for (a, b), broken in zip(mesh.cohesive_triangles, failed, strict=True):
+        if not broken:
+            neighbours[a].append(b)
+            neighbours[b].append(a)
+    labels = np.full(mesh.n_triangles, -1)
+    current = 0
+    for start in range(mesh.n_triangles):
+        if labels[start] >= 0:
+            continue
+        labels[start] = current
+        queue = deque([start])
+        while queue:
+            t = queue.popleft()
+            for u in neighbours[t]:
+                if labels[u] < 0:
+                    labels[u] = current
+                    queue.append(u)
+        current += 1
+    return labels
+
+
+def _same_partition(a, b):
+    pairs = set(zip(a.tolist(), b.tolist(), strict=True))
+    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
+
+
+@pytest.mark.parametrize("fraction", [0.0, 0.2, 0.5, 0.8])
+def test_fragment_labels_equal_an_independent_flood_fill(fraction):
+    theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    mesh = fdem.insert_cohesive(fdem.mesh_contour(5e-3 * np.column_stack(
+        [np.cos(theta), np.sin(theta)]), 1e-3))
+    rng = np.random.default_rng(3)
+    failed = rng.random(mesh.n_cohesive) < fraction
+    result = fragments(mesh, failed)
+    expected = _flood_fill(mesh, failed)
+    assert _same_partition(result.labels, expected)
+    assert result.n_pieces == len(set(expected.tolist()))
+    assert result.areas.sum() == pytest.approx(mesh.solid.area, rel=1e-12)
+    assert np.all(np.diff(result.areas) <= 0)
+    assert result.mass_fractions.sum() == pytest.approx(1.0)
+    if fraction == 0.0:
+        assert result.n_fragments == result.n_pieces == 1
+
+
+def test_a_straight_cut_gives_two_fragments():
+    square = np.array([[0.0, 0.0], [1e-2, 0.0], [1e-2, 1e-2], [0.0, 1e-2]])
+    mesh = fdem.insert_cohesive(fdem.mesh_contour(square, 1e-3))
+    mid = 0.5 * (mesh.points[mesh.cohesive_side_a[:, 0]] + mesh.points[mesh.cohesive_side_a[:, 1]])
+    centroids = mesh.points[mesh.triangles].mean(axis=1)
+    side = centroids[:, 0] < 5e-3
+    a, b = mesh.cohesive_triangles.T
+    failed = side[a] != side[b]
+    result = fragments(mesh, failed)
+    assert result.n_pieces == 2 and result.n_fragments == 2
+    assert mid[failed].shape[0] > 0
+    np.testing.assert_allclose(result.diameters, np.sqrt(4 * result.areas / np.pi))
+
+
+def test_a_run_stopped_before_any_failure_has_one_fragment():
+    theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+    result = fdem.crush(disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=5e-4))
+    assert not result.failed.any()
+    assert result.n_fragments == 1 and result.fragments.n_pieces == 1
+    assert not result.peak.found and np.isnan(result.peak_force)
+
+
+def test_small_disc_to_the_post_peak_stop():
+    """A 2 mm disc crushed to the default stop: a major peak, strengths from it."""
+    theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+    result = fdem.crush(disc, mesh_size=0.25e-3)
+    assert result.stop_reason == "post_peak"
+    assert result.peak.found
+    d = result.scene.diameter
+    assert result.crushing_strength == pytest.approx(0.9 * result.peak_force / d)
+    assert result.brazilian_strength == pytest.approx(2 * result.peak_force / (np.pi * d))
+    top, bottom = result.peak_forces_top_bottom
+    assert top >= result.peak_force * 0.98 and bottom >= result.peak_force * 0.98
+    assert 0 < result.elastic_energy_at_peak < result.history["external_work"][-1]
+    assert result.energy_balance_error < 0.02
+    assert result.failed.any()
