@@ -1,10 +1,15 @@
-"""Penalty contact of particle nodes with two rigid flat platens (numba kernels).
+"""Penalty contact of particle nodes with two rigid platens (numba kernels).
 
 Notes
 -----
-The bottom platen is the line ``y = y_b`` (fixed), the top one ``y = y_t(t)`` moving
-down at constant speed. A node ``i`` of tributary length ``w_i`` (half the reference
-lengths of its boundary edges) that penetrates by ``g > 0`` receives the normal force
+Flat platens: the bottom one is the line ``y = y_b`` (fixed), the top one ``y = y_t(t)``
+moving down at constant speed. Curved jaws (``jaw_radius > 0``, the ISRM Brazilian
+arrangement): concave circular arcs of radius ``R_j`` wrapped around the particle, whose
+innermost point (the highest of the top jaw's arc, the lowest of the bottom one's) is at
+``y_t(t)`` or ``y_b`` above ``x_c``; a node in the jaw's half plane penetrates by
+``g = |x - c| - R_j`` and is pushed back towards the centre ``c``. A node ``i`` of
+tributary length ``w_i`` (half the reference lengths of its boundary edges) that
+penetrates by ``g > 0`` receives the normal force
 ``kp w_i g`` out of the platen and stores ``kp w_i g^2 / 2``. With friction
 coefficient ``mu > 0`` a tangential spring ``kt w_i`` follows the node's slip along the
 platen (elastic predictor) and is capped at ``mu`` times the normal force (Coulomb
@@ -14,13 +19,34 @@ friction dissipation. Platens do not move sideways.
 
 from __future__ import annotations
 
+import math
+
 from .config import kernel
 
 __all__ = ["PLATEN_COLUMNS", "platen_contact"]
 
 #: Entries of the platen parameter array.
-PLATEN_COLUMNS = ("y_bottom", "y_top0", "speed", "kp", "kt", "mu")
-Y_BOTTOM, Y_TOP0, SPEED, KP, KT, MU = range(6)
+PLATEN_COLUMNS = ("y_bottom", "y_top0", "speed", "kp", "kt", "mu", "jaw_radius", "x_centre")
+Y_BOTTOM, Y_TOP0, SPEED, KP, KT, MU, JAW_RADIUS, X_CENTRE = range(8)
+
+
+@kernel
+def _penetration(px, py, side, y_surface, platen):
+    """Penetration of a node into the bottom (side 0) or top (side 1) platen, and the unit
+    direction of the force on the node."""
+    radius = platen[JAW_RADIUS]
+    if radius <= 0.0:
+        if side == 0:
+            return y_surface - py, 0.0, 1.0
+        return py - y_surface, 0.0, -1.0
+    cx = platen[X_CENTRE]
+    cy = y_surface + radius if side == 0 else y_surface - radius
+    if (side == 0 and py >= cy) or (side == 1 and py <= cy):
+        return -1.0, 0.0, 0.0
+    dx = px - cx
+    dy = py - cy
+    r = math.sqrt(dx * dx + dy * dy)
+    return r - radius, -dx / r, -dy / r
 
 
 @kernel
@@ -61,26 +87,23 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
         w = contact_weights[j]
         fx = 0.0
         fy = 0.0
-        gap = y_bottom - x[i, 1]
-        if gap > 0.0:
-            fn = kp * w * gap
-            fy += fn
-            force_bottom += fn
-            if mu > 0.0:
-                fx += _friction(j, 0, v_half[i, 0] * dt, fn, kt * w, mu, friction_state,
-                                friction_work)
-        elif mu > 0.0:
-            friction_state[j, 0] = 0.0
-        gap = x[i, 1] - y_top
-        if gap > 0.0:
-            fn = kp * w * gap
-            fy -= fn
-            force_top += fn
-            if mu > 0.0:
-                fx += _friction(j, 1, v_half[i, 0] * dt, fn, kt * w, mu, friction_state,
-                                friction_work)
-        elif mu > 0.0:
-            friction_state[j, 1] = 0.0
+        for side in range(2):
+            surface = y_bottom if side == 0 else y_top
+            gap, ux, uy = _penetration(x[i, 0], x[i, 1], side, surface, platen)
+            if gap > 0.0:
+                fn = kp * w * gap
+                fx += fn * ux
+                fy += fn * uy
+                if side == 0:
+                    force_bottom += fn * uy
+                else:
+                    force_top -= fn * uy
+                if mu > 0.0:
+                    # flat platens only (friction on jaws is refused by the scene)
+                    fx += _friction(j, side, v_half[i, 0] * dt, fn, kt * w, mu,
+                                    friction_state, friction_work)
+            elif mu > 0.0:
+                friction_state[j, side] = 0.0
         out[row + j, 0] = fx
         out[row + j, 1] = fy
     return force_top, force_bottom
@@ -88,20 +111,30 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
 
 @kernel
 def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_state):
-    """Energy stored in the normal and tangential contact springs, and the deepest penetration."""
+    """Energy of the normal and tangential contact springs, the deepest penetration, and
+    the half-widths ``max |x - x_c|`` of the top and bottom contact sets (0 if none)."""
     kp = platen[KP]
     kt = platen[KT]
     energy = 0.0
     deepest = 0.0
+    half_top = 0.0
+    half_bottom = 0.0
     for j in range(len(contact_nodes)):
         i = contact_nodes[j]
         w = contact_weights[j]
-        for gap in (platen[Y_BOTTOM] - x[i, 1], x[i, 1] - y_top):
+        for side in range(2):
+            surface = platen[Y_BOTTOM] if side == 0 else y_top
+            gap, ux, uy = _penetration(x[i, 0], x[i, 1], side, surface, platen)
             if gap > 0.0:
                 energy += 0.5 * kp * w * gap * gap
                 deepest = max(deepest, gap)
+                half = abs(x[i, 0] - platen[X_CENTRE])
+                if side == 0:
+                    half_bottom = max(half_bottom, half)
+                else:
+                    half_top = max(half_top, half)
         if kt > 0.0:
             for side in range(2):
                 f = friction_state[j, side]
                 energy += 0.5 * f * f / (kt * w)
-    return energy, deepest
+    return energy, deepest, half_top, half_bottom

@@ -50,7 +50,8 @@ TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP = range(5)
 ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
                   "fracture_II",
                   "damping", "contact", "friction", "min_jacobian", "max_penetration",
-                  "n_failed", "max_damage")
+                  "n_failed", "max_damage", "contact_half_width_top",
+                  "contact_half_width_bottom")
 
 #: Elements per block of the parallel loops (one kernel call per block).
 BLOCK = 256
@@ -227,8 +228,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     damping = 0.0
     for i in range(len(x)):
         damping += damping_work[i]
-    contact, deepest = platen_energy(x, y_top, contact_nodes, contact_weights, platen,
-                                     friction_state)
+    contact, deepest, half_top, half_bottom = platen_energy(
+        x, y_top, contact_nodes, contact_weights, platen, friction_state)
     friction = 0.0
     for j in range(len(friction_work)):
         friction += friction_work[j]
@@ -245,4 +246,6 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[10] = deepest
     result[11] = n_failed
     result[12] = max_damage
+    result[13] = half_top
+    result[14] = half_bottom
     return result

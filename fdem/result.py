@@ -37,7 +37,8 @@ VERSION = 1
 HISTORY_COLUMNS = (
     "time", "displacement", "force_top", "force_bottom", "external_work", "kinetic", "strain",
     "cohesive_elastic", "fracture_I", "fracture_II", "damping", "contact", "friction",
-    "energy_error", "n_failed", "max_damage", "max_penetration",
+    "energy_error", "n_failed", "max_damage", "max_penetration", "contact_half_width_top",
+    "contact_half_width_bottom",
 )
 
 _SCALARS = ("dt", "dt_limit", "dt_limiting", "steps", "wall_time", "energy_balance_error",
@@ -237,7 +238,7 @@ def load_result(path) -> Result:
                 safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
-                history_strain=p["history_strain"],
+                history_strain=p["history_strain"], platens=p["platens"],
                 initial_velocity=p["initial_velocity"],
                 damping_reference=p["damping_reference"], info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

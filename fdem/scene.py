@@ -136,6 +136,10 @@ class Scene:
     platen_penalty : float
         Normal (and, with friction, tangential) contact stiffness per unit length, Pa/m.
     stop : Stop
+    platens : "flat" or "jaws"
+        Flat rigid platens (seed 003), or curved rigid jaws of radius 1.5 times the
+        particle's half-height (the disc radius for a disc: the ISRM Brazilian test) centred
+        on its area centroid's x, frictionless.
     safety : float
         Time step over the stable limit, in (0, 1].
     dt : float, optional
@@ -170,6 +174,7 @@ class Scene:
     fixed: np.ndarray | None = None
     history_points: int = 1000
     history_strain: float = 1e-5
+    platens: str = "flat"
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
     info: dict = field(default_factory=dict)
@@ -212,6 +217,11 @@ class Scene:
             set_(self, "fixed", fixed)
         set_(self, "history_strain",
              _finite("history_strain", self.history_strain, positive=True))
+        if self.platens not in ("flat", "jaws"):
+            raise InvalidInputError(f"platens must be 'flat' or 'jaws', got {self.platens!r}")
+        if self.platens == "jaws" and self.friction > 0:
+            raise InvalidInputError("friction is implemented for flat platens only; use "
+                                    "friction=0 with platens='jaws'")
         if self.initial_velocity not in ("affine", "rest"):
             raise InvalidInputError(f"initial_velocity must be 'affine' or 'rest', got "
                                     f"{self.initial_velocity!r}")
@@ -285,6 +295,43 @@ class Scene:
     def height(self) -> float:
         """Initial platen gap (the particle's extent along y)."""
         return self.y_top - self.y_bottom
+
+    @property
+    def jaw_radius(self) -> float:
+        """Radius of the jaws (0 for flat platens): 1.5 x the half-height."""
+        return 0.75 * self.height if self.platens == "jaws" else 0.0
+
+    @cached_property
+    def platen_surfaces(self) -> tuple[float, float]:
+        """Initial heights of the bottom and top platen surfaces (their highest / lowest
+        point for jaws), placed so that they touch the particle without penetrating it.
+
+        Flat platens touch the lowest and highest node. A jaw touching the extreme node
+        would cut the polygon's edges beside it (a 1 mm chord at the top of a 25 mm disc
+        pokes 3 um into a 37.5 mm jaw), so each jaw is moved out until no node penetrates.
+        """
+        if self.platens == "flat":
+            return self.y_bottom, self.y_top
+        points = self.points[self.contact_nodes]
+        radius = self.jaw_radius
+        surfaces = [self.y_bottom, self.y_top]
+        for side, sign in ((0, 1.0), (1, -1.0)):
+            for _ in range(50):
+                centre_y = surfaces[side] + sign * radius
+                inside = points[:, 1] < centre_y if side == 0 else points[:, 1] > centre_y
+                gaps = np.hypot(points[inside, 0] - self.x_centre,
+                                points[inside, 1] - centre_y) - radius
+                deepest = float(gaps.max(initial=0.0))
+                if deepest <= 1e-15 * radius:
+                    break
+                surfaces[side] -= sign * deepest
+        return surfaces[0], surfaces[1]
+
+    @cached_property
+    def x_centre(self) -> float:
+        """x of the area centroid (the jaws' axis)."""
+        corners = self.points[self.triangles]
+        return float((self.areas * corners[:, :, 0].mean(axis=1)).sum() / self.area)
 
     @cached_property
     def _boundary(self) -> np.ndarray:
@@ -404,6 +451,7 @@ class Scene:
             "fixed": None if self.fixed is None else "stored",
             "history_points": self.history_points,
             "history_strain": self.history_strain,
+            "platens": self.platens,
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
             "info": self.info,
@@ -428,6 +476,7 @@ def compression_scene(
     force_dt: bool = False,
     energy_tolerance: float = 0.05,
     history_points: int = 1000,
+    platens: str = "flat",
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
     mesh_options: dict | None = None,
@@ -471,6 +520,6 @@ def compression_scene(
         platen_speed=platen_speed, platen_penalty=platen_penalty, stop=stop, damping=damping,
         friction=friction, safety=safety, dt=dt, force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
-        initial_velocity=initial_velocity, damping_reference=damping_reference,
+        initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

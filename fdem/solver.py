@@ -24,7 +24,7 @@ import numpy as np
 from .cohesive_kernels import initial_state, law_array
 from .config import PARALLEL_MIN_ELEMENTS
 from .contact_kernels import PLATEN_COLUMNS
-from .errors import InstabilityError
+from .errors import InstabilityError, InvalidInputError
 from .explicit_kernels import (
     CLOCK_COLUMNS,
     ENERGY_COLUMNS,
@@ -80,9 +80,11 @@ class _State:
         self.state = initial_state(k)
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
-        platen.update(y_bottom=scene.y_bottom, y_top0=scene.y_top, speed=scene.platen_speed,
+        surface_bottom, surface_top = scene.platen_surfaces
+        platen.update(y_bottom=surface_bottom, y_top0=surface_top, speed=scene.platen_speed,
                       kp=scene.platen_penalty, mu=scene.friction,
-                      kt=scene.platen_penalty if scene.friction > 0 else 0.0)
+                      kt=scene.platen_penalty if scene.friction > 0 else 0.0,
+                      jaw_radius=scene.jaw_radius, x_centre=scene.x_centre)
         self.platen = np.array([platen[c] for c in PLATEN_COLUMNS])
         self.friction_state = np.zeros((nc, 2))
         self.friction_work = np.zeros(nc)
@@ -90,7 +92,7 @@ class _State:
         self.reference = self.v.copy()  # running mean velocity (damping_reference "mean")
         self.buffer = np.zeros((scene.buffer_rows, 2))
         self.clock = np.zeros(len(CLOCK_COLUMNS))
-        self.clock[CLOCK_COLUMNS.index("y_top")] = scene.y_top
+        self.clock[CLOCK_COLUMNS.index("y_top")] = surface_top
         self.ptr, self.rows = scene.force_slots
         self.table = scene.force_table
         self.inverse_mass = scene.free / scene.masses[:, None]
@@ -255,12 +257,11 @@ def run(scene: Scene, progress=None) -> Result:
 _SCENE_OPTIONS = frozenset(inspect.signature(compression_scene).parameters) - {"particle"}
 
 
-def crush(particle, progress=None, **options) -> Result:
-    """Build :func:`compression_scene` from ``particle`` and ``options`` and :func:`run` it."""
+def crush(particle, *args, progress=None, **options) -> Result:
+    """Build :func:`compression_scene` from ``particle``, ``args`` (material, mesh size) and
+    ``options`` and :func:`run` it."""
     unknown = set(options) - _SCENE_OPTIONS
     if unknown:
-        from .errors import InvalidInputError
-
         raise InvalidInputError(f"unknown options {sorted(unknown)}; allowed: "
                                 f"{sorted(_SCENE_OPTIONS)}")
-    return run(compression_scene(particle, **options), progress=progress)
+    return run(compression_scene(particle, *args, **options), progress=progress)

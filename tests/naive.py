@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from fdem.cohesive_kernels import GIC, GIIC, KN, KS, POWER, STATE_COLUMNS, TN0, TS0
-from fdem.contact_kernels import KP, KT, MU, SPEED, Y_BOTTOM, Y_TOP0
+from fdem.contact_kernels import JAW_RADIUS, KP, KT, MU, SPEED, X_CENTRE, Y_BOTTOM, Y_TOP0
 from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS
 
 __all__ = [
@@ -242,6 +242,21 @@ def cohesive_energy(x, side_a, side_b, weights, law, state):
 
 # --- platens -------------------------------------------------------------------------------
 
+def _platen_gap(point, side, surface, platen):
+    """(penetration, direction of the force on the node) for platen ``side`` (0 bottom)."""
+    radius = float(platen[JAW_RADIUS])
+    if radius <= 0.0:
+        return ((surface - point[1], (0.0, 1.0)) if side == 0
+                else (point[1] - surface, (0.0, -1.0)))
+    centre = (float(platen[X_CENTRE]), surface + radius if side == 0 else surface - radius)
+    inside_half = point[1] < centre[1] if side == 0 else point[1] > centre[1]
+    if not inside_half:
+        return -1.0, (0.0, 0.0)
+    offset = (point[0] - centre[0], point[1] - centre[1])
+    distance = math.hypot(*offset)
+    return distance - radius, (-offset[0] / distance, -offset[1] / distance)
+
+
 def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
                    friction_state, friction_work):
     """Platen contact forces on every contact node.
@@ -259,18 +274,18 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
     for j in range(nc):
         node = int(contact_nodes[j])
         w = float(contact_weights[j])
-        y = float(x[node][1])
+        point = (float(x[node][0]), float(x[node][1]))
         slip = float(v_half[node][0]) * dt  # the platens do not move sideways
-        # (side, penetration, outward direction of the platen normal on the particle)
-        for side, name, penetration, direction in ((0, "bottom", y_bottom - y, 1.0),
-                                                   (1, "top", y - y_top, -1.0)):
+        for side, name, surface in ((0, "bottom", y_bottom), (1, "top", y_top)):
+            penetration, direction = _platen_gap(point, side, surface, platen)
             if penetration <= 0.0:
                 if mu > 0.0:
                     springs[j, side] = 0.0  # out of contact: the spring is released
                 continue
             normal = kp * w * penetration
-            forces[j, 1] += direction * normal
-            totals[name] += normal
+            forces[j, 0] += direction[0] * normal
+            forces[j, 1] += direction[1] * normal
+            totals[name] += normal * abs(direction[1])
             if mu > 0.0:
                 stiffness = kt * w
                 trial = float(springs[j, side]) - stiffness * slip
@@ -285,22 +300,26 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
 
 
 def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_state):
-    """``(stored energy of normal and tangential springs, deepest penetration)``."""
+    """``(stored energy of the springs, deepest penetration, contact half-widths top and
+    bottom)``."""
     kp, kt = float(platen[KP]), float(platen[KT])
     energy = 0.0
     deepest = 0.0
+    half = [0.0, 0.0]  # bottom, top
     for j in range(len(contact_nodes)):
         node = int(contact_nodes[j])
         w = float(contact_weights[j])
-        y = float(x[node][1])
-        for penetration in (float(platen[Y_BOTTOM]) - y, y - y_top):
+        point = (float(x[node][0]), float(x[node][1]))
+        for side, surface in ((0, float(platen[Y_BOTTOM])), (1, y_top)):
+            penetration, _ = _platen_gap(point, side, surface, platen)
             if penetration > 0.0:
                 energy += 0.5 * kp * w * penetration ** 2
                 deepest = max(deepest, penetration)
+                half[side] = max(half[side], abs(point[0] - float(platen[X_CENTRE])))
         if kt > 0.0:
             for side in range(2):
                 energy += 0.5 * float(friction_state[j][side]) ** 2 / (kt * w)
-    return energy, deepest
+    return energy, deepest, half[1], half[0]
 
 
 # --- the whole system ----------------------------------------------------------------------
@@ -333,7 +352,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
         account["n_failed"] += 1.0 if state[k][columns["failed"]] != 0.0 else 0.0
         account["max_damage"] = max(account["max_damage"], float(state[k][columns["damage"]]))
     account["damping"] = float(sum(float(value) for value in damping_work))
-    account["contact"], account["max_penetration"] = platen_energy(
+    (account["contact"], account["max_penetration"], account["contact_half_width_top"],
+     account["contact_half_width_bottom"]) = platen_energy(
         x, y_top, contact_nodes, contact_weights, platen, friction_state)
     account["friction"] = float(sum(float(value) for value in friction_work))
     return np.array([account[name] for name in ENERGY_COLUMNS])

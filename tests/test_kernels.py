@@ -529,10 +529,56 @@ def test_platen_contact_matches_naive(seed, mu):
 def test_platen_energy_matches_naive(mu):
     rng = np.random.default_rng(61)
     x, _, _, y_top, nodes, weights, platen, springs, _ = contact_case(rng, mu)
-    energy, deepest = platen_energy(x, y_top, nodes, weights, platen, springs)
+    got = platen_energy(x, y_top, nodes, weights, platen, springs)
     expected = naive.platen_energy(x, y_top, nodes, weights, platen, springs)
-    assert_matches(f"platen_energy(mu={mu:g}).energy", energy, expected[0])
-    assert_matches(f"platen_energy(mu={mu:g}).deepest", deepest, expected[1])
+    for i, name in enumerate(("energy", "deepest", "half_top", "half_bottom")):
+        assert_matches(f"platen_energy(mu={mu:g}).{name}", got[i], expected[i])
+
+
+@pytest.mark.parametrize("seed", [81, 82])
+def test_jaw_contact_matches_naive_and_geometry(seed):
+    """Curved jaws of radius 1.5 R on a disc of radius R whose rim nodes are moved radially
+    by +-2 um: kernel and naive reference agree; an outward node feels a radial force."""
+    rng = np.random.default_rng(seed)
+    radius, nc = 1e-3, 60
+    platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
+    kp = SANDSTONE.solid.plane_strain_modulus / SIZE
+    platen.update(y_bottom=0.0, y_top0=2 * radius, speed=0.1, kp=kp, jaw_radius=1.5 * radius,
+                  x_centre=0.0)
+    platen = np.array([platen[c] for c in PLATEN_COLUMNS])
+    angle = np.sort(rng.uniform(-np.pi, np.pi, nc))
+    angle[:6] = [-0.5 * np.pi, -0.5 * np.pi + 0.01, -0.5 * np.pi - 0.02,
+                 0.5 * np.pi, 0.5 * np.pi + 0.01, 0.5 * np.pi - 0.02]
+    r = radius + rng.uniform(-2e-6, 2e-6, nc)
+    r[:6] = radius + 2e-6
+    x = np.column_stack([r * np.cos(angle), radius + r * np.sin(angle)])
+    nodes = np.arange(nc, dtype=np.int64)
+    weights = rng.uniform(0.5, 3.0, nc) * 1e-5
+    y_top = 2 * radius - 1e-6
+    springs = np.zeros((nc, 2))
+    work = np.zeros(nc)
+    out = np.zeros((nc, 2))
+    top, bottom = platen_contact(x, np.zeros_like(x), 5e-8, y_top, nodes, weights, platen,
+                                 springs, work, out, 0)
+    expected = naive.platen_contact(x, np.zeros_like(x), 5e-8, y_top, nodes, weights, platen,
+                                    springs, work)
+    assert_matches("jaws.forces", out, expected[0])
+    assert_matches("jaws.force_top", top, expected[1])
+    assert_matches("jaws.force_bottom", bottom, expected[2])
+    assert top > 0 and bottom > 0
+    touching = np.flatnonzero(np.any(out != 0.0, axis=1))
+    assert len(touching) >= 2
+    for j in touching:  # the force points from the node towards the jaw's centre
+        below = x[j, 1] < radius
+        centre = np.array([0.0, 1.5 * radius if below else y_top - 1.5 * radius])
+        towards = centre - x[j]
+        cross = out[j, 0] * towards[1] - out[j, 1] * towards[0]
+        assert abs(cross) < 1e-9 * np.linalg.norm(out[j]) * np.linalg.norm(towards)
+        assert out[j] @ towards > 0
+    got = platen_energy(x, y_top, nodes, weights, platen, springs)
+    want = naive.platen_energy(x, y_top, nodes, weights, platen, springs)
+    for i, name in enumerate(("energy", "deepest", "half_top", "half_bottom")):
+        assert_matches(f"jaws.{name}", got[i], want[i])
 
 
 # --- the explicit driver and the energy account ---------------------------------------------
