@@ -16,7 +16,7 @@ Crushing (explicit FDEM, seed 003 section 2.1):
 - :func:`load_result` reads a saved :class:`Result`.
 """
 
-from . import io
+from . import fields, io, plot
 from .cohesive import CohesiveMesh, insert_cohesive
 from .contour import normalized_contour, polygon_area, resampled_contour
 from .errors import (
@@ -65,7 +65,9 @@ __all__ = [
     "MeshingError",
     "TriMesh",
     "insert_cohesive",
+    "fields",
     "io",
+    "plot",
     "mesh_contour",
     "normalized_contour",
     "polygon_area",

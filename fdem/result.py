@@ -16,6 +16,7 @@ File format ``fdem-particles.result`` version 1: a NumPy ``.npz`` archive (read 
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -176,6 +177,78 @@ class Result:
         """Fragments of at least 0.1 % of the particle's area at the end of the run."""
         return self.fragments.n_fragments
 
+    def write_snapshots(self, path) -> Path:
+        """Write the snapshots as an XDMF time series (``path`` ``.xdmf`` plus its ``.h5``).
+
+        Fields: ``displacement`` and ``velocity`` on the (duplicated) nodes; ``stress``
+        (Cauchy ``sigma_xx, sigma_yy, sigma_xy``, Pa) and ``fragment`` on the triangles;
+        ``damage`` and ``failed`` on the cohesive elements, written as zero-area quads.
+        Each field is NaN on the other cell block. Open it in ParaView (Xdmf3 reader).
+        """
+        import meshio
+
+        from .fields import cauchy_stress
+        from .io import to_meshio
+
+        if "snapshot_time" not in self.state:
+            raise InvalidInputError("this result has no snapshots: run the scene with "
+                                    "outputs=('snapshots',)")
+        path = Path(path)
+        if path.suffix not in (".xdmf", ".xmf"):
+            path = path.with_suffix(path.suffix + ".xdmf")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        mesh = self.scene.mesh
+        cohesive = isinstance(mesh, CohesiveMesh)
+        template = to_meshio(mesh, cohesive=cohesive)
+        m = mesh.n_triangles
+        k = mesh.n_cohesive if cohesive else 0
+
+        def blocks(on_triangles, on_cohesive, columns=()):
+            shape = tuple(columns)
+            values = [np.asarray(on_triangles, dtype=np.float64) if on_triangles is not None
+                      else np.full((m, *shape), np.nan)]
+            if cohesive:
+                values.append(np.asarray(on_cohesive, dtype=np.float64)
+                              if on_cohesive is not None else np.full((k, *shape), np.nan))
+            return values
+
+        reference = mesh.points
+        # meshio's TimeSeriesWriter puts the .h5 beside the working directory, not beside
+        # the .xdmf (meshio 5.3): write from the target directory
+        here = os.getcwd()
+        os.chdir(path.parent)
+        try:
+            self._write_series(meshio, path.name, template, blocks, reference, cohesive, m,
+                               cauchy_stress)
+        finally:
+            os.chdir(here)
+        return path
+
+    def _write_series(self, meshio, name, template, blocks, reference, cohesive, m,
+                      cauchy_stress) -> None:
+        mesh = self.scene.mesh
+        with meshio.xdmf.TimeSeriesWriter(name) as writer:
+            writer.write_points_cells(template.points, template.cells)
+            for i, time_value in enumerate(self.state["snapshot_time"]):
+                positions = self.state["snapshot_positions"][i]
+                failed = self.state["snapshot_failed"][i].astype(bool)
+                labels = (fragments(mesh, failed).labels if cohesive
+                          else np.zeros(m, dtype=np.int64))
+                zeros = np.zeros(len(positions))
+                point_data = {
+                    "displacement": np.column_stack([positions - reference, zeros]),
+                    "velocity": np.column_stack([self.state["snapshot_velocities"][i], zeros]),
+                }
+                cell_data = {
+                    "stress": blocks(cauchy_stress(positions, self.scene), None, (3,)),
+                    "fragment": blocks(labels, None),
+                }
+                if cohesive:
+                    cell_data["damage"] = blocks(None, self.state["snapshot_damage"][i])
+                    cell_data["failed"] = blocks(None, failed)
+                writer.write_data(float(time_value), point_data=point_data,
+                                  cell_data=cell_data)
+
     def save(self, path) -> Path:
         """Write the result to ``path`` (``.npz`` appended if missing)."""
         path = Path(path)
@@ -239,6 +312,7 @@ def load_result(path) -> Result:
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
                 history_strain=p["history_strain"], platens=p["platens"],
+                snapshot_strain=p["snapshot_strain"],
                 initial_velocity=p["initial_velocity"],
                 damping_reference=p["damping_reference"], info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

@@ -29,8 +29,9 @@ from .triangle_kernels import reference_gradients
 
 __all__ = ["OUTPUTS", "Scene", "Stop", "compression_scene"]
 
-#: Optional outputs a scene may ask for.
-OUTPUTS = frozenset({"final_state"})
+#: Optional outputs a scene may ask for: the final positions and velocities, and snapshots
+#: of the state every ``snapshot_strain`` of platen strain (for ParaView and figures).
+OUTPUTS = frozenset({"final_state", "snapshots"})
 
 
 def _finite(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
@@ -156,6 +157,9 @@ class Scene:
     history_strain : float
         ... and at least one sample per this platen strain (default 1e-5), so that a
         peak far below the limit is resolved.
+    snapshot_strain : float
+        Platen strain between snapshots (``outputs=("snapshots",)``), default 2e-4; one
+        is also taken at the start and at the end.
     """
 
     mesh: CohesiveMesh | TriMesh
@@ -174,6 +178,7 @@ class Scene:
     fixed: np.ndarray | None = None
     history_points: int = 1000
     history_strain: float = 1e-5
+    snapshot_strain: float = 2e-4
     platens: str = "flat"
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
@@ -217,6 +222,8 @@ class Scene:
             set_(self, "fixed", fixed)
         set_(self, "history_strain",
              _finite("history_strain", self.history_strain, positive=True))
+        set_(self, "snapshot_strain",
+             _finite("snapshot_strain", self.snapshot_strain, positive=True))
         if self.platens not in ("flat", "jaws"):
             raise InvalidInputError(f"platens must be 'flat' or 'jaws', got {self.platens!r}")
         if self.platens == "jaws" and self.friction > 0:
@@ -451,6 +458,7 @@ class Scene:
             "fixed": None if self.fixed is None else "stored",
             "history_points": self.history_points,
             "history_strain": self.history_strain,
+            "snapshot_strain": self.snapshot_strain,
             "platens": self.platens,
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
@@ -476,6 +484,7 @@ def compression_scene(
     force_dt: bool = False,
     energy_tolerance: float = 0.05,
     history_points: int = 1000,
+    snapshot_strain: float = 2e-4,
     platens: str = "flat",
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
@@ -521,5 +530,6 @@ def compression_scene(
         friction=friction, safety=safety, dt=dt, force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
+        snapshot_strain=snapshot_strain,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

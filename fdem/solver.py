@@ -133,6 +133,32 @@ class _State:
         return dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
 
 
+class _Snapshots:
+    """States taken every ``scene.snapshot_strain`` of platen strain."""
+
+    def __init__(self, scene: Scene, state: _State) -> None:
+        self.scene, self.state = scene, state
+        self.interval = scene.snapshot_strain * scene.height
+        self.next = 0.0
+        self.taken: dict[str, list] = {"time": [], "positions": [], "velocities": [],
+                                       "damage": [], "failed": []}
+
+    def take(self, force: bool = False) -> None:
+        time = float(self.state.clock[CLOCK_COLUMNS.index("time")])
+        displacement = self.scene.platen_speed * time
+        if not force and displacement < self.next:
+            return
+        self.next = displacement + self.interval
+        self.taken["time"].append(time)
+        self.taken["positions"].append(self.state.x.copy())
+        self.taken["velocities"].append(self.state.v.copy())
+        self.taken["damage"].append(self.state.state[:, 5].copy())
+        self.taken["failed"].append(self.state.state[:, 10] != 0.0)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {f"snapshot_{name}": np.asarray(values) for name, values in self.taken.items()}
+
+
 def _energy_floor(scene: Scene) -> float:
     """Energies below the strain energy at a uniform strain of 1e-6 are not resolved."""
     return 0.5 * scene.solid.plane_strain_modulus * 1e-12 * scene.area
@@ -202,12 +228,15 @@ def run(scene: Scene, progress=None) -> Result:
             history[name].append(value)
         return sample
 
+    snapshots = _Snapshots(scene, state) if "snapshots" in scene.outputs else None
     floor = _energy_floor(scene)
     # leapfrog kinetic energy of the start, m v_{-1/2} . v_{1/2} / 2
     state.dt = dt
     state.initial_kinetic = 0.5 * float(scene.masses @ (state.v**2).sum(axis=1)) - (
         0.125 * dt * dt * float(scene.masses @ (state.a**2).sum(axis=1)))
     record()
+    if snapshots is not None:
+        snapshots.take(force=True)
     steps = 0
     reason = None
     wall = time.perf_counter()
@@ -235,6 +264,8 @@ def run(scene: Scene, progress=None) -> Result:
             reason = ("max_steps" if scene.stop.max_steps is not None
                       and steps >= scene.stop.max_steps
                       and scene.platen_speed * steps * dt < limit else "displacement")
+        if snapshots is not None:
+            snapshots.take(force=reason is not None)
         if progress is not None:
             progress(min(1.0, steps / total_steps))
     wall = time.perf_counter() - wall
@@ -244,6 +275,8 @@ def run(scene: Scene, progress=None) -> Result:
     extra = {}
     if "final_state" in scene.outputs:
         extra = {"positions": state.x.copy(), "velocities": state.v.copy()}
+    if snapshots is not None:
+        extra.update(snapshots.arrays())
     logger.info("run: %d steps of %.3g s in %.3g s, energy error %.2g, stop %s", steps, dt,
                 wall, float(arrays["energy_error"].max()), reason)
     return Result(
