@@ -507,7 +507,8 @@ def compression_scene(
         Contact stiffness per unit length (Pa/m); default ``E / ((1 - nu^2) h)``, which
         keeps the penetration below about 1 % of h at the contact stresses of crushing.
 
-    The other parameters are those of :class:`Scene`.
+    The other parameters are those of :class:`Scene` (here ``damping`` defaults to 0.1,
+    relative to each node's running mean velocity).
     """
     if isinstance(particle, CohesiveMesh):
         mesh = particle

@@ -16,8 +16,10 @@ sums its rows in the CSR order of ``scene.force_slots`` (through a padded CSR ta
 the numba order. The co-rotation needs no trigonometry (the kernel normalises
 ``(F_00 + F_11, F_10 - F_01)``), ``sqrt`` is correctly rounded in both, and the rare onsets
 of the "effective" mixed-mode law are evaluated with Python floats (libm's ``pow``, as in
-numba), so the two agree bitwise; only a power-law criterion with an exponent other than
-2 goes through numpy's vectorised ``power``, which may differ from libm in the last bit.
+numba). They agreed bitwise until the kernels were compiled with fused multiply-add
+(``fastmath`` ``contract``, :mod:`fdem.config`) and began writing ``-f_int`` directly;
+they now agree to round-off (1e-16 of the positions after 50 steps, printed by the
+benchmark), which is what the baseline needs.
 
 (``np.add.reduceat`` is not used: along the first axis it does not add a segment's rows
 in order, which changes the last bits.)

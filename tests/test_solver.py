@@ -110,9 +110,8 @@ def test_friction_work_is_accounted(small_disc):
     assert result.history["friction"][-1] >= 0.0
 
 
-def test_rotation_of_platen_contact_does_not_move_a_resting_particle(small_disc):
-    """Zero gap at the start: with the top platen held (max_steps at zero speed is not
-    allowed), a tiny speed gives forces proportional to the displacement."""
+def test_max_steps_stop_and_no_platen_force_at_the_start(small_disc):
+    """The platens touch the particle without force at t = 0; max_steps ends a run."""
     scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,
                                    platen_speed=1e-3, stop=fdem.Stop(max_steps=50))
     result = fdem.run(scene)
