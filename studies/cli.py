@@ -3,7 +3,8 @@
 Commands
 --------
 demo
-    The small default job: a few particles per group, their libraries, figure and table.
+    The small default job: four particles of each of three roundness groups, their
+    libraries, crushing tests (2 mm mesh), Weibull summary, tables and figures.
 table2
     The nine Table 2 libraries of seed 003 (20 particles each by default).
 library
@@ -36,6 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="small default job (a few particles, figure, table)")
     d.add_argument("--out", type=Path, default=Path("demo-output"))
     d.add_argument("-n", type=int, default=4, help="particles per group (default 4)")
+    d.add_argument("--mesh-size", type=float, default=2e-3,
+                   help="mesh size of the crushing tests, m (default 2e-3)")
 
     t = sub.add_parser("table2", help="the nine Table 2 libraries")
     t.add_argument("--out", type=Path, default=Path("table2-libraries"))
@@ -69,9 +72,12 @@ def main(argv=None) -> int:
                         format="%(levelname)s %(name)s: %(message)s")
     try:
         if args.command == "demo":
+            from .demo import crush_libraries, summarise
+
             groups = [g for g in TABLE2_GROUPS if g.name in DEMO_GROUPS]
             libs = write_libraries(args.out, groups, n=args.n)
             _summary(libs, args.out)
+            summarise(args.out, crush_libraries(args.out, libs, mesh_size=args.mesh_size))
         elif args.command == "table2":
             libs = write_libraries(args.out, TABLE2_GROUPS, n=args.n, tolerance=args.tolerance)
             _summary(libs, args.out)
