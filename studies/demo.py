@@ -4,8 +4,9 @@ For every particle of the given libraries: ``fdem.crush`` at the given mesh size
 settings otherwise), its result saved as ``results/<group>_<i>.npz`` (a particle whose file
 already loads is not crushed again, so an interrupted demo resumes), one row in
 ``crushing.csv``; then per group the rank-regression Weibull fit of eqs 27-29
-(:mod:`studies.weibull`), printed, and the survival probabilities drawn in
-``survival.png`` with the force-displacement curves in ``force_displacement.png``.
+(:mod:`studies.weibull`) and the maximum-likelihood modulus with its 90 % bounds,
+printed, and the survival probabilities drawn in ``survival.png`` with the
+force-displacement curves in ``force_displacement.png``.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 
 import fdem
 
-from .weibull import fit_rank_regression, survival_probabilities
+from .weibull import fit_mle, fit_rank_regression, survival_probabilities
 
 log = logging.getLogger(__name__)
 
@@ -70,13 +71,15 @@ def summarise(out_dir, results: dict) -> None:
     fig, ax = plt.subplots(figsize=(5, 4))
     fig2, ax2 = plt.subplots(figsize=(6, 4))
     print(f"{'group':<8} {'n':>2} {'mean strength (MPa)':>20} {'m':>7} {'sigma0 (MPa)':>13} "
-          f"{'R^2':>6}")
+          f"{'R^2':>6}   {'MLE m unbiased [90 % bounds]':>30}")
     for k, (name, group) in enumerate(results.items()):
         strengths = np.array([r.crushing_strength for r in group])
         found = strengths[np.isfinite(strengths)]
         if len(found) >= 3:
             fit = fit_rank_regression(found)
-            fit_text = f"{fit.m:>7.2f} {fit.sigma0 / 1e6:>13.3f} {fit.r2:>6.3f}"
+            mle = fit_mle(found)
+            fit_text = (f"{fit.m:>7.2f} {fit.sigma0 / 1e6:>13.3f} {fit.r2:>6.3f}   "
+                        f"{mle.m_unbiased:>8.2f} [{mle.m_bounds[0]:.2f}, {mle.m_bounds[1]:.2f}]")
         else:
             fit_text = f"{'(fewer than 3 peaks)':>28}"
         print(f"{name:<8} {len(group):>2} {np.mean(found) / 1e6:>20.3f} {fit_text}")
