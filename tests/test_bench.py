@@ -16,3 +16,10 @@ def test_penalty_report_runs(capsys):
     assert report(["--sizes", "2e-3", "--radius", "5e-3", "--alpha", "50"]) == 0
     out = capsys.readouterr().out
     assert "Table 1" in out and "alpha 50" in out
+
+
+def test_crushing_benchmark_runs(capsys):
+    from studies.bench_crush import main as bench_crush
+
+    assert bench_crush(["--sizes", "1e-3", "--radius", "2.5e-3", "--penalties", "table"]) == 0
+    assert "F peak" in capsys.readouterr().out

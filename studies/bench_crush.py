@@ -1,0 +1,84 @@
+"""One crushing test of the 50 mm disc to the default stop, and its mesh sensitivity.
+
+``python -m studies.bench_crush`` runs ``fdem.crush`` (Table 1 sandstone, 0.1 m/s,
+damping 0.1, the default post-peak stop) for each mesh size, penalty and platen choice
+asked for, and prints the first major peak, crushing and Brazilian strengths, the
+displacement at the peak, the failed faces at the stop and how many of them lie within 5
+mm of a platen (local crushing) or not (a split), the energy balance error, the
+steps, the wall time and how it splits between the numba step driver and the Python side
+(history, guards, stop checks). Figures, no assertions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import fdem
+
+
+def disc(radius: float = 0.025, n: int = 4000) -> np.ndarray:
+    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+
+
+def _timed_run(scene):
+    """Run ``scene``, timing the numba driver calls apart from the rest of ``fdem.run``."""
+    from fdem import solver
+
+    spent = [0.0]
+    original = solver._State._advance
+
+    def timed(self, *args):
+        start = time.perf_counter()
+        try:
+            return original(self, *args)
+        finally:
+            spent[0] += time.perf_counter() - start
+
+    solver._State._advance = timed
+    try:
+        result = fdem.run(scene)
+    finally:
+        solver._State._advance = original
+    return result, spent[0]
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m studies.bench_crush", description=__doc__)
+    p.add_argument("--sizes", type=float, nargs="+", default=[2e-3, 1e-3])
+    p.add_argument("--penalties", nargs="+", default=["table", "50"],
+                   help="'table' (Table 1 kn) and/or mesh-objective alpha values")
+    p.add_argument("--platens", nargs="+", default=["flat"], choices=["flat", "jaws"])
+    p.add_argument("--radius", type=float, default=0.025)
+    args = p.parse_args(argv)
+    print(f"{'platens':>7} {'h mm':>5} {'penalty':>8} {'F peak kN/m':>11} {'sigma_f MPa':>11} "
+          f"{'sigma_t MPa':>11} {'d_peak mm':>9} {'failed (near platen)':>20} {'E err':>8} "
+          f"{'steps':>7} {'wall s':>7} {'driver s':>8}")
+    shape = disc(args.radius)
+    for platens in args.platens:
+        for h in args.sizes:
+            mesh = fdem.mesh_contour(shape, h)
+            for penalty in args.penalties:
+                choice = "table" if penalty == "table" else float(penalty)
+                scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=choice,
+                                               platens=platens)
+                result, driver = _timed_run(scene)
+                m = scene.mesh
+                mid_y = 0.5 * (m.points[m.cohesive_side_a[:, 0], 1]
+                               + m.points[m.cohesive_side_a[:, 1], 1])[result.failed]
+                near = int(np.sum((mid_y > scene.y_top - 5e-3) | (mid_y < scene.y_bottom + 5e-3)))
+                failed = f"{int(result.failed.sum())} ({near})"
+                print(f"{platens:>7} {h * 1e3:>5.2g} {penalty:>8} "
+                      f"{result.peak_force * 1e-3:>11.1f} {result.crushing_strength / 1e6:>11.3f} "
+                      f"{result.brazilian_strength / 1e6:>11.3f} "
+                      f"{result.displacement_at_peak * 1e3:>9.4f} {failed:>20} "
+                      f"{result.energy_balance_error:>8.1e} {result.steps:>7} "
+                      f"{result.wall_time:>7.2f} {driver:>8.2f}", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
