@@ -127,6 +127,18 @@ class Result:
         return self.peak.force if self.peak.found else float("nan")
 
     @property
+    def peak_is_fracture(self) -> bool:
+        """True if some cohesive element had failed by the drop that marks the peak.
+
+        False for a peak found without any failure: between frictionless platens an
+        irregular particle can tip over, and its force falls without a crack.
+        """
+        if not self.peak.found:
+            return False
+        end = min(self.peak.drop_index, len(self.history["n_failed"]) - 1)
+        return bool(self.history["n_failed"][end] > 0)
+
+    @property
     def peak_forces_top_bottom(self) -> tuple[float, float]:
         """Largest top and bottom platen forces up to the drop that marks the peak (N/m)."""
         end = self.peak.drop_index

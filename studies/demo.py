@@ -23,13 +23,19 @@ from .weibull import fit_mle, fit_rank_regression, survival_probabilities
 
 log = logging.getLogger(__name__)
 
-COLUMNS = ["group", "particle", "peak_force", "crushing_strength", "brazilian_strength",
+COLUMNS = ["group", "particle", "peak_is_fracture", "peak_force", "crushing_strength",
+           "brazilian_strength",
            "displacement_at_peak", "elastic_energy_at_peak", "n_fragments",
            "energy_balance_error", "dt", "steps", "wall_time", "stop_reason"]
 
 
+#: Coulomb friction of the demo's platens: between frictionless platens irregular particles
+#: tip over before they break (a force peak without a crack).
+FRICTION = 0.5
+
+
 def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3) -> dict[str, list]:
-    """Crush every particle; return the results by group."""
+    """Crush every particle (platen friction :data:`FRICTION`); return the results by group."""
     out = Path(out_dir)
     (out / "results").mkdir(parents=True, exist_ok=True)
     results: dict[str, list] = {}
@@ -45,10 +51,11 @@ def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3) -> dict[s
                 except ValueError as error:
                     log.warning("crushing %s again: %s", path, error)
             if result is None:
-                result = fdem.crush(contour, mesh_size=mesh_size)
+                result = fdem.crush(contour, mesh_size=mesh_size, friction=FRICTION)
                 result.save(path)
             results[name].append(result)
-            rows.append([name, i, result.peak_force, result.crushing_strength,
+            rows.append([name, i, result.peak_is_fracture, result.peak_force,
+                         result.crushing_strength,
                          result.brazilian_strength, result.displacement_at_peak,
                          result.elastic_energy_at_peak, result.n_fragments,
                          result.energy_balance_error, result.dt, result.steps,
@@ -73,7 +80,9 @@ def summarise(out_dir, results: dict) -> None:
     print(f"{'group':<8} {'n':>2} {'mean strength (MPa)':>20} {'m':>7} {'sigma0 (MPa)':>13} "
           f"{'R^2':>6}   {'MLE m unbiased [90 % bounds]':>30}")
     for k, (name, group) in enumerate(results.items()):
-        strengths = np.array([r.crushing_strength for r in group])
+        # only peaks that come with a crack are strengths
+        strengths = np.array([r.crushing_strength if r.peak_is_fracture else np.nan
+                              for r in group])
         found = strengths[np.isfinite(strengths)]
         if len(found) >= 3:
             fit = fit_rank_regression(found)
@@ -81,8 +90,9 @@ def summarise(out_dir, results: dict) -> None:
             fit_text = (f"{fit.m:>7.2f} {fit.sigma0 / 1e6:>13.3f} {fit.r2:>6.3f}   "
                         f"{mle.m_unbiased:>8.2f} [{mle.m_bounds[0]:.2f}, {mle.m_bounds[1]:.2f}]")
         else:
-            fit_text = f"{'(fewer than 3 peaks)':>28}"
-        print(f"{name:<8} {len(group):>2} {np.mean(found) / 1e6:>20.3f} {fit_text}")
+            fit_text = f"{'(fewer than 3 fracture peaks)':>28}"
+        mean = f"{np.mean(found) / 1e6:>20.3f}" if len(found) else f"{'-':>20}"
+        print(f"{name:<8} {len(found):>2} {mean} {fit_text}")
         if len(found):
             ax.plot(np.sort(found) / 1e6, survival_probabilities(len(found)), "o-",
                     label=name)

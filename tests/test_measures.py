@@ -143,3 +143,20 @@ def test_small_disc_to_the_post_peak_stop():
     assert 0 < result.elastic_energy_at_peak < result.history["external_work"][-1]
     assert result.energy_balance_error < 0.02
     assert result.failed.any()
+
+
+def test_a_peak_without_a_crack_is_not_a_fracture_peak():
+    """An elongated particle between frictionless platens, leaning: it tips over and the
+    force falls with no failed face; with a crack the peak is a fracture peak."""
+    theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
+    ellipse = np.column_stack([2e-3 * np.cos(theta), 1e-3 * np.sin(theta)])
+    angle = 0.6
+    rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+    leaning = ellipse @ rotation.T
+    tipped = fdem.crush(leaning, mesh_size=0.3e-3, stop=fdem.Stop(strain=0.2, post_peak=0.5))
+    assert tipped.stop_reason == "post_peak" and tipped.peak.found
+    assert not tipped.failed.any()
+    assert not tipped.peak_is_fracture
+    disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+    broken = fdem.crush(disc, mesh_size=0.25e-3)
+    assert broken.peak.found and broken.peak_is_fracture
