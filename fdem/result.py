@@ -225,41 +225,41 @@ class Result:
             return values
 
         reference = mesh.points
-        # meshio's TimeSeriesWriter puts the .h5 beside the working directory, not beside
-        # the .xdmf (meshio 5.3): write from the target directory
+
+        def write(name: str) -> None:
+            with meshio.xdmf.TimeSeriesWriter(name) as writer:
+                writer.write_points_cells(template.points, template.cells)
+                for i, time_value in enumerate(self.state["snapshot_time"]):
+                    positions = self.state["snapshot_positions"][i]
+                    failed = self.state["snapshot_failed"][i].astype(bool)
+                    labels = (fragments(mesh, failed).labels if cohesive
+                              else np.zeros(m, dtype=np.int64))
+                    zeros = np.zeros(len(positions))
+                    velocities = self.state["snapshot_velocities"][i]
+                    point_data = {
+                        "displacement": np.column_stack([positions - reference, zeros]),
+                        "velocity": np.column_stack([velocities, zeros]),
+                    }
+                    cell_data = {
+                        "stress": blocks(cauchy_stress(positions, self.scene), None, (3,)),
+                        "fragment": blocks(labels, None),
+                    }
+                    if cohesive:
+                        cell_data["damage"] = blocks(None, self.state["snapshot_damage"][i])
+                        cell_data["failed"] = blocks(None, failed)
+                    writer.write_data(float(time_value), point_data=point_data,
+                                      cell_data=cell_data)
+
+        # meshio 5.3's TimeSeriesWriter puts the .h5 in the working directory, not beside
+        # the .xdmf: write from the target directory (this changes the process's working
+        # directory for the duration of the call)
         here = os.getcwd()
         os.chdir(path.parent)
         try:
-            self._write_series(meshio, path.name, template, blocks, reference, cohesive, m,
-                               cauchy_stress)
+            write(path.name)
         finally:
             os.chdir(here)
         return path
-
-    def _write_series(self, meshio, name, template, blocks, reference, cohesive, m,
-                      cauchy_stress) -> None:
-        mesh = self.scene.mesh
-        with meshio.xdmf.TimeSeriesWriter(name) as writer:
-            writer.write_points_cells(template.points, template.cells)
-            for i, time_value in enumerate(self.state["snapshot_time"]):
-                positions = self.state["snapshot_positions"][i]
-                failed = self.state["snapshot_failed"][i].astype(bool)
-                labels = (fragments(mesh, failed).labels if cohesive
-                          else np.zeros(m, dtype=np.int64))
-                zeros = np.zeros(len(positions))
-                point_data = {
-                    "displacement": np.column_stack([positions - reference, zeros]),
-                    "velocity": np.column_stack([self.state["snapshot_velocities"][i], zeros]),
-                }
-                cell_data = {
-                    "stress": blocks(cauchy_stress(positions, self.scene), None, (3,)),
-                    "fragment": blocks(labels, None),
-                }
-                if cohesive:
-                    cell_data["damage"] = blocks(None, self.state["snapshot_damage"][i])
-                    cell_data["failed"] = blocks(None, failed)
-                writer.write_data(float(time_value), point_data=point_data,
-                                  cell_data=cell_data)
 
     def save(self, path) -> Path:
         """Write the result to ``path`` (``.npz`` appended if missing)."""

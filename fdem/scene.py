@@ -242,7 +242,7 @@ class Scene:
     def __repr__(self) -> str:
         return (f"Scene(n_triangles={self.n_triangles}, n_cohesive={self.n_cohesive}, "
                 f"platen_speed={self.platen_speed:g}, damping={self.damping:g}, "
-                f"friction={self.friction:g}, dt={self.time_step.dt:.3g})")
+                f"friction={self.friction:g}, platens={self.platens!r})")
 
     # --- geometry -------------------------------------------------------------------------
     @property
