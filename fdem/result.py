@@ -25,6 +25,7 @@ import numpy as np
 
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError
+from .explicit_kernels import ENERGY_COLUMNS
 from .materials import CohesiveLaw, Elastic
 from .measures import Fragments, Peak, first_major_peak, fragments
 from .mesh import TriMesh
@@ -34,13 +35,13 @@ __all__ = ["FORMAT", "HISTORY_COLUMNS", "Result", "load_result"]
 FORMAT = "fdem-particles.result"
 VERSION = 1
 
+#: Columns of the energy account that only the run's guards use.
+INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
+
 #: History columns, per unit thickness (N/m, J/m) and SI otherwise.
-HISTORY_COLUMNS = (
-    "time", "displacement", "force_top", "force_bottom", "external_work", "kinetic", "strain",
-    "cohesive_elastic", "fracture_I", "fracture_II", "damping", "contact", "friction",
-    "energy_error", "n_failed", "max_damage", "max_penetration", "contact_half_width_top",
-    "contact_half_width_bottom",
-)
+HISTORY_COLUMNS = ("time", "displacement", "force_top", "force_bottom", "external_work",
+                   *(name for name in ENERGY_COLUMNS if name not in INTERNAL_COLUMNS),
+                   "energy_error")
 
 _SCALARS = ("dt", "dt_limit", "dt_limiting", "steps", "wall_time", "energy_balance_error",
             "stop_reason", "stiffness_ratio", "max_penetration")

@@ -21,7 +21,7 @@ import time
 import numba
 import numpy as np
 
-from .cohesive_kernels import initial_state, law_array
+from .cohesive_kernels import DAMAGE, FAILED, initial_state, law_array
 from .config import PARALLEL_MIN_ELEMENTS
 from .contact_kernels import PLATEN_COLUMNS
 from .errors import InstabilityError, InvalidInputError
@@ -34,7 +34,7 @@ from .explicit_kernels import (
     energies,
 )
 from .measures import PEAK_WINDOW, first_major_peak
-from .result import Result
+from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, Result
 from .scene import Scene, compression_scene
 
 __all__ = ["crush", "run"]
@@ -152,8 +152,8 @@ class _Snapshots:
         self.taken["time"].append(time)
         self.taken["positions"].append(self.state.x.copy())
         self.taken["velocities"].append(self.state.v.copy())
-        self.taken["damage"].append(self.state.state[:, 5].copy())
-        self.taken["failed"].append(self.state.state[:, 10] != 0.0)
+        self.taken["damage"].append(self.state.state[:, DAMAGE].copy())
+        self.taken["failed"].append(self.state.state[:, FAILED] != 0.0)
 
     def arrays(self) -> dict[str, np.ndarray]:
         return {f"snapshot_{name}": np.asarray(values) for name, values in self.taken.items()}
@@ -210,9 +210,7 @@ def run(scene: Scene, progress=None) -> Result:
     # the stop limit is far beyond it
     fine = scene.history_strain * scene.height / (scene.platen_speed * dt)
     chunk = max(1, min(math.ceil(total_steps / scene.history_points), math.ceil(fine)))
-    history = {name: [] for name in (
-        "time", "displacement", "force_top", "force_bottom", "external_work", *ENERGY_COLUMNS,
-        "energy_error")}
+    history = {name: [] for name in (*HISTORY_COLUMNS, *INTERNAL_COLUMNS)}
     clock = dict(zip(CLOCK_COLUMNS, range(len(CLOCK_COLUMNS)), strict=True))
 
     def record() -> dict[str, float]:
@@ -270,8 +268,8 @@ def run(scene: Scene, progress=None) -> Result:
             progress(min(1.0, steps / total_steps))
     wall = time.perf_counter() - wall
     arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
-    arrays.pop("min_jacobian")
-    arrays.pop("kinetic_shadow")
+    for name in INTERNAL_COLUMNS:
+        arrays.pop(name)
     extra = {}
     if "final_state" in scene.outputs:
         extra = {"positions": state.x.copy(), "velocities": state.v.copy()}
@@ -282,8 +280,8 @@ def run(scene: Scene, progress=None) -> Result:
     return Result(
         history=arrays, energy_balance_error=float(arrays["energy_error"].max()), dt=dt,
         dt_limit=step.limit, dt_limiting=step.limiting, steps=steps, wall_time=wall,
-        stop_reason=reason, damage=state.state[:, 5].copy(),
-        failed=state.state[:, 10] != 0.0, stiffness_ratio=scene.stiffness_ratio,
+        stop_reason=reason, damage=state.state[:, DAMAGE].copy(),
+        failed=state.state[:, FAILED] != 0.0, stiffness_ratio=scene.stiffness_ratio,
         max_penetration=float(arrays["max_penetration"].max()), scene=scene, state=extra)
 
 
