@@ -52,8 +52,12 @@ Law (seed 003):
   ``D = dmf (dm_max - dm0) / (dm_max (dmf - dm0))``. On a proportional path it
   dissipates ``G_c`` of eq 11 exactly. State columns: ``dn0`` holds ``dm0``, ``ds0``
   holds ``dmf``, ``dn_max`` holds ``dm_max``;
-- a failed element carries no tension and no shear; its compression penalty stays, so
-  closing faces still push apart (face contact until fragment contact takes over).
+- a failed element carries no tension and no shear; its compression penalty stays on each
+  of its two node pairs, so the faces it joined push apart when they close and the force
+  is continuous when the face frees. With fragment contact the pair lets go once it no
+  longer faces (tangential slip ``|ds_p| > L_0 / 2``, the law's ``hold``) and the faces
+  touch the other side, as every other triangle, through
+  :mod:`fdem.fragment_contact_kernels`.
 """
 
 from __future__ import annotations
@@ -65,7 +69,7 @@ import numpy as np
 from .config import kernel, outlined
 
 __all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_elements", "cohesive_energy",
-           "law_array"]
+           "failed_face_gaps", "law_array"]
 
 #: Columns of the per-element state array.
 STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
@@ -78,14 +82,16 @@ N_STATE = 11
 ABSENT = 1e-9
 
 # Columns of the law array.
-KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0 = range(12)
+KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, HOLD = range(13)
 
 
-def law_array(law) -> np.ndarray:
-    """The law's constants in the order the kernels read them."""
+def law_array(law, hold: float = math.inf) -> np.ndarray:
+    """The law's constants in the order the kernels read them; a failed pair keeps its
+    compression penalty while its slip is below ``hold`` times ``L_0 / 2`` (1 with
+    fragment contact, which takes over beyond it; infinite without)."""
     return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
                      law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective"),
-                     law.kn / law.tn0, law.ks / law.ts0],
+                     law.kn / law.tn0, law.ks / law.ts0, hold],
                     dtype=np.float64)
 
 
@@ -240,8 +246,10 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
                 state[k, Y_II] = y_ii
         remaining = 1.0 - state[k, DAMAGE]
         w = weights[k]
+        # a failed face pushes back only while its pair still faces: slip below L0 / 2
+        held = law[HOLD] * w if state[k, FAILED] != 0.0 else math.inf
         # traction at pair a, then pair b
-        tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
+        tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0 if abs(ds_a) < held else 0.0)
         ts = remaining * ks * ds_a
         fx = w * (tn * nx + ts * tx)
         fy = w * (tn * ny + ts * ty)
@@ -249,7 +257,7 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
         out[base, 1] = fy
         out[base + 2, 0] = -fx
         out[base + 2, 1] = -fy
-        tn = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0)
+        tn = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0 if abs(ds_b) < held else 0.0)
         ts = remaining * ks * ds_b
         fx = w * (tn * nx + ts * tx)
         fy = w * (tn * ny + ts * ty)
@@ -274,10 +282,30 @@ def cohesive_energy(k, x, side_a, side_b, weights, law, state):
     kn = law[KN]
     ks = law[KS]
     remaining = 1.0 - state[k, DAMAGE]
+    held = law[HOLD] * weights[k] if state[k, FAILED] != 0.0 else math.inf
     energy = 0.0
     for dn, ds in ((dn_a, ds_a), (dn_b, ds_b)):
         if dn >= 0.0:
             energy += remaining * (0.5 * kn * dn * dn + 0.5 * ks * ds * ds)
-        else:
+        elif abs(ds) < held:
             energy += 0.5 * kn * dn * dn + remaining * 0.5 * ks * ds * ds
     return weights[k] * energy
+
+
+@kernel
+def failed_face_gaps(x, side_a, side_b, weights, state):
+    """Deepest overlap ``max <-dn>`` of the node pairs of failed elements that still face
+    (``|ds| < L_0 / 2``) and their largest slip ``max |ds| / L_0`` (0, 0 if none failed)."""
+    overlap = 0.0
+    slip = 0.0
+    for k in range(len(side_a)):
+        if state[k, FAILED] == 0.0:
+            continue
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
+        # the overlap of pairs that still face (the ones the penalty holds)
+        if abs(ds_a) < weights[k]:
+            overlap = max(overlap, -dn_a)
+        if abs(ds_b) < weights[k]:
+            overlap = max(overlap, -dn_b)
+        slip = max(slip, max(abs(ds_a), abs(ds_b)) / (2.0 * weights[k]))
+    return overlap, slip

@@ -35,29 +35,42 @@ import math
 import numpy as np
 from numba import prange
 
-from .cohesive_kernels import DAMAGE, FAILED, G_I, G_II, cohesive_elements, cohesive_energy
+from .cohesive_kernels import (
+    DAMAGE,
+    FAILED,
+    G_I,
+    G_II,
+    cohesive_elements,
+    cohesive_energy,
+    failed_face_gaps,
+)
 from .config import driver, kernel, outlined
 from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
+from .fragment_contact_kernels import fragment_contact, moved_beyond
 from .triangle_kernels import triangle_forces, triangle_jacobian
 
 __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
 
 #: Entries of the clock array carried between chunks.
-CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top")
-TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP = range(5)
+CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top",
+                 "fragment_work", "fragment_depth")
+TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_WORK, FRAGMENT_DEPTH = range(7)
 
 #: Entries returned by :func:`energies`.
 ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
                   "fracture_II",
                   "damping", "contact", "friction", "min_jacobian", "max_penetration",
                   "n_failed", "max_damage", "contact_half_width_top",
-                  "contact_half_width_bottom")
+                  "contact_half_width_bottom", "fragment_contact", "failed_overlap",
+                  "failed_slip")
 
 #: Elements per block of the parallel loops (one kernel call per block).
 BLOCK = 256
 
-#: Status codes of :func:`advance`.
-OK, FAILURE_EVENT, NOT_FINITE = 0, 1, 2
+#: Status codes of :func:`advance`: a cohesive element failed (with ``stop_on_failure``
+#: or fragment contact, whose free faces then change), the state is not finite, a
+#: fragment-contact node moved beyond half the skin of the candidate list.
+OK, FAILURE_EVENT, NOT_FINITE, REBUILD = 0, 1, 2, 3
 
 
 @outlined
@@ -71,17 +84,23 @@ def _kick_drift(start, stop, dt, x, v, a):
 
 @outlined
 def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
-                  reference, damping_force, damping_work, speed, y_bottom, height, last):
-    relax = dt / tau if tau > 0.0 else 0.0
+                  reference, damping_force, damping_work, speed, y_bottom, height, last,
+                  contact_force, fragments):
     """Sum each node's force rows, add damping, and finish the step for nodes in the block.
 
     On entry ``v`` holds ``v_{n+1/2}``; the new acceleration gives ``v_{n+1}``, and unless
     ``last`` the next half kick and drift follow at once (leapfrog), so a step makes one
-    pass over the nodes.
+    pass over the nodes. With ``fragments`` the fragment-contact forces
+    ``contact_force`` are added.
     """
+    relax = dt / tau if tau > 0.0 else 0.0
     for i in range(start, stop):
-        fx = 0.0
-        fy = 0.0
+        if fragments:
+            fx = contact_force[i, 0]
+            fy = contact_force[i, 1]
+        else:
+            fx = 0.0
+            fy = 0.0
         # fixed width (padding reads a zero row): no mispredicted loop exits
         for s in range(slot_table.shape[1]):
             r = slot_table[i, s]
@@ -123,7 +142,8 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
-            slot_table, buffer, stop_on_failure):
+            slot_table, buffer, stop_on_failure, fragments, pairs, faces, contact_stiffness,
+            contact_force, contact_force_old, fragment_nodes, built_at, half_skin):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -131,7 +151,15 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     (whose velocity must start at 0);
     ``clock`` holds time, external work, platen forces and the top platen position.
     The run returns early with status 1 after the step in which a cohesive element
-    failed (if ``stop_on_failure``) and with status 2 if the state is not finite.
+    failed (if ``stop_on_failure`` or ``fragments``), with status 3 after a step in which
+    a node of ``fragment_nodes`` moved more than ``half_skin`` from ``built_at`` (the
+    fragment contact's candidate ``pairs`` must be rebuilt), and with status 2 if the
+    state is not finite.
+
+    Fragment contact (``fragments``): the forces of the candidate pairs
+    (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``; their
+    work, the trapezoid ``(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` over the nodes that
+    carry them, accumulates in the clock.
     """
     n_nodes = len(x)
     n_triangles = len(triangles)
@@ -162,21 +190,44 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         force_top, force_bottom = platen_contact(x, v, dt, y_top, contact_nodes,
                                                  contact_weights, platen, friction_state,
                                                  friction_work, buffer, contact_row)
+        moved = False
+        if fragments:
+            for j in range(len(fragment_nodes)):
+                i = fragment_nodes[j]
+                contact_force_old[i, 0] = contact_force[i, 0]
+                contact_force_old[i, 1] = contact_force[i, 1]
+                contact_force[i, 0] = 0.0
+                contact_force[i, 1] = 0.0
+            depth = fragment_contact(x, pairs, len(pairs), faces, triangles, contact_stiffness,
+                                     contact_force)
+            clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
+            work = 0.0
+            for j in range(len(fragment_nodes)):
+                i = fragment_nodes[j]
+                # v holds v_{n+1/2}: x_{n+1} - x_n = dt v
+                work += 0.5 * dt * ((contact_force_old[i, 0] + contact_force[i, 0]) * v[i, 0]
+                                    + (contact_force_old[i, 1] + contact_force[i, 1]) * v[i, 1])
+            clock[FRAGMENT_WORK] += work
+            moved = moved_beyond(x, built_at, fragment_nodes, half_skin)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
         clock[TIME] = time
         clock[FORCE_TOP] = force_top
         clock[FORCE_BOTTOM] = force_bottom
         clock[Y_TOP] = y_top
         done += 1
-        stop = stop_on_failure and failed > 0
+        stop = (stop_on_failure or fragments) and failed > 0
         # the last step ends on full-step velocities; the others go on to the next drift
-        last = stop or step == n_steps - 1
+        last = stop or moved or step == n_steps - 1
         for b in prange(node_blocks):
             _update_nodes(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, x, v, a, mass, free,
                           buffer, slot_table, alpha, tau, reference, damping_force,
-                          damping_work, speed, y_bottom, y_top - y_bottom, last)
+                          damping_work, speed, y_bottom, y_top - y_bottom, last,
+                          contact_force, fragments)
         if stop:
             status = FAILURE_EVENT
+            break
+        if moved:
+            status = REBUILD
             break
     for i in range(n_nodes):
         if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])
@@ -189,7 +240,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 @kernel
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
              state, contact_nodes, contact_weights, platen, friction_state, friction_work,
-             damping_work, y_top):
+             damping_work, y_top, fragment_work):
     """The energy account of the current state (J per unit thickness), in a fixed order.
 
     Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
@@ -198,7 +249,11 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     conserves energy exactly for a linear system (so the balance measures physics, not the
     scheme's bounded oscillation of ``m v_n^2 / 2``). The fracture energies are
     ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
-    platen penetration, the number of failed elements and the largest damage.
+    platen penetration, the number of failed elements and the largest damage, the
+    half-widths of the platen contacts; ``fragment_contact`` is the work done against the
+    fragment-contact forces (``-fragment_work``), ``failed_overlap`` the deepest overlap
+    of the faces of a failed cohesive element (its compression penalty), ``failed_slip``
+    their largest tangential slip over the reference face length.
     """
     result = np.zeros(len(ENERGY_COLUMNS))
     scratch = np.empty((3, 2))
@@ -248,4 +303,6 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[12] = max_damage
     result[13] = half_top
     result[14] = half_bottom
+    result[15] = -fragment_work
+    result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state)
     return result

@@ -25,6 +25,13 @@ fragments
 elastic energy at peak
     Strain energy of the triangles plus elastic energy of the cohesive springs at the
     peak sample (seed 003 section 4.2: the energy stored before breakage), J/m.
+fractal dimension of the projection
+    :func:`shapes.box_counting_dimension` of the union of the triangles rasterised by
+    :func:`rasterize_triangles` with the resolution rule of :func:`shapes.fractal_dimension`
+    (512 px across the largest extent, grid anchored at the lower corner, ``log N``
+    averaged over 16 grid offsets): of the reference mesh for the intact particle, of the
+    deformed triangles at the end of the run (the stop rule's platen strain) for the
+    broken one. Open cracks and separated fragments show as gaps.
 """
 
 from __future__ import annotations
@@ -38,7 +45,8 @@ from scipy.sparse.csgraph import connected_components
 
 from .errors import InvalidInputError
 
-__all__ = ["Fragments", "Peak", "first_major_peak", "fragments"]
+__all__ = ["Fragments", "Peak", "first_major_peak", "fragments", "projection_dimension",
+           "rasterize_triangles"]
 
 #: Default relative drop after the first major peak.
 PEAK_DROP = 0.2
@@ -128,3 +136,54 @@ def fragments(cohesive_mesh, failed, min_fraction: float = 1e-3) -> Fragments:
     count = int(np.sum(areas >= min_fraction * areas.sum()))
     return Fragments(labels=rank[labels], areas=areas, n_fragments=count, n_pieces=n_pieces,
                      min_fraction=min_fraction)
+
+
+def rasterize_triangles(points, triangles, resolution: int = 512) -> np.ndarray:
+    """Boolean image of the union of triangles: pixels whose centre lies in one of them.
+
+    The pixel size is ``h = largest extent of the points / resolution`` and the grid is
+    anchored at their lower corner (the rule of :func:`shapes.rasterize`).
+    """
+    points = np.asarray(points, dtype=np.float64)
+    triangles = np.asarray(triangles, dtype=np.int64)
+    if resolution < 16:
+        raise InvalidInputError(f"resolution must be at least 16 px, got {resolution}")
+    lower = points.min(axis=0)
+    extent = float((points.max(axis=0) - lower).max())
+    if not extent > 0:
+        raise InvalidInputError("the triangles have zero extent")
+    pixels = (points - lower) * (resolution / extent)
+    nx, ny = np.maximum(np.ceil(np.round(pixels.max(axis=0), 9)).astype(np.int64), 1)
+    corners = pixels[triangles]
+    # pixel centres i + 1/2 inside each triangle's box
+    lo = np.ceil(corners.min(axis=1) - 0.5).astype(np.int64)
+    hi = np.floor(corners.max(axis=1) - 0.5).astype(np.int64)
+    width = np.maximum(hi[:, 0] - lo[:, 0] + 1, 0)
+    height = np.maximum(hi[:, 1] - lo[:, 1] + 1, 0)
+    count = width * height
+    owner = np.repeat(np.arange(len(triangles)), count)
+    local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    ix = lo[owner, 0] + local % width[owner]
+    iy = lo[owner, 1] + local // width[owner]
+    c = corners[owner]
+    px, py = ix + 0.5, iy + 0.5
+    # signed areas: inside (or on an edge) when all three agree with the triangle's sign
+    def side(a, b):
+        return ((c[:, b, 0] - c[:, a, 0]) * (py - c[:, a, 1])
+                - (c[:, b, 1] - c[:, a, 1]) * (px - c[:, a, 0]))
+
+    d1, d2, d3 = side(0, 1), side(1, 2), side(2, 0)
+    inside = ((d1 >= 0) & (d2 >= 0) & (d3 >= 0)) | ((d1 <= 0) & (d2 <= 0) & (d3 <= 0))
+    mask = np.zeros((ny, nx), dtype=bool)
+    keep = inside & (ix >= 0) & (ix < nx) & (iy >= 0) & (iy < ny)
+    mask[iy[keep], ix[keep]] = True
+    return mask
+
+
+def projection_dimension(points, triangles, resolution: int = 512, offsets: int = 16,
+                         seed: int = 0) -> float:
+    """Box-counting dimension of the triangles' projection (see the module's definitions)."""
+    from shapes.fractal import box_counting_dimension
+
+    return box_counting_dimension(rasterize_triangles(points, triangles, resolution),
+                                  offsets=offsets, seed=seed)

@@ -1,13 +1,14 @@
 """What a run returns, and its file format (.npz arrays plus JSON metadata, no pickle).
 
-File format ``fdem-particles.result`` version 1: a NumPy ``.npz`` archive (read with
-``allow_pickle=False``) holding
+File format ``fdem-particles.result`` version 2 (version 1 had no fragment contact): a
+NumPy ``.npz`` archive (read with ``allow_pickle=False``) holding
 
 - ``history/<name>``: one float64 array per history column (:data:`HISTORY_COLUMNS`);
 - ``damage``, ``failed``: per cohesive element (float64, bool);
 - ``mesh/points``, ``mesh/triangles``: the intact mesh the scene was built from
   (the cohesive mesh is rebuilt from it by :func:`fdem.insert_cohesive`, deterministic);
-- ``scene/fixed`` if the scene fixed degrees of freedom; ``state/positions``,
+- ``scene/fixed`` if the scene fixed degrees of freedom; ``state/final_positions``
+  (always: the broken particle's fractal dimension needs them); ``state/positions``,
   ``state/velocities`` if the scene asked for ``final_state``;
 - ``metadata``: UTF-8 JSON (uint8) with ``format``, ``version``, the scalars of the
   result and :meth:`Scene.describe`.
@@ -27,13 +28,13 @@ from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError
 from .explicit_kernels import ENERGY_COLUMNS
 from .materials import CohesiveLaw, Elastic
-from .measures import Fragments, Peak, first_major_peak, fragments
+from .measures import Fragments, Peak, first_major_peak, fragments, projection_dimension
 from .mesh import TriMesh
 
 __all__ = ["FORMAT", "HISTORY_COLUMNS", "Result", "load_result"]
 
 FORMAT = "fdem-particles.result"
-VERSION = 1
+VERSION = 2
 
 #: Columns of the energy account that only the run's guards use.
 INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
@@ -41,7 +42,7 @@ INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
 #: History columns, per unit thickness (N/m, J/m) and SI otherwise.
 HISTORY_COLUMNS = ("time", "displacement", "force_top", "force_bottom", "external_work",
                    *(name for name in ENERGY_COLUMNS if name not in INTERNAL_COLUMNS),
-                   "energy_error")
+                   "fragment_penetration", "energy_error")
 
 _SCALARS = ("dt", "dt_limit", "dt_limiting", "steps", "wall_time", "energy_balance_error",
             "stop_reason", "stiffness_ratio", "max_penetration")
@@ -185,6 +186,17 @@ class Result:
                              min_fraction=1e-3)
         return fragments(mesh, self.failed)
 
+    @cached_property
+    def fractal_dimension_intact(self) -> float:
+        """Box-counting dimension of the undeformed mesh's projection (512 px)."""
+        return projection_dimension(self.scene.points, self.scene.triangles)
+
+    @cached_property
+    def fractal_dimension_broken(self) -> float:
+        """Box-counting dimension of the deformed triangles' projection at the end of the
+        run (512 px; the platen strain of ``history["displacement"][-1] / height``)."""
+        return projection_dimension(self.state["final_positions"], self.scene.triangles)
+
     @property
     def n_fragments(self) -> int:
         """Fragments of at least 0.1 % of the particle's area at the end of the run."""
@@ -327,7 +339,8 @@ def load_result(path) -> Result:
                 history_strain=p["history_strain"], platens=p["platens"],
                 snapshot_strain=p["snapshot_strain"],
                 initial_velocity=p["initial_velocity"],
-                damping_reference=p["damping_reference"], info=p["info"])
+                damping_reference=p["damping_reference"],
+                fragment_contact=p["fragment_contact"], info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays
                      if name.startswith("state/")}
             return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],

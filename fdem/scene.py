@@ -18,6 +18,8 @@ from dataclasses import asdict, dataclass, field
 from functools import cached_property
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError, UnstableTimeStepError
@@ -160,6 +162,15 @@ class Scene:
     snapshot_strain : float
         Platen strain between snapshots (``outputs=("snapshots",)``), default 2e-4; one
         is also taken at the start and at the end.
+    fragment_contact : bool
+        Contact between the free faces (the boundary and the faces of failed cohesive
+        elements) and the triangles of other parts, active once a face is free
+        (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
+        Experimental and off by default: in a disc that breaks violently (10 mm, 1 mm
+        mesh, friction 0.5, run to 3 % strain) it created energy (2.5 % of the external
+        work at safety 0.8, and ran away at safety 0.4 until a triangle inverted); the
+        energy balance counts such energy as error. Without it the faces of a failed
+        element keep their compression penalty and other faces pass through each other.
     """
 
     mesh: CohesiveMesh | TriMesh
@@ -182,6 +193,7 @@ class Scene:
     platens: str = "flat"
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
+    fragment_contact: bool = False
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -360,6 +372,67 @@ class Scene:
         np.add.at(weights, edges, 0.5 * lengths[:, None])
         return weights[self.contact_nodes]
 
+    # --- fragment contact -------------------------------------------------------------------
+    @property
+    def has_fragment_contact(self) -> bool:
+        return bool(self.fragment_contact) and self.n_cohesive > 0
+
+    @cached_property
+    def boundary_faces(self) -> np.ndarray:
+        """(nb, 3) ``node_1, node_2, triangle`` of each boundary edge (triangle on the left)."""
+        m = self.mesh
+        return np.column_stack([m.boundary_nodes, m.boundary_triangles]).astype(np.int64)
+
+    @cached_property
+    def cohesive_faces(self) -> np.ndarray:
+        """(k, 2, 3) the two faces of each cohesive element as ``node_1, node_2, triangle``
+        with the triangle on the left (side B runs against the reference tangent)."""
+        m = self.mesh
+        a = np.column_stack([m.cohesive_side_a, m.cohesive_triangles[:, 0]])
+        b = np.column_stack([m.cohesive_side_b[:, ::-1], m.cohesive_triangles[:, 1]])
+        return np.stack([a, b], axis=1).astype(np.int64)
+
+    @cached_property
+    def n_parts(self) -> int:
+        """Separate bodies of the mesh (connected over all its cohesive elements)."""
+        m = self.mesh
+        if not isinstance(m, CohesiveMesh):
+            return 1
+        pairs = m.cohesive_triangles
+        graph = sp.coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])),
+                              shape=(self.n_triangles, self.n_triangles))
+        return int(connected_components(graph, directed=False)[0])
+
+    @cached_property
+    def triangle_corners(self) -> np.ndarray:
+        """(m, 3) original-mesh nodes of each triangle's corners."""
+        return np.ascontiguousarray(self.mesh.original_node[self.triangles], dtype=np.int64)
+
+    @cached_property
+    def _edge_heights(self) -> np.ndarray:
+        """(m, 3) distance from each edge to the centroid, ``2 A / (3 L)`` (reference)."""
+        corners = self.points[self.triangles]
+        lengths = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+        return 2.0 * self.areas[:, None] / (3.0 * lengths)
+
+    @cached_property
+    def fragment_contact_stiffness(self) -> np.ndarray:
+        """``k_t = kn hbar_t / 2`` per triangle: a straight face pressed into equilateral
+        triangles meets the normal penalty ``kn`` of the cohesive elements."""
+        return 0.5 * self.law.kn * self._edge_heights.mean(axis=1)
+
+    @cached_property
+    def fragment_contact_penalty(self) -> np.ndarray:
+        """Largest normal penalty per unit length ``k_t / h`` of each triangle's edges."""
+        return self.fragment_contact_stiffness / self._edge_heights.min(axis=1)
+
+    @cached_property
+    def contact_skin(self) -> float:
+        """Margin of the fragment-contact candidate list: a tenth of the mean edge length."""
+        corners = self.points[self.triangles]
+        return 0.1 * float(np.linalg.norm(np.roll(corners, -1, axis=1) - corners,
+                                          axis=2).mean())
+
     # --- loading and numerics -------------------------------------------------------------
     @property
     def damping_coefficient(self) -> float:
@@ -462,6 +535,7 @@ class Scene:
             "platens": self.platens,
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
+            "fragment_contact": self.fragment_contact,
             "info": self.info,
         }
 
@@ -488,6 +562,7 @@ def compression_scene(
     platens: str = "flat",
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
+    fragment_contact: bool = False,
     mesh_options: dict | None = None,
 ) -> Scene:
     """A particle compressed between two rigid flat platens.
@@ -531,6 +606,6 @@ def compression_scene(
         friction=friction, safety=safety, dt=dt, force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
-        snapshot_strain=snapshot_strain,
+        snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

@@ -30,9 +30,11 @@ from .explicit_kernels import (
     ENERGY_COLUMNS,
     FAILURE_EVENT,
     NOT_FINITE,
+    REBUILD,
     advance,
     energies,
 )
+from .fragment_contact_kernels import candidate_pairs
 from .measures import PEAK_WINDOW, first_major_peak
 from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, Result
 from .scene import Scene, compression_scene
@@ -43,7 +45,7 @@ logger = logging.getLogger(__name__)
 
 # Energy terms on the right-hand side of the balance W_ext = (K' - K_0) + sum of these.
 _BALANCE_TERMS = ("strain", "cohesive_elastic", "fracture_I", "fracture_II", "damping",
-                  "contact", "friction")
+                  "contact", "friction", "fragment_contact")
 
 
 class _State:
@@ -71,12 +73,12 @@ class _State:
             self.side_a = np.ascontiguousarray(mesh.cohesive_side_a)
             self.side_b = np.ascontiguousarray(mesh.cohesive_side_b)
             self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
-            self.law = law_array(scene.law)
+            self.law = law_array(scene.law, 1.0 if scene.has_fragment_contact else math.inf)
         else:
             self.side_a = np.zeros((0, 2), dtype=np.int64)
             self.side_b = np.zeros((0, 2), dtype=np.int64)
             self.weights = np.zeros(0)
-            self.law = np.ones(12)
+            self.law = np.ones(13)
         self.state = initial_state(k)
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
@@ -99,6 +101,48 @@ class _State:
         self.contact_nodes = np.ascontiguousarray(scene.contact_nodes, dtype=np.int64)
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)
         self.triangles = np.ascontiguousarray(scene.triangles)
+        self.contact_force = np.zeros((scene.n_nodes, 2))
+        self.contact_force_old = np.zeros((scene.n_nodes, 2))
+        self.pairs = np.zeros((0, 2), dtype=np.int64)
+        self.faces = np.zeros((0, 3), dtype=np.int64)
+        self.face_keys = np.zeros(0, dtype=np.int64)
+        self.fragment_nodes = np.zeros(0, dtype=np.int64)
+        self.built_at = np.zeros((0, 2))
+        self.n_free_faces = 0
+        self.rebuilds = 0
+        self.fragments = scene.has_fragment_contact
+        self.contact_stiffness = (scene.fragment_contact_stiffness if self.fragments
+                                  else np.zeros(0))
+
+    def rebuild_contact(self, scene: Scene) -> None:
+        """Free faces from the failed elements, candidate pairs, and the skin reference.
+
+        Nothing is built before a face is free (or, for a mesh of several bodies, before
+        the start): until then the boundary cannot touch another part.
+        """
+        failed = self.state[:, FAILED] != 0.0
+        if not failed.any() and scene.n_parts == 1:
+            return
+        faces = np.concatenate([scene.boundary_faces,
+                                scene.cohesive_faces[failed].reshape(-1, 3)])
+        # keys that stay with a face as more elements fail: boundary faces first, then
+        # side s of element k as nb + 2 k + s
+        nb = len(scene.boundary_faces)
+        keys = np.concatenate([np.arange(nb), (nb + 2 * np.flatnonzero(failed)[:, None]
+                                               + np.arange(2)).ravel()])
+        targets = np.unique(faces[:, 2])
+        previous = np.sort(self.face_keys[self.pairs[:, 0]] * scene.n_triangles
+                           + self.pairs[:, 1])
+        self.faces = np.ascontiguousarray(faces)
+        self.face_keys = keys.astype(np.int64)
+        self.pairs = candidate_pairs(self.x, self.faces, self.face_keys, targets,
+                                     self.triangles, scene.triangle_corners,
+                                     scene.contact_skin, 5.0 * scene.contact_skin, previous)
+        self.fragment_nodes = np.unique(np.concatenate([faces[:, :2].ravel(),
+                                                        self.triangles[targets].ravel()]))
+        self.built_at = self.x[self.fragment_nodes].copy()
+        self.n_free_faces = int(failed.sum())
+        self.rebuilds += 1
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         self.dt = dt
@@ -120,7 +164,9 @@ class _State:
             self.friction_state, self.friction_work, scene.damping_coefficient,
             scene.damping_time, self.reference, self.damping_force, self.damping_work,
             self.table, self.buffer,
-            stop_on_failure)
+            stop_on_failure, self.fragments, self.pairs, self.faces, self.contact_stiffness,
+            self.contact_force, self.contact_force_old, self.fragment_nodes, self.built_at,
+            0.5 * scene.contact_skin)
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(
@@ -129,8 +175,14 @@ class _State:
             scene.solid.lame_lambda, scene.solid.shear_modulus, self.side_a, self.side_b,
             self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
             self.platen, self.friction_state, self.friction_work, self.damping_work,
-            self.clock[CLOCK_COLUMNS.index("y_top")])
-        return dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
+            self.clock[CLOCK_COLUMNS.index("y_top")],
+            self.clock[CLOCK_COLUMNS.index("fragment_work")])
+        terms = dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
+        # deepest fragment-contact penetration since the last sample
+        depth = CLOCK_COLUMNS.index("fragment_depth")
+        terms["fragment_penetration"] = float(self.clock[depth])
+        self.clock[depth] = 0.0
+        return terms
 
 
 class _Snapshots:
@@ -166,12 +218,19 @@ def _energy_floor(scene: Scene) -> float:
 
 def _balance_error(work: float, terms: dict[str, float], initial_kinetic: float,
                    floor: float) -> float:
-    """``|W_ext - (K' - K_0) - sum(terms)| / max(W_ext, |K' - K_0| + sum |terms|, floor)``."""
+    """``(|W_ext - (K' - K_0) - sum(terms)| + <-U_fc>) / max(W_ext, |K' - K_0| + sum |terms|,
+    floor)``.
+
+    The fragment-contact term ``U_fc`` is the work done against the contact forces, which
+    closes the balance whatever those forces do; a conservative contact keeps it at its
+    stored energy, never below zero, so a negative ``U_fc`` is energy the contact created
+    and counts as error.
+    """
     kinetic = terms["kinetic"] + terms["kinetic_shadow"] - initial_kinetic
     accounted = kinetic + sum(terms[name] for name in _BALANCE_TERMS)
     scale = max(abs(work), abs(kinetic) + sum(abs(terms[name]) for name in _BALANCE_TERMS),
                 floor)
-    return abs(work - accounted) / scale
+    return (abs(work - accounted) + max(-terms["fragment_contact"], 0.0)) / scale
 
 
 def _past_peak(history: dict, fraction: float) -> bool:
@@ -238,10 +297,23 @@ def run(scene: Scene, progress=None) -> Result:
     steps = 0
     reason = None
     wall = time.perf_counter()
+    if state.fragments:
+        state.rebuild_contact(scene)
     while reason is None:
         n = min(chunk, total_steps - steps)
         status, done = state.advance(scene, n, dt, scene.stop.first_failure)
         steps += done
+        # a failure (or motion beyond the skin) changes the fragment contact's candidates:
+        # rebuild them and finish the chunk before the next sample
+        while status in (FAILURE_EVENT, REBUILD) and state.fragments and not (
+                status == FAILURE_EVENT and scene.stop.first_failure):
+            state.rebuild_contact(scene)
+            if done >= n:
+                status = 0
+                break
+            n -= done
+            status, done = state.advance(scene, n, dt, scene.stop.first_failure)
+            steps += done
         sample = record()
         if status == NOT_FINITE:
             raise InstabilityError("the state became non-finite", step=steps, dt=dt,
@@ -270,7 +342,7 @@ def run(scene: Scene, progress=None) -> Result:
     arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
     for name in INTERNAL_COLUMNS:
         arrays.pop(name)
-    extra = {}
+    extra = {"final_positions": state.x.copy()}
     if "final_state" in scene.outputs:
         extra = {"positions": state.x.copy(), "velocities": state.v.copy()}
     if snapshots is not None:

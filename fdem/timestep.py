@@ -1,13 +1,14 @@
-"""Stable time step of the coupled system: solid, cohesive penalty springs, platen contact.
+"""Stable time step of the coupled system: solid, cohesive springs, platen and fragment contact.
 
 Notes
 -----
 For a lumped mass ``M`` the largest eigenvalue of ``M^-1 K`` is bounded by its largest
 absolute row sum (Gershgorin), ``omega_max^2 <= max_i sum_j |K_ij| / m_i``, summed over
-every term that stiffens degree of freedom ``i``: its triangle, its cohesive node pairs
-and (for a node that may touch a platen) the contact penalties. The central-difference
-limit ``2 / omega_max`` is therefore bounded below by ``2 / sqrt(max_i ...)``, the
-estimate returned; with damping of coefficient ``alpha`` (mass proportional) it is
+every term that stiffens degree of freedom ``i``: its triangle, its cohesive node pairs,
+(for a node that may touch a platen) the contact penalties, and, with fragment contact,
+the penalty of its faces pressed into other triangles (:func:`_fragment_row_sums`). The
+central-difference limit ``2 / omega_max`` is therefore bounded below by ``2 / sqrt(max_i ...)``,
+the estimate returned; with damping of coefficient ``alpha`` (mass proportional) it is
 multiplied by ``sqrt(1 + xi^2) - xi``, ``xi = alpha / (2 omega_max)``. Each term alone
 gives its own limit; the one that dominates the critical row is named.
 """
@@ -35,6 +36,7 @@ class TimeStep(NamedTuple):
     cohesive: float
     contact: float
     forced: bool
+    fragment: float = float("inf")
 
 
 def _limit(row_sums: np.ndarray, masses: np.ndarray) -> float:
@@ -60,7 +62,28 @@ def row_sums(scene) -> dict[str, np.ndarray]:
     contact[scene.contact_nodes, 1] += scene.platen_penalty * scene.contact_weights
     if scene.friction > 0:
         contact[scene.contact_nodes, 0] += scene.platen_penalty * scene.contact_weights
-    return {"solid": solid, "cohesive": cohesive, "contact": contact}
+    terms = {"solid": solid, "cohesive": cohesive, "contact": contact}
+    if scene.has_fragment_contact:
+        terms["fragment"] = _fragment_row_sums(scene)
+    return terms
+
+
+def _fragment_row_sums(scene) -> np.ndarray:
+    """Fragment contact rows: a face of length ``L`` pressed into a triangle of penalty
+    ``p = k_t / h`` gives its node the row sum ``p L (1/3 + 1/6 + 1/2)`` (its own block,
+    the other face node, the target's nodes), times at most ``(1 + sqrt 2) / 2`` for one
+    Cartesian row of a slanted face. Each node may press both its edges into any
+    triangle (the largest ``p``) and carry the reaction of faces pressed into its own
+    triangle (its ``p``)."""
+    corners = scene.points[scene.triangles]
+    lengths = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+    # node c of a triangle touches edges c (c -> c+1) and c-1
+    tributary = lengths + np.roll(lengths, 1, axis=1)
+    penalty = scene.fragment_contact_penalty
+    per_node = 0.5 * (1.0 + math.sqrt(2.0)) * (penalty.max() + penalty[:, None]) * tributary
+    rows = np.zeros((scene.n_nodes, 2))
+    np.add.at(rows, scene.triangles, np.repeat(per_node[:, :, None], 2, axis=2))
+    return rows
 
 
 def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
@@ -73,7 +96,7 @@ def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
     if not contact:
         terms["contact"][:] = 0.0
     masses = scene.masses
-    total = terms["solid"] + terms["cohesive"] + terms["contact"]
+    total = sum(terms.values())
     limit = _limit(total, masses)
     critical = np.unravel_index(np.argmax(total / masses[:, None]), total.shape)
     limiting = max(terms, key=lambda name: terms[name][critical])
@@ -86,4 +109,6 @@ def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
     return TimeStep(limit=limit, dt=float(dt), safety=scene.safety, limiting=limiting,
                     solid=_limit(terms["solid"], masses),
                     cohesive=_limit(terms["cohesive"], masses),
-                    contact=_limit(terms["contact"], masses), forced=forced)
+                    contact=_limit(terms["contact"], masses), forced=forced,
+                    fragment=_limit(terms["fragment"], masses) if "fragment" in terms
+                    else math.inf)

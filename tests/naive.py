@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from fdem.cohesive_kernels import GIC, GIIC, KN, KS, POWER, STATE_COLUMNS, TN0, TS0
+from fdem.cohesive_kernels import GIC, GIIC, HOLD, KN, KS, POWER, STATE_COLUMNS, TN0, TS0
 from fdem.contact_kernels import JAW_RADIUS, KP, KT, MU, SPEED, X_CENTRE, Y_BOTTOM, Y_TOP0
 from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS
 
@@ -213,7 +213,9 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
         intact = 0.0 if s["failed"] != 0.0 else 1.0 - s["damage"]
         w = float(weights[k])
         for p, (dn_p, ds_p) in enumerate(pairs):
-            normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0)
+            # a failed face pushes back only while its pair still faces: slip below L0 / 2
+            held = s["failed"] == 0.0 or abs(ds_p) < float(law[HOLD]) * w
+            normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0 if held else 0.0)
             shear_traction = intact * ks * ds_p
             for i in range(2):
                 force = w * (normal_traction * normal[i] + shear_traction * tangent[i])
@@ -232,9 +234,12 @@ def cohesive_energy(x, side_a, side_b, weights, law, state):
         intact = 1.0 - float(state[k][columns["damage"]])
         _, _, pairs = cohesive_frame(x, side_a, side_b, k)
         psi = []
+        held_limit = (float(law[HOLD]) * float(weights[k])
+                      if state[k][columns["failed"]] != 0.0 else np.inf)
         for dn, ds in pairs:
             free_energy = intact * (0.5 * kn * max(dn, 0.0) ** 2 + 0.5 * ks * ds * ds)
-            psi.append(free_energy + 0.5 * kn * max(-dn, 0.0) ** 2)
+            held = abs(ds) < held_limit
+            psi.append(free_energy + (0.5 * kn * max(-dn, 0.0) ** 2 if held else 0.0))
         length = 2.0 * float(weights[k])
         result[k] = length * 0.5 * (psi[0] + psi[1])
     return result
@@ -326,7 +331,7 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
 
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b,
              weights, law, state, contact_nodes, contact_weights, platen, friction_state,
-             friction_work, damping_work, y_top):
+             friction_work, damping_work, y_top, fragment_work=0.0):
     """The energy account as an array in the order of ``ENERGY_COLUMNS``.
 
     ``kinetic_shadow = -dt^2 / 8 sum m |a|^2`` (with ``kinetic``, the leapfrog kinetic
@@ -356,6 +361,21 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
      account["contact_half_width_bottom"]) = platen_energy(
         x, y_top, contact_nodes, contact_weights, platen, friction_state)
     account["friction"] = float(sum(float(value) for value in friction_work))
+    account["fragment_contact"] = -float(fragment_work)
+    for k in range(len(side_a)):
+        if state[k][columns["failed"]] == 0.0:
+            continue
+        pa = [np.array(x[i], dtype=float) for i in side_a[k]]
+        pb = [np.array(x[i], dtype=float) for i in side_b[k]]
+        tangent = 0.5 * ((pa[1] + pb[1]) - (pa[0] + pb[0]))
+        tangent /= np.hypot(*tangent)
+        normal = np.array([tangent[1], -tangent[0]])
+        for p in range(2):
+            gap = pb[p] - pa[p]
+            if abs(float(gap @ tangent)) < float(weights[k]):
+                account["failed_overlap"] = max(account["failed_overlap"], -float(gap @ normal))
+            account["failed_slip"] = max(account["failed_slip"],
+                                         abs(float(gap @ tangent)) / (2.0 * float(weights[k])))
     return np.array([account[name] for name in ENERGY_COLUMNS])
 
 

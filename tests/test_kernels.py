@@ -615,7 +615,8 @@ def system(square):
     platen[PLATEN["y_bottom"]] = x[:, 1].min() + 4e-6
     platen[PLATEN["y_top0"]] = y_top + platen[PLATEN["speed"]] * time
     clock = np.array([dict(time=time, external_work=1e-4, force_top=2e3, force_bottom=1.9e3,
-                           y_top=y_top)[name] for name in CLOCK_COLUMNS])
+                           y_top=y_top, fragment_work=0.0, fragment_depth=0.0)[name]
+                      for name in CLOCK_COLUMNS])
     nodes, w = s.contact_nodes, s.contact_weights
     depth = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1], x[nodes, 1] - y_top])
     cap = platen[PLATEN["mu"]] * platen[PLATEN["kp"]] * w[:, None] * np.maximum(depth, 2e-7)
@@ -642,6 +643,13 @@ def system(square):
     }
 
 
+def NO_FRAGMENT_CONTACT(n):
+    """The fragment-contact arguments of ``advance`` for a scene without free faces."""
+    return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
+            np.zeros(0), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(0, dtype=np.int64),
+            np.zeros((0, 2)), 1.0)
+
+
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
                    "areas", "lam", "mu", "side_a", "side_b", "weights", "law", "state",
                    "contact_nodes", "contact_weights", "platen", "friction_state",
@@ -664,7 +672,7 @@ def run_kernel(system, n_steps, stop_on_failure=False):
         arrays["friction_work"], arrays["alpha"], arrays["tau"], arrays["reference"],
         arrays["damping_force"],
         arrays["damping_work"], arrays["slot_table"], arrays["buffer"],
-        stop_on_failure)
+        stop_on_failure, *NO_FRAGMENT_CONTACT(len(arrays["x"])))
     return status, done, {name: arrays[name] for name in MUTATED}
 
 
@@ -727,8 +735,8 @@ def test_energies_match_naive_in_every_column(system):
              "side_b", "weights", "law", "state", "contact_nodes", "contact_weights", "platen",
              "friction_state", "friction_work", "damping_work")
     y_top = after["clock"][CLOCK_COLUMNS.index("y_top")]
-    got = energies(*(args[name] for name in names), y_top)
-    expected = naive.energies(*(args[name] for name in names), y_top)
+    got = energies(*(args[name] for name in names), y_top, 2.5e-7)
+    expected = naive.energies(*(args[name] for name in names), y_top, 2.5e-7)
     assert len(got) == len(ENERGY_COLUMNS)
     for i, column in enumerate(ENERGY_COLUMNS):
         assert expected[i] != 0.0, f"{column} is zero: the case does not exercise it"

@@ -160,3 +160,44 @@ def test_a_peak_without_a_crack_is_not_a_fracture_peak():
     disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
     broken = fdem.crush(disc, mesh_size=0.25e-3)
     assert broken.peak.found and broken.peak_is_fracture
+
+
+def test_projection_of_the_intact_mesh_has_the_contours_dimension():
+    """The union of a disc's triangles rasterises like its contour (same pixel rule)."""
+    import shapes
+    from fdem.measures import projection_dimension, rasterize_triangles
+    from shapes.fractal import rasterize
+
+    theta = np.linspace(0.0, 2.0 * np.pi, 512, endpoint=False)
+    disc = 5e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
+    mesh = fdem.mesh_contour(disc, 1e-3)
+    mask = rasterize_triangles(mesh.points, mesh.triangles, 512)
+    contour_mask = rasterize(disc, 512)
+    assert mask.shape == contour_mask.shape
+    # pixels differ only along the boundary (the mesh's chords against the 512-gon)
+    assert (mask != contour_mask).sum() < 0.01 * contour_mask.sum()
+    assert projection_dimension(mesh.points, mesh.triangles) == pytest.approx(
+        shapes.fractal_dimension(disc), abs=2e-3)
+
+
+def test_broken_projection_shows_the_gap_between_fragments():
+    """The two halves of a square pulled apart (own nodes per triangle): the gap empties
+    pixels, and the dimension of the split projection is below that of the closed one."""
+    from fdem.measures import projection_dimension, rasterize_triangles
+
+    square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float) * 1e-2
+    mesh = fdem.insert_cohesive(fdem.mesh_contour(square, 1e-3))
+    right = mesh.points[mesh.triangles].mean(axis=1)[:, 0] > 0.5e-2
+    split = mesh.points.copy()
+    split[mesh.triangles[right].ravel(), 0] += 0.05e-2
+    closed = rasterize_triangles(mesh.points, mesh.triangles)
+    opened = rasterize_triangles(split, mesh.triangles)
+    def runs(row):
+        """Number of separate filled runs in a row of pixels."""
+        return int(np.count_nonzero(np.diff(row.astype(int)) == 1) + row[0])
+
+    # every row of the closed square is one run, of the split one two (the gap)
+    assert all(runs(row) == 1 for row in closed)
+    assert np.mean([runs(row) == 2 for row in opened]) > 0.95
+    assert projection_dimension(split, mesh.triangles) < projection_dimension(
+        mesh.points, mesh.triangles)
