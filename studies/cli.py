@@ -6,7 +6,16 @@ demo
     The small default job: four particles of each of three roundness groups, their
     libraries, crushing tests (2 mm mesh), Weibull summary, tables and figures.
 table2
-    The nine Table 2 libraries of seed 003 (20 particles each by default).
+    Table 2 of seed 003 in full: the nine groups x 20 particles crushed on a 1 mm mesh
+    (``fdem.SANDSTONE``, platen friction 0.5) through :mod:`studies.sweep`
+    (``--libraries-only``: only the nine libraries).
+sweep
+    A sweep file (TOML, :mod:`studies.sweep`): libraries, every particle crushed with every
+    solver setting on local processes or a Dask cluster, one row per case in
+    ``results.csv``; an interrupted sweep resumes.
+crush
+    One particle (a library file and index, or a contour file): a result file and its
+    measures.
 library
     One library for given targets.
 bench
@@ -40,10 +49,48 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--mesh-size", type=float, default=2e-3,
                    help="mesh size of the crushing tests, m (default 2e-3)")
 
-    t = sub.add_parser("table2", help="the nine Table 2 libraries")
-    t.add_argument("--out", type=Path, default=Path("table2-libraries"))
-    t.add_argument("-n", type=int, default=20)
-    t.add_argument("--tolerance", type=float, default=0.05)
+    t = sub.add_parser("table2", help="Table 2 of seed 003: 9 groups x 20 particles crushed",
+                       description="Table 2 of seed 003: the nine groups x n particles "
+                       "crushed (fdem.SANDSTONE, platen friction 0.5) as a sweep; an "
+                       "interrupted run resumes.")
+    t.add_argument("--out", type=Path,
+                   help="output folder (default table2-output, or table2-libraries with "
+                        "--libraries-only)")
+    t.add_argument("-n", "--n", type=int, default=20, help="particles per group (default 20)")
+    t.add_argument("--mesh-size", type=float, default=1e-3,
+                   help="mesh size of the crushing tests, m (default 1e-3)")
+    t.add_argument("--tolerance", type=float, default=0.05,
+                   help="library tolerance of eq 25 (default 0.05)")
+    _add_run_options(t)
+    t.add_argument("--libraries-only", action="store_true",
+                   help="only generate the nine libraries, their figures and particles.csv")
+
+    s = sub.add_parser("sweep", help="run a sweep file (TOML): every particle of every group "
+                       "crushed with every solver setting",
+                       description="Run or resume a sweep file (TOML; see "
+                       "studies/sweeps/*.toml and the studies.sweep docstring).")
+    s.add_argument("file", type=Path, help="sweep file (.toml)")
+    s.add_argument("--out", type=Path, help="output folder (default <file name>-output)")
+    _add_run_options(s)
+
+    c = sub.add_parser("crush", help="crush one particle: a result file and its measures",
+                       description="Crush one particle between rigid platens (fdem.crush, "
+                       "fdem.SANDSTONE); write its result file and print its measures.")
+    source = c.add_mutually_exclusive_group(required=True)
+    source.add_argument("--library", type=Path, help="a library file (.npz) ...")
+    source.add_argument("--contour", type=Path,
+                        help="... or a contour file: .npy or text, (n, 2) x y in metres")
+    c.add_argument("--index", type=int, default=0, help="particle of the library (default 0)")
+    c.add_argument("--mesh-size", type=float, default=1e-3, help="m (default 1e-3)")
+    c.add_argument("--friction", type=float, default=0.5,
+                   help="Coulomb coefficient of the platens (default 0.5, as in the demo)")
+    c.add_argument("--speed", type=float, help="top platen speed, m/s (default: fdem's)")
+    c.add_argument("--damping", type=float, help="fraction of critical (default: fdem's)")
+    c.add_argument("--strain", type=float,
+                   help="stop at this platen strain (default: fdem's stop, 5 %% strain or "
+                        "the force down to half its first major peak)")
+    c.add_argument("--out", type=Path, default=Path("crush.npz"),
+                   help="result file (default crush.npz)")
 
     lib = sub.add_parser("library", help="one library for given targets")
     lib.add_argument("--EI", type=float, required=True)
@@ -59,6 +106,16 @@ def _parser() -> argparse.ArgumentParser:
                    help="solver speed: ns per element-step, threads, numpy baseline, compile, "
                         "memory (options: python -m studies bench --help)")
     return p
+
+
+def _add_run_options(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--workers", type=int,
+                        help="local worker processes (default: the number of cores; 0: in "
+                             "this process)")
+    parser.add_argument("--scheduler",
+                        help="address of a Dask scheduler (tcp://host:8786): run there")
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress line on stderr")
 
 
 def main(argv=None) -> int:
@@ -78,9 +135,21 @@ def main(argv=None) -> int:
             libs = write_libraries(args.out, groups, n=args.n)
             _summary(libs, args.out)
             summarise(args.out, crush_libraries(args.out, libs, mesh_size=args.mesh_size))
+        elif args.command == "table2" and args.libraries_only:
+            out = args.out or Path("table2-libraries")
+            libs = write_libraries(out, TABLE2_GROUPS, n=args.n, tolerance=args.tolerance)
+            _summary(libs, out)
         elif args.command == "table2":
-            libs = write_libraries(args.out, TABLE2_GROUPS, n=args.n, tolerance=args.tolerance)
-            _summary(libs, args.out)
+            from .sweep import table2_sweep
+
+            sweep = table2_sweep(n=args.n, mesh_size=args.mesh_size, tolerance=args.tolerance)
+            _run(sweep, args.out or Path("table2-output"), args)
+        elif args.command == "sweep":
+            from .sweep import load_sweep
+
+            _run(load_sweep(args.file), args.out or Path(f"{args.file.stem}-output"), args)
+        elif args.command == "crush":
+            return _crush(args)
         elif args.command == "library":
             lib = shapes.generate_library(args.EI, args.Rd, args.Rg, args.n,
                                           tolerance=args.tolerance, seed=args.seed)
@@ -88,9 +157,76 @@ def main(argv=None) -> int:
             if args.figure:
                 shapes.plot_library(lib).savefig(args.figure, dpi=120)
             _summary({f"EI={args.EI:g} Rd={args.Rd:g} Rg={args.Rg:g}": lib}, args.out)
-    except ValueError as e:
+    except (ValueError, ImportError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
+    except RuntimeError as e:  # a busy output folder, an unreachable scheduler, a bug
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _run(sweep, out: Path, args) -> None:
+    """Run a sweep and print its table per group."""
+    from .sweep import read_table, run_sweep, summary_by_group
+
+    done = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
+                     progress=not args.no_progress)
+    print(f"{'group':<14} {'cases':>5} {'failed':>6} {'peaks':>5} {'mean strength (MPa)':>20} "
+          f"{'fragments':>9} {'max energy error':>16}")
+    for g in summary_by_group(read_table(done.table)):
+        print(f"{g['group']:<14} {g['cases']:>5} {g['failed']:>6} {g['fracture_peaks']:>5} "
+              f"{g['mean_strength'] / 1e6:>20.3f} {g['mean_fragments']:>9.2f} "
+              f"{g['max_energy_error']:>16.3g}")
+    print(f"{done.cases} cases: {done.run} run now ({done.wall_time:.0f} s), {done.skipped} "
+          f"found done, {done.failed} failed (see the error column); table {done.table}")
+
+
+def _load_contour(path: Path):
+    import numpy as np
+
+    if path.suffix == ".npz":
+        raise ValueError(f"{path}: a .npz is read as a library: use --library {path}")
+    try:
+        contour = (np.load(path, allow_pickle=False) if path.suffix == ".npy"
+                   else np.loadtxt(path, delimiter="," if "," in path.read_text() else None))
+    except (OSError, ValueError) as error:
+        raise ValueError(f"cannot read the contour file {path}: {error}") from None
+    if contour.ndim != 2 or contour.shape[1] != 2:
+        raise ValueError(f"{path}: a contour is (n, 2) x y in metres, got shape "
+                         f"{contour.shape}")
+    return contour
+
+
+def _crush(args) -> int:
+    import fdem
+
+    from .sweep import measures
+
+    if args.library is not None:
+        library = shapes.load_library(args.library)
+        if not 0 <= args.index < len(library):
+            raise ValueError(f"--index {args.index}: {args.library} holds particles 0 to "
+                             f"{len(library) - 1}")
+        contour = library.contours[args.index]
+    else:
+        contour = _load_contour(args.contour)
+    options = {"mesh_size": args.mesh_size, "friction": args.friction}
+    if args.speed is not None:
+        options["platen_speed"] = args.speed
+    if args.damping is not None:
+        options["damping"] = args.damping
+    if args.strain is not None:
+        options["stop"] = fdem.Stop(strain=args.strain)
+    try:
+        result = fdem.crush(contour, **options)
+    except fdem.InstabilityError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return 1
+    path = result.save(args.out)
+    for name, value in measures(result).items():
+        print(f"{name:<24} {value:.6g}" if isinstance(value, float) else f"{name:<24} {value}")
+    print(f"written to {path}")
     return 0
 
 
