@@ -43,7 +43,10 @@ Law (seed 003):
   ``dG_I = Y_I dD`` and ``dG_II = Y_II dD`` (trapezoidal in D over a step; Y is stored
   from the onset on, and the onset step's trapezoid starts from its own Y). These are the
   G_I and G_II of eq 11; the element fails when
-  ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1`` or ``D = 1``;
+  ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1`` or ``D = 1``. Failing by eq 11 before
+  ``D = 1`` removes the elastic energy ``(1 - D) Y`` the element still holds: it is added
+  to G_I and G_II (by mode) at failure, so the fracture columns are the energy the
+  failures took out of the particle;
 - ``mixed_mode="effective"`` (the option of :class:`fdem.CohesiveLaw`) replaces eqs 4-6
   by the effective-separation law of Abaqus COH2D4 (Camanho and Davila 2002), the
   implementation seed 003 ran: ``dm = sqrt(<dn>^2 + ds^2)``, onset on the QUADS
@@ -54,10 +57,10 @@ Law (seed 003):
   holds ``dmf``, ``dn_max`` holds ``dm_max``;
 - a failed element carries no tension and no shear; its compression penalty stays on each
   of its two node pairs, so the faces it joined push apart when they close and the force
-  is continuous when the face frees. With fragment contact the pair lets go once it no
-  longer faces (tangential slip ``|ds_p| > L_0 / 2``, the law's ``hold``) and the faces
-  touch the other side, as every other triangle, through
-  :mod:`fdem.fragment_contact_kernels`.
+  is continuous when the face frees. With fragment contact the penalty of a pair fades
+  out as the pair's separation ``|d|`` grows through the handover window ``(s0, s1)``
+  while fragment contact between the two triangles fades in with the same weight
+  (:func:`fdem.fragment_contact_kernels.handover`): the energy stays continuous.
 """
 
 from __future__ import annotations
@@ -67,6 +70,7 @@ import math
 import numpy as np
 
 from .config import kernel, outlined
+from .fragment_contact_kernels import handover
 
 __all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_elements", "cohesive_energy",
            "failed_face_gaps", "law_array"]
@@ -82,16 +86,16 @@ N_STATE = 11
 ABSENT = 1e-9
 
 # Columns of the law array.
-KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, HOLD = range(13)
+KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, FADE0, FADE1 = range(14)
 
 
-def law_array(law, hold: float = math.inf) -> np.ndarray:
-    """The law's constants in the order the kernels read them; a failed pair keeps its
-    compression penalty while its slip is below ``hold`` times ``L_0 / 2`` (1 with
-    fragment contact, which takes over beyond it; infinite without)."""
+def law_array(law, handover: tuple[float, float] = (math.inf, math.inf)) -> np.ndarray:
+    """The law's constants in the order the kernels read them, and the separations
+    ``(s0, s1)`` over which a failed pair's compression penalty hands over to fragment
+    contact (infinite without fragment contact: the penalty stays)."""
     return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
                      law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective"),
-                     law.kn / law.tn0, law.ks / law.ts0, hold],
+                     law.kn / law.tn0, law.ks / law.ts0, *handover],
                     dtype=np.float64)
 
 
@@ -154,6 +158,50 @@ def _element_frame(k, x, side_a, side_b):
     b_b = side_b[k, 1]
     return _frame(x[a_a, 0], x[a_a, 1], x[b_a, 0], x[b_a, 1], x[a_b, 0], x[a_b, 1],
                   x[b_b, 0], x[b_b, 1])
+
+
+@kernel
+def _pair_force(dn, ds, nx, ny, tx, ty, w, kn, ks, remaining):
+    """Force on the side-A node of a pair of an intact element (side B takes its negative):
+    ``w (tn n + ts t)`` with the tractions of eqs 9-10."""
+    tn = kn * dn * (remaining if dn >= 0.0 else 1.0)
+    ts = remaining * ks * ds
+    return w * (tn * nx + ts * tx), w * (tn * ny + ts * ty)
+
+
+@kernel
+def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, twice_length, law, out, own_a, own_b,
+                 other_a, other_b):
+    """Add the forces of one node pair of a failed element to ``out`` rows.
+
+    The pair stores ``E = (1 - W(|d|)) E_0``, ``E_0 = w kn <-dn>^2 / 2``, with ``W`` the
+    handover weight of its separation (:func:`fdem.fragment_contact_kernels.handover`).
+    The forces are ``-dE/dx`` exactly: ``dn = d . n`` with ``n`` turning with the element's
+    midline ``m``, so ``d dn / dm = -ds n / |m|``, which puts ``+- ds / (2 |m|)`` of the
+    normal force on all four nodes (``sign`` is +1 for pair a, -1 for pair b, whose
+    nodes move ``m`` the other way); the fade adds ``-W' E_0`` along ``d`` on the pair.
+    """
+    if dn >= 0.0:
+        return
+    distance = math.sqrt(dn * dn + ds * ds)
+    weight, slope = handover(distance, law[FADE0], law[FADE1])
+    c = -(1.0 - weight) * w * kn * dn
+    r = sign * ds / twice_length
+    out[own_a, 0] += c * (r - 1.0) * nx
+    out[own_a, 1] += c * (r - 1.0) * ny
+    out[own_b, 0] += c * (r + 1.0) * nx
+    out[own_b, 1] += c * (r + 1.0) * ny
+    out[other_a, 0] -= c * r * nx
+    out[other_a, 1] -= c * r * ny
+    out[other_b, 0] -= c * r * nx
+    out[other_b, 1] -= c * r * ny
+    if slope != 0.0:
+        # d|d| / dx_A = -d / |d| (d = x_B - x_A): the fade pushes the pair apart
+        push = slope * 0.5 * w * kn * dn * dn / distance
+        out[own_a, 0] -= push * (dn * nx + ds * tx)
+        out[own_a, 1] -= push * (dn * ny + ds * ty)
+        out[own_b, 0] += push * (dn * nx + ds * tx)
+        out[own_b, 1] += push * (dn * ny + ds * ty)
 
 
 @outlined
@@ -238,6 +286,9 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
                 else:
                     criterion = ratio_i ** law[POWER] + ratio_ii ** law[POWER]
                 if state[k, DAMAGE] >= 1.0 or criterion >= 1.0:
+                    # the elastic energy (1 - D) Y the element still holds goes with it
+                    state[k, G_I] += (1.0 - state[k, DAMAGE]) * y_i
+                    state[k, G_II] += (1.0 - state[k, DAMAGE]) * y_ii
                     state[k, FAILED] = 1.0
                     state[k, DAMAGE] = 1.0
                     failed_now = 1
@@ -246,25 +297,30 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
                 state[k, Y_II] = y_ii
         remaining = 1.0 - state[k, DAMAGE]
         w = weights[k]
-        # a failed face pushes back only while its pair still faces: slip below L0 / 2
-        held = law[HOLD] * w if state[k, FAILED] != 0.0 else math.inf
-        # traction at pair a, then pair b
-        tn = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0 if abs(ds_a) < held else 0.0)
-        ts = remaining * ks * ds_a
-        fx = w * (tn * nx + ts * tx)
-        fy = w * (tn * ny + ts * ty)
-        out[base, 0] = fx
-        out[base, 1] = fy
-        out[base + 2, 0] = -fx
-        out[base + 2, 1] = -fy
-        tn = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0 if abs(ds_b) < held else 0.0)
-        ts = remaining * ks * ds_b
-        fx = w * (tn * nx + ts * tx)
-        fy = w * (tn * ny + ts * ty)
-        out[base + 1, 0] = fx
-        out[base + 1, 1] = fy
-        out[base + 3, 0] = -fx
-        out[base + 3, 1] = -fy
+        if state[k, FAILED] != 0.0:
+            # midline length |m|: the frame's rotation enters the exact compression force
+            mx = 0.5 * (x[b_a, 0] + x[b_b, 0] - x[a_a, 0] - x[a_b, 0])
+            my = 0.5 * (x[b_a, 1] + x[b_b, 1] - x[a_a, 1] - x[a_b, 1])
+            twice_length = 2.0 * math.sqrt(mx * mx + my * my)
+            for r in range(4):
+                out[base + r, 0] = 0.0
+                out[base + r, 1] = 0.0
+            _failed_pair(dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
+                         base, base + 2, base + 1, base + 3)
+            _failed_pair(dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
+                         base + 1, base + 3, base, base + 2)
+        else:
+            # traction at pair a, then pair b
+            fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, remaining)
+            out[base, 0] = fx
+            out[base, 1] = fy
+            out[base + 2, 0] = -fx
+            out[base + 2, 1] = -fy
+            fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, remaining)
+            out[base + 1, 0] = fx
+            out[base + 1, 1] = fy
+            out[base + 3, 0] = -fx
+            out[base + 3, 1] = -fy
         failed += failed_now
     return failed
 
@@ -282,12 +338,15 @@ def cohesive_energy(k, x, side_a, side_b, weights, law, state):
     kn = law[KN]
     ks = law[KS]
     remaining = 1.0 - state[k, DAMAGE]
-    held = law[HOLD] * weights[k] if state[k, FAILED] != 0.0 else math.inf
+    broken = state[k, FAILED] != 0.0
     energy = 0.0
     for dn, ds in ((dn_a, ds_a), (dn_b, ds_b)):
         if dn >= 0.0:
             energy += remaining * (0.5 * kn * dn * dn + 0.5 * ks * ds * ds)
-        elif abs(ds) < held:
+        elif broken:
+            weight = handover(math.sqrt(dn * dn + ds * ds), law[FADE0], law[FADE1])[0]
+            energy += (1.0 - weight) * 0.5 * kn * dn * dn
+        else:
             energy += 0.5 * kn * dn * dn + remaining * 0.5 * ks * ds * ds
     return weights[k] * energy
 
@@ -295,7 +354,8 @@ def cohesive_energy(k, x, side_a, side_b, weights, law, state):
 @kernel
 def failed_face_gaps(x, side_a, side_b, weights, state):
     """Deepest overlap ``max <-dn>`` of the node pairs of failed elements that still face
-    (``|ds| < L_0 / 2``) and their largest slip ``max |ds| / L_0`` (0, 0 if none failed)."""
+    (``|ds| < L_0 / 2``; the penalty holds them) and their largest slip ``max |ds| / L_0``
+    (0, 0 if none failed)."""
     overlap = 0.0
     slip = 0.0
     for k in range(len(side_a)):
@@ -309,3 +369,4 @@ def failed_face_gaps(x, side_a, side_b, weights, state):
             overlap = max(overlap, -dn_b)
         slip = max(slip, max(abs(ds_a), abs(ds_b)) / (2.0 * weights[k]))
     return overlap, slip
+

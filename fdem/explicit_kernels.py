@@ -37,6 +37,8 @@ from numba import prange
 
 from .cohesive_kernels import (
     DAMAGE,
+    FADE0,
+    FADE1,
     FAILED,
     G_I,
     G_II,
@@ -46,15 +48,15 @@ from .cohesive_kernels import (
 )
 from .config import driver, kernel, outlined
 from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
-from .fragment_contact_kernels import fragment_contact, moved_beyond
+from .fragment_contact_kernels import fragment_contact, fragment_energy, moved_beyond
 from .triangle_kernels import triangle_forces, triangle_jacobian
 
 __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
 
 #: Entries of the clock array carried between chunks.
 CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top",
-                 "fragment_work", "fragment_depth")
-TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_WORK, FRAGMENT_DEPTH = range(7)
+                 "fragment_created", "fragment_depth")
+TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_CREATED, FRAGMENT_DEPTH = range(7)
 
 #: Entries returned by :func:`energies`.
 ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
@@ -142,8 +144,8 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
-            slot_table, buffer, stop_on_failure, fragments, pairs, faces, contact_stiffness,
-            contact_force, contact_force_old, fragment_nodes, built_at, half_skin):
+            slot_table, buffer, stop_on_failure, fragments, pairs, corners, contact_stiffness,
+            contact_force, fragment_nodes, built_at, half_skin):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -157,9 +159,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     state is not finite.
 
     Fragment contact (``fragments``): the forces of the candidate pairs
-    (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``; their
-    work, the trapezoid ``(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` over the nodes that
-    carry them, accumulates in the clock.
+    (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``.
     """
     n_nodes = len(x)
     n_triangles = len(triangles)
@@ -194,20 +194,11 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         if fragments:
             for j in range(len(fragment_nodes)):
                 i = fragment_nodes[j]
-                contact_force_old[i, 0] = contact_force[i, 0]
-                contact_force_old[i, 1] = contact_force[i, 1]
                 contact_force[i, 0] = 0.0
                 contact_force[i, 1] = 0.0
-            depth = fragment_contact(x, pairs, len(pairs), faces, triangles, contact_stiffness,
-                                     contact_force)
+            depth = fragment_contact(x, pairs, triangles, corners, contact_stiffness,
+                                     law[FADE0], law[FADE1], contact_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
-            work = 0.0
-            for j in range(len(fragment_nodes)):
-                i = fragment_nodes[j]
-                # v holds v_{n+1/2}: x_{n+1} - x_n = dt v
-                work += 0.5 * dt * ((contact_force_old[i, 0] + contact_force[i, 0]) * v[i, 0]
-                                    + (contact_force_old[i, 1] + contact_force[i, 1]) * v[i, 1])
-            clock[FRAGMENT_WORK] += work
             moved = moved_beyond(x, built_at, fragment_nodes, half_skin)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
         clock[TIME] = time
@@ -240,7 +231,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 @kernel
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
              state, contact_nodes, contact_weights, platen, friction_state, friction_work,
-             damping_work, y_top, fragment_work):
+             damping_work, y_top, pairs, corners, contact_stiffness):
     """The energy account of the current state (J per unit thickness), in a fixed order.
 
     Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
@@ -250,8 +241,9 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     scheme's bounded oscillation of ``m v_n^2 / 2``). The fracture energies are
     ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
     platen penetration, the number of failed elements and the largest damage, the
-    half-widths of the platen contacts; ``fragment_contact`` is the work done against the
-    fragment-contact forces (``-fragment_work``), ``failed_overlap`` the deepest overlap
+    half-widths of the platen contacts; ``fragment_contact`` is the energy of the
+    fragment-contact ``pairs`` (:func:`fdem.fragment_contact_kernels.fragment_energy`),
+    ``failed_overlap`` the deepest overlap
     of the faces of a failed cohesive element (its compression penalty), ``failed_slip``
     their largest tangential slip over the reference face length.
     """
@@ -303,6 +295,7 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[12] = max_damage
     result[13] = half_top
     result[14] = half_bottom
-    result[15] = -fragment_work
+    result[15] = fragment_energy(x, pairs, triangles, corners, contact_stiffness, law[FADE0],
+                                 law[FADE1])
     result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state)
     return result

@@ -1,25 +1,40 @@
-"""Potential contact between fragments: free faces pressed into triangles (numba kernels).
+"""Potential contact between fragments: triangles with free faces pressed into each other
+(numba kernels).
 
 Notes
 -----
-Munjiza's distance potential, in the edge form. Each target triangle ``t`` carries the
-potential ``phi_t(P) = 3 min_j lambda_j(P)`` (``lambda_j`` its barycentric coordinates):
-1 at the centroid, 0 on its edges, linear in each of the three sub-triangles between the
-centroid and an edge. The contact energy of a body overlapping ``t`` is
-``U_t = k_t integral over the overlap of phi_t dA``; its exact derivative with respect to
-the nodes of a free face ``Gamma`` (the part of the body's boundary inside ``t``) gives
-the force on face node ``a``
+Munjiza's distance potential. Each target triangle ``t`` carries
+``phi_t(P) = 3 min_j lambda_j(P)`` (``lambda_j`` its barycentric coordinates): 1 at the
+centroid, 0 on its edges, linear in each of the three sub-triangles between the centroid
+and an edge. A contactor triangle ``c`` overlapping ``t`` stores
 
-    f_a = -k_t L integral_0^1 phi_t(P(s)) N_a(s) ds n,
+    U_ct = k_t integral over (c & t) of phi_t dA,
 
-with ``P(s)`` the face from ``P_1`` (s = 0) to ``P_2``, ``N_1 = 1 - s``, ``N_2 = s``,
-``L`` its length and ``n`` its outward normal. The reaction ``k_t L integral phi_t
-lambda_j n ds`` goes to target node ``j``: the same point forces, so the pair conserves
-linear and angular momentum exactly; it is the derivative of ``U_t`` for a rigid target
-and an approximation for a deforming one, which is why the work the contact forces do is
-accumulated (trapezoid over each step, as the leapfrog does it) rather than ``U_t``
-evaluated. Along the face ``phi_t`` is piecewise linear (breaks where two ``lambda_j``
-cross), so the integrals are exact (Simpson on each piece).
+computed exactly (:func:`overlap_energy`: ``c`` clipped to each sub-triangle, on which
+``phi_t`` is linear, so the integral is the clipped area times ``phi_t`` at its
+centroid). The forces are its exact derivatives (so the pair conserves energy, and
+linear and angular momentum):
+
+- contactor node ``a``: ``f_a = -k_t sum over the edges e of c at a of L_e integral_0^1
+  phi_t N_a ds n_e`` (the shape derivative of a domain integral: only the part of the
+  contactor's boundary inside ``t`` moves the overlap; ``N_a`` the edge's linear shape
+  function, ``n_e`` its outward normal);
+- target node ``j``: ``f_j = k_t sum_e L_e integral phi_t lambda_j ds n_e
+  - (U_ct / A_t) dA_t / dx_j`` (in the target's barycentric frame ``phi_t`` is fixed;
+  moving node ``j`` moves the contactor's boundary relative to that frame by
+  ``-lambda_j dx_j`` and scales the area).
+
+Along an edge ``phi_t`` is piecewise linear (breaks where two ``lambda_j`` cross), so the
+edge integrals are exact (:func:`edge_in_triangle`, Simpson on each piece). Every pair is
+taken both ways, ``(c, t)`` and ``(t, c)``.
+
+Handover: two triangles that share a corner of the original mesh are held there by the
+cohesive elements around it (intact ones, or the compression penalty a failed one
+keeps); their contact energy is ``W(s) U_ct`` with ``s`` the largest distance between the
+two copies of a shared corner and ``W`` the smooth step of :func:`handover` (0 below
+``s0``, 1 above ``s1``), while a failed pair's penalty carries ``1 - W`` of its energy.
+Neither the potential nor the forces jump when a face frees or a corner opens; the
+fade's own force ``-W'(s) U_ct ds/dx`` acts on the two copies.
 
 Two bodies interpenetrating by ``d`` along a straight face meet each other's potential
 from both sides: the normal force per unit length is ``(k_t / h_t + k_c / h_c) d`` with
@@ -37,7 +52,43 @@ import numpy as np
 
 from .config import kernel, outlined
 
-__all__ = ["candidate_pairs", "edge_in_triangle", "fragment_contact"]
+__all__ = ["candidate_pairs", "edge_in_triangle", "fragment_contact", "fragment_energy",
+           "handover", "overlap_energy"]
+
+
+@kernel
+def handover(s, s0, s1):
+    """Smooth step ``W = u^2 (3 - 2 u)``, ``u = (s - s0) / (s1 - s0)`` clipped to [0, 1],
+    and its slope ``dW/ds``."""
+    if s <= s0:
+        return 0.0, 0.0
+    if s >= s1:
+        return 1.0, 0.0
+    u = (s - s0) / (s1 - s0)
+    return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u) / (s1 - s0)
+
+
+@kernel
+def _pair_weight(x, triangles, corners, c, t, s0, s1):
+    """Handover weight of the pair, its slope, and the copies (node of ``t``, node of
+    ``c``) of the shared corner farthest apart, with their distance (-1 nodes: none)."""
+    far = -1.0
+    ni = -1
+    no = -1
+    for u in range(3):
+        for w in range(3):
+            if corners[t, u] == corners[c, w]:
+                i = triangles[t, u]
+                o = triangles[c, w]
+                d = math.hypot(x[i, 0] - x[o, 0], x[i, 1] - x[o, 1])
+                if d > far:
+                    far = d
+                    ni = i
+                    no = o
+    if ni < 0:
+        return 1.0, 0.0, -1, -1, 0.0
+    weight, slope = handover(far, s0, s1)
+    return weight, slope, ni, no, far
 
 
 @kernel
@@ -138,44 +189,177 @@ def edge_in_triangle(p1x, p1y, p2x, p2y, x1, y1, x2, y2, x3, y3):
     return i1, i2, j1, j2, j3, max(depth, 0.0)
 
 
-@outlined
-def fragment_contact(x, pairs, n_pairs, faces, triangles, stiffness, force):
-    """Add the contact forces of the candidate ``pairs[:n_pairs]`` to ``force`` (n, 2).
+@kernel
+def _clip(px, py, n, ax, ay, bx, by, qx, qy):
+    """Part of the convex polygon ``(px, py)[:n]`` left of ``a -> b`` into ``q``; its size."""
+    m = 0
+    for i in range(n):
+        j = i + 1 if i + 1 < n else 0
+        si = (bx - ax) * (py[i] - ay) - (by - ay) * (px[i] - ax)
+        sj = (bx - ax) * (py[j] - ay) - (by - ay) * (px[j] - ax)
+        if si >= 0.0:
+            qx[m] = px[i]
+            qy[m] = py[i]
+            m += 1
+        if (si > 0.0 and sj < 0.0) or (si < 0.0 and sj > 0.0):
+            r = si / (si - sj)
+            qx[m] = px[i] + r * (px[j] - px[i])
+            qy[m] = py[i] + r * (py[j] - py[i])
+            m += 1
+    return m
 
-    ``pairs[p] = (face, target)``; ``faces[f] = (node_1, node_2, owner)`` with the owner
-    triangle on the left of ``node_1 -> node_2``; ``stiffness[t]`` is ``k_t``. Returns the
-    deepest penetration. Pairs are visited in their stored order, so the sums do not
-    depend on threads.
+
+@kernel
+def overlap_energy(c, t):
+    """``integral over (c & t) of phi_t dA`` for triangles ``c`` and ``t`` ((3, 2) arrays,
+    counter-clockwise), exactly."""
+    area2 = (t[1, 0] - t[0, 0]) * (t[2, 1] - t[0, 1]) - (t[2, 0] - t[0, 0]) * (t[1, 1] - t[0, 1])
+    if area2 <= 0.0:
+        return 0.0
+    gx = (t[0, 0] + t[1, 0] + t[2, 0]) / 3.0
+    gy = (t[0, 1] + t[1, 1] + t[2, 1]) / 3.0
+    ax = np.empty(12)
+    ay = np.empty(12)
+    bx = np.empty(12)
+    by = np.empty(12)
+    total = 0.0
+    for j in range(3):
+        k = (j + 1) % 3
+        for v in range(3):
+            ax[v] = c[v, 0]
+            ay[v] = c[v, 1]
+        n = 3
+        # the sub-triangle (t_j, t_k, centroid), counter-clockwise
+        n = _clip(ax, ay, n, t[j, 0], t[j, 1], t[k, 0], t[k, 1], bx, by)
+        n = _clip(bx, by, n, t[k, 0], t[k, 1], gx, gy, ax, ay)
+        n = _clip(ax, ay, n, gx, gy, t[j, 0], t[j, 1], bx, by)
+        if n < 3:
+            continue
+        area = 0.0
+        cx = 0.0
+        cy = 0.0
+        for i in range(n):
+            i1 = i + 1 if i + 1 < n else 0
+            cross = bx[i] * by[i1] - bx[i1] * by[i]
+            area += cross
+            cx += (bx[i] + bx[i1]) * cross
+            cy += (by[i] + by[i1]) * cross
+        if area <= 0.0:
+            continue
+        cx /= 3.0 * area
+        cy /= 3.0 * area
+        # phi = 3 lambda of the vertex opposite edge (j, k): the area of (t_j, t_k, P)
+        lam = ((t[j, 0] - cx) * (t[k, 1] - cy) - (t[k, 0] - cx) * (t[j, 1] - cy)) / area2
+        # area holds twice the polygon's area
+        total += 1.5 * area * lam
+    return total
+
+
+@kernel
+def _corners(x, triangles, t, out):
+    for a in range(3):
+        out[a, 0] = x[triangles[t, a], 0]
+        out[a, 1] = x[triangles[t, a], 1]
+
+
+@outlined
+def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force):
+    """Add the forces of the contact ``pairs`` (contactor, target) to ``force`` (n, 2).
+
+    ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``(s0, s1)`` the
+    handover window (module notes). Returns the deepest penetration of a contactor edge
+    into its target (distance from the target's nearest edge) among pairs in contact.
+    Pairs are visited in their stored order, so the sums do not depend on threads.
     """
     deepest = 0.0
-    for p in range(n_pairs):
-        f = pairs[p, 0]
+    tc = np.empty((3, 2))
+    cc = np.empty((3, 2))
+    for p in range(len(pairs)):
+        c = pairs[p, 0]
         t = pairs[p, 1]
-        n1 = faces[f, 0]
-        n2 = faces[f, 1]
-        c1 = triangles[t, 0]
-        c2 = triangles[t, 1]
-        c3 = triangles[t, 2]
-        i1, i2, j1, j2, j3, depth = edge_in_triangle(
-            x[n1, 0], x[n1, 1], x[n2, 0], x[n2, 1], x[c1, 0], x[c1, 1], x[c2, 0], x[c2, 1],
-            x[c3, 0], x[c3, 1])
-        if depth <= 0.0:
+        weight, slope, ni, no, far = _pair_weight(x, triangles, corners, c, t, s0, s1)
+        if weight == 0.0:
             continue
-        deepest = max(deepest, depth)
-        # k L n with n the outward normal (dy, -dx) / L: the length cancels
-        kx = stiffness[t] * (x[n2, 1] - x[n1, 1])
-        ky = -stiffness[t] * (x[n2, 0] - x[n1, 0])
-        force[n1, 0] -= kx * i1
-        force[n1, 1] -= ky * i1
-        force[n2, 0] -= kx * i2
-        force[n2, 1] -= ky * i2
-        force[c1, 0] += kx * j1
-        force[c1, 1] += ky * j1
-        force[c2, 0] += kx * j2
-        force[c2, 1] += ky * j2
-        force[c3, 0] += kx * j3
-        force[c3, 1] += ky * j3
+        _corners(x, triangles, t, tc)
+        _corners(x, triangles, c, cc)
+        k = weight * stiffness[t]
+        fx0 = 0.0
+        fy0 = 0.0
+        fx1 = 0.0
+        fy1 = 0.0
+        fx2 = 0.0
+        fy2 = 0.0
+        touched = False
+        for e in range(3):
+            a = e
+            b = (e + 1) % 3
+            i1, i2, j1, j2, j3, depth = edge_in_triangle(
+                cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], tc[0, 0], tc[0, 1], tc[1, 0],
+                tc[1, 1], tc[2, 0], tc[2, 1])
+            if depth <= 0.0:
+                continue
+            touched = True
+            deepest = max(deepest, depth)
+            # k L n with n the outward normal (dy, -dx) / L: the length cancels
+            kx = k * (cc[b, 1] - cc[a, 1])
+            ky = -k * (cc[b, 0] - cc[a, 0])
+            na = triangles[c, a]
+            nb = triangles[c, b]
+            force[na, 0] -= kx * i1
+            force[na, 1] -= ky * i1
+            force[nb, 0] -= kx * i2
+            force[nb, 1] -= ky * i2
+            fx0 += kx * j1
+            fy0 += ky * j1
+            fx1 += kx * j2
+            fy1 += ky * j2
+            fx2 += kx * j3
+            fy2 += ky * j3
+        if not touched:
+            continue
+        # the area term of the target's derivative: -(U / A) dA / dx_j
+        area2 = ((tc[1, 0] - tc[0, 0]) * (tc[2, 1] - tc[0, 1])
+                 - (tc[2, 0] - tc[0, 0]) * (tc[1, 1] - tc[0, 1]))
+        overlap = overlap_energy(cc, tc)
+        scale = -k * overlap / area2
+        if slope != 0.0:
+            # -d(W U)/dx through W(s): s is the distance between the copies ni and no
+            push = slope * stiffness[t] * overlap / far
+            ux = x[ni, 0] - x[no, 0]
+            uy = x[ni, 1] - x[no, 1]
+            force[ni, 0] -= push * ux
+            force[ni, 1] -= push * uy
+            force[no, 0] += push * ux
+            force[no, 1] += push * uy
+        t0 = triangles[t, 0]
+        t1 = triangles[t, 1]
+        t2 = triangles[t, 2]
+        # d(2A)/dx_j = (y_k - y_l, x_l - x_k) for (j, k, l) counter-clockwise
+        force[t0, 0] += fx0 + scale * (tc[1, 1] - tc[2, 1])
+        force[t0, 1] += fy0 + scale * (tc[2, 0] - tc[1, 0])
+        force[t1, 0] += fx1 + scale * (tc[2, 1] - tc[0, 1])
+        force[t1, 1] += fy1 + scale * (tc[0, 0] - tc[2, 0])
+        force[t2, 0] += fx2 + scale * (tc[0, 1] - tc[1, 1])
+        force[t2, 1] += fy2 + scale * (tc[1, 0] - tc[0, 0])
     return deepest
+
+
+@outlined
+def fragment_energy(x, pairs, triangles, corners, stiffness, s0, s1):
+    """``sum over pairs of W U_ct`` (J per unit thickness)."""
+    total = 0.0
+    tc = np.empty((3, 2))
+    cc = np.empty((3, 2))
+    for p in range(len(pairs)):
+        c = pairs[p, 0]
+        t = pairs[p, 1]
+        weight = _pair_weight(x, triangles, corners, c, t, s0, s1)[0]
+        if weight == 0.0:
+            continue
+        _corners(x, triangles, t, tc)
+        _corners(x, triangles, c, cc)
+        total += weight * stiffness[t] * overlap_energy(cc, tc)
+    return total
 
 
 @outlined
@@ -192,98 +376,58 @@ def moved_beyond(x, reference, nodes, distance):
 
 
 @outlined
-def candidate_pairs(x, faces, face_keys, targets, triangles, corners, skin, hold, previous):
-    """(face, target) pairs whose boxes, grown by ``skin``, overlap (a cell grid).
-
-    A face does not pair with a triangle that shares corners of the original mesh with its
-    own (``corners[t]``, the original nodes of triangle ``t``) while the two copies of
-    every shared corner are within ``hold`` of each other: there the triangles are held
-    together by intact cohesive elements or by the compression penalty of the failed one
-    they had, and under compression they overlap by the penalty's compliance without
-    interpenetrating. A pair that was not a candidate before (``previous``: sorted keys
-    ``face_key * n_triangles + target`` of the last list) and already penetrates is left
-    out: a contact is never born penetrating, which would release its potential energy
-    at once (a later list takes it once it is clear). Pairs are sorted by (face, target).
-    """
-    n_targets = len(targets)
-    n_faces = len(faces)
-    if n_targets == 0 or n_faces == 0:
+def candidate_pairs(x, members, triangles, skin):
+    """(contactor, target) pairs of ``members`` whose boxes, each grown by half the
+    ``skin``, overlap (a cell grid), both ways; sorted by (contactor, target)."""
+    n = len(members)
+    if n < 2:
         return np.zeros((0, 2), dtype=np.int64)
-    box = np.empty((n_targets, 4))
+    box = np.empty((n, 4))
     size = 0.0
-    for j in range(n_targets):
-        t = targets[j]
+    for j in range(n):
+        t = members[j]
         xs0 = x[triangles[t, 0], 0]
         xs1 = x[triangles[t, 1], 0]
         xs2 = x[triangles[t, 2], 0]
         ys0 = x[triangles[t, 0], 1]
         ys1 = x[triangles[t, 1], 1]
         ys2 = x[triangles[t, 2], 1]
-        box[j, 0] = _min3(xs0, xs1, xs2) - skin
-        box[j, 1] = _min3(ys0, ys1, ys2) - skin
-        box[j, 2] = max(xs0, max(xs1, xs2)) + skin
-        box[j, 3] = max(ys0, max(ys1, ys2)) + skin
+        box[j, 0] = _min3(xs0, xs1, xs2) - 0.5 * skin
+        box[j, 1] = _min3(ys0, ys1, ys2) - 0.5 * skin
+        box[j, 2] = max(xs0, max(xs1, xs2)) + 0.5 * skin
+        box[j, 3] = max(ys0, max(ys1, ys2)) + 0.5 * skin
         size = max(size, max(box[j, 2] - box[j, 0], box[j, 3] - box[j, 1]))
     x0 = box[:, 0].min()
     y0 = box[:, 1].min()
     nx = int((box[:, 2].max() - x0) / size) + 1
     ny = int((box[:, 3].max() - y0) / size) + 1
-    # each target in the one cell holding its box's lower corner; a face searches the
-    # cells its box touches and their lower neighbours (boxes are at most one cell wide)
-    cell = np.empty(n_targets, dtype=np.int64)
-    for j in range(n_targets):
+    # each box in the cell of its lower corner; boxes are at most one cell wide, so a box
+    # meets only boxes of its own cell and of the cells below and to the left
+    cell = np.empty(n, dtype=np.int64)
+    for j in range(n):
         cell[j] = int((box[j, 0] - x0) / size) * ny + int((box[j, 1] - y0) / size)
     order = np.argsort(cell, kind="mergesort")
     start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for j in range(n_targets):
+    for j in range(n):
         start[cell[j] + 1] += 1
-    for c in range(nx * ny):
-        start[c + 1] += start[c]
+    for q in range(nx * ny):
+        start[q + 1] += start[q]
     found = []
-    for f in range(n_faces):
-        n1 = faces[f, 0]
-        n2 = faces[f, 1]
-        owner = faces[f, 2]
-        fx0 = min(x[n1, 0], x[n2, 0])
-        fx1 = max(x[n1, 0], x[n2, 0])
-        fy0 = min(x[n1, 1], x[n2, 1])
-        fy1 = max(x[n1, 1], x[n2, 1])
-        cx0 = max(int((fx0 - x0) / size) - 1, 0)
-        cx1 = min(int((fx1 - x0) / size), nx - 1)
-        cy0 = max(int((fy0 - y0) / size) - 1, 0)
-        cy1 = min(int((fy1 - y0) / size), ny - 1)
-        for cx in range(cx0, cx1 + 1):
-            for cy in range(cy0, cy1 + 1):
-                c = cx * ny + cy
-                for m in range(start[c], start[c + 1]):
+    for i in range(n):
+        c = members[i]
+        cx = int((box[i, 0] - x0) / size)
+        cy = int((box[i, 1] - y0) / size)
+        for gx in range(max(cx - 1, 0), min(cx + 1, nx - 1) + 1):
+            for gy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
+                q = gx * ny + gy
+                for m in range(start[q], start[q + 1]):
                     j = order[m]
-                    t = targets[j]
-                    if box[j, 0] > fx1 or box[j, 2] < fx0 or box[j, 1] > fy1 or box[j, 3] < fy0:
+                    if j == i:
                         continue
-                    shared = 0
-                    held = 0
-                    for u in range(3):
-                        for w in range(3):
-                            if corners[t, u] == corners[owner, w]:
-                                shared += 1
-                                i = triangles[t, u]
-                                o = triangles[owner, w]
-                                dx = x[i, 0] - x[o, 0]
-                                dy = x[i, 1] - x[o, 1]
-                                if dx * dx + dy * dy < hold * hold:
-                                    held += 1
-                    if shared > 0 and held == shared:
+                    if box[j, 0] > box[i, 2] or box[j, 2] < box[i, 0] or box[j, 1] > box[i, 3] \
+                            or box[j, 3] < box[i, 1]:
                         continue
-                    key = face_keys[f] * len(triangles) + t
-                    p = np.searchsorted(previous, key)
-                    if p == len(previous) or previous[p] != key:
-                        depth = edge_in_triangle(
-                            x[n1, 0], x[n1, 1], x[n2, 0], x[n2, 1], x[triangles[t, 0], 0],
-                            x[triangles[t, 0], 1], x[triangles[t, 1], 0], x[triangles[t, 1], 1],
-                            x[triangles[t, 2], 0], x[triangles[t, 2], 1])[5]
-                        if depth > 0.0:
-                            continue
-                    found.append((f, t))
+                    found.append((c, members[j]))
     pairs = np.empty((len(found), 2), dtype=np.int64)
     for p in range(len(found)):
         pairs[p, 0] = found[p][0]

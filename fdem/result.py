@@ -42,7 +42,7 @@ INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
 #: History columns, per unit thickness (N/m, J/m) and SI otherwise.
 HISTORY_COLUMNS = ("time", "displacement", "force_top", "force_bottom", "external_work",
                    *(name for name in ENERGY_COLUMNS if name not in INTERNAL_COLUMNS),
-                   "fragment_penetration", "energy_error")
+                   "fragment_penetration", "fragment_created", "energy_error")
 
 _SCALARS = ("dt", "dt_limit", "dt_limiting", "steps", "wall_time", "energy_balance_error",
             "stop_reason", "stiffness_ratio", "max_penetration")

@@ -163,14 +163,10 @@ class Scene:
         Platen strain between snapshots (``outputs=("snapshots",)``), default 2e-4; one
         is also taken at the start and at the end.
     fragment_contact : bool
-        Contact between the free faces (the boundary and the faces of failed cohesive
-        elements) and the triangles of other parts, active once a face is free
+        Contact between the triangles that own a free face (the boundary and the faces of
+        failed cohesive elements), active once a face is free: Munjiza's potential with
+        exact forces, handed over smoothly from a failed pair's compression penalty
         (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
-        Experimental and off by default: in a disc that breaks violently (10 mm, 1 mm
-        mesh, friction 0.5, run to 3 % strain) it created energy (2.5 % of the external
-        work at safety 0.8, and ran away at safety 0.4 until a triangle inverted); the
-        energy balance counts such energy as error. Without it the faces of a failed
-        element keep their compression penalty and other faces pass through each other.
     """
 
     mesh: CohesiveMesh | TriMesh
@@ -406,7 +402,16 @@ class Scene:
     @cached_property
     def triangle_corners(self) -> np.ndarray:
         """(m, 3) original-mesh nodes of each triangle's corners."""
+        if not isinstance(self.mesh, CohesiveMesh):
+            return np.ascontiguousarray(self.triangles, dtype=np.int64)
         return np.ascontiguousarray(self.mesh.original_node[self.triangles], dtype=np.int64)
+
+    @property
+    def handover(self) -> tuple[float, float]:
+        """Separations ``(s0, s1)`` of a shared corner's copies over which contact between
+        the two triangles fades in and a failed pair's penalty fades out: 0.2 and 0.5 of
+        the mean edge length."""
+        return 2.0 * self.contact_skin, 5.0 * self.contact_skin
 
     @cached_property
     def _edge_heights(self) -> np.ndarray:

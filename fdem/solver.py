@@ -34,7 +34,7 @@ from .explicit_kernels import (
     advance,
     energies,
 )
-from .fragment_contact_kernels import candidate_pairs
+from .fragment_contact_kernels import candidate_pairs, fragment_energy
 from .measures import PEAK_WINDOW, first_major_peak
 from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, Result
 from .scene import Scene, compression_scene
@@ -73,12 +73,13 @@ class _State:
             self.side_a = np.ascontiguousarray(mesh.cohesive_side_a)
             self.side_b = np.ascontiguousarray(mesh.cohesive_side_b)
             self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
-            self.law = law_array(scene.law, 1.0 if scene.has_fragment_contact else math.inf)
+            self.law = law_array(scene.law, scene.handover if scene.has_fragment_contact
+                                 else (math.inf, math.inf))
         else:
             self.side_a = np.zeros((0, 2), dtype=np.int64)
             self.side_b = np.zeros((0, 2), dtype=np.int64)
             self.weights = np.zeros(0)
-            self.law = np.ones(13)
+            self.law = np.ones(14)
         self.state = initial_state(k)
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
@@ -102,10 +103,7 @@ class _State:
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)
         self.triangles = np.ascontiguousarray(scene.triangles)
         self.contact_force = np.zeros((scene.n_nodes, 2))
-        self.contact_force_old = np.zeros((scene.n_nodes, 2))
         self.pairs = np.zeros((0, 2), dtype=np.int64)
-        self.faces = np.zeros((0, 3), dtype=np.int64)
-        self.face_keys = np.zeros(0, dtype=np.int64)
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
         self.n_free_faces = 0
@@ -115,34 +113,30 @@ class _State:
                                   else np.zeros(0))
 
     def rebuild_contact(self, scene: Scene) -> None:
-        """Free faces from the failed elements, candidate pairs, and the skin reference.
+        """Candidate pairs among the triangles with a free face, and the skin reference.
 
         Nothing is built before a face is free (or, for a mesh of several bodies, before
-        the start): until then the boundary cannot touch another part.
+        the start): until then the boundary cannot touch another part. The energy of the
+        pairs the new list adds or drops at once is energy the rebuild creates; it is
+        kept in the clock and counted as balance error.
         """
         failed = self.state[:, FAILED] != 0.0
         if not failed.any() and scene.n_parts == 1:
             return
-        faces = np.concatenate([scene.boundary_faces,
-                                scene.cohesive_faces[failed].reshape(-1, 3)])
-        # keys that stay with a face as more elements fail: boundary faces first, then
-        # side s of element k as nb + 2 k + s
-        nb = len(scene.boundary_faces)
-        keys = np.concatenate([np.arange(nb), (nb + 2 * np.flatnonzero(failed)[:, None]
-                                               + np.arange(2)).ravel()])
-        targets = np.unique(faces[:, 2])
-        previous = np.sort(self.face_keys[self.pairs[:, 0]] * scene.n_triangles
-                           + self.pairs[:, 1])
-        self.faces = np.ascontiguousarray(faces)
-        self.face_keys = keys.astype(np.int64)
-        self.pairs = candidate_pairs(self.x, self.faces, self.face_keys, targets,
-                                     self.triangles, scene.triangle_corners,
-                                     scene.contact_skin, 5.0 * scene.contact_skin, previous)
-        self.fragment_nodes = np.unique(np.concatenate([faces[:, :2].ravel(),
-                                                        self.triangles[targets].ravel()]))
+        members = np.unique(np.concatenate([scene.boundary_faces[:, 2],
+                                            scene.cohesive_faces[failed][:, :, 2].ravel()]))
+        before = self.fragment_energy(scene)
+        self.pairs = candidate_pairs(self.x, members, self.triangles, scene.contact_skin)
+        after = self.fragment_energy(scene)
+        self.clock[CLOCK_COLUMNS.index("fragment_created")] += after - before
+        self.fragment_nodes = np.unique(self.triangles[members].ravel())
         self.built_at = self.x[self.fragment_nodes].copy()
         self.n_free_faces = int(failed.sum())
         self.rebuilds += 1
+
+    def fragment_energy(self, scene: Scene) -> float:
+        return fragment_energy(self.x, self.pairs, self.triangles, scene.triangle_corners,
+                               self.contact_stiffness, *scene.handover)
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         self.dt = dt
@@ -164,9 +158,9 @@ class _State:
             self.friction_state, self.friction_work, scene.damping_coefficient,
             scene.damping_time, self.reference, self.damping_force, self.damping_work,
             self.table, self.buffer,
-            stop_on_failure, self.fragments, self.pairs, self.faces, self.contact_stiffness,
-            self.contact_force, self.contact_force_old, self.fragment_nodes, self.built_at,
-            0.5 * scene.contact_skin)
+            stop_on_failure, self.fragments, self.pairs, scene.triangle_corners,
+            self.contact_stiffness,
+            self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin)
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(
@@ -175,13 +169,14 @@ class _State:
             scene.solid.lame_lambda, scene.solid.shear_modulus, self.side_a, self.side_b,
             self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
             self.platen, self.friction_state, self.friction_work, self.damping_work,
-            self.clock[CLOCK_COLUMNS.index("y_top")],
-            self.clock[CLOCK_COLUMNS.index("fragment_work")])
+            self.clock[CLOCK_COLUMNS.index("y_top")], self.pairs, scene.triangle_corners,
+            self.contact_stiffness)
         terms = dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
         # deepest fragment-contact penetration since the last sample
         depth = CLOCK_COLUMNS.index("fragment_depth")
         terms["fragment_penetration"] = float(self.clock[depth])
         self.clock[depth] = 0.0
+        terms["fragment_created"] = float(self.clock[CLOCK_COLUMNS.index("fragment_created")])
         return terms
 
 
@@ -218,19 +213,19 @@ def _energy_floor(scene: Scene) -> float:
 
 def _balance_error(work: float, terms: dict[str, float], initial_kinetic: float,
                    floor: float) -> float:
-    """``(|W_ext - (K' - K_0) - sum(terms)| + <-U_fc>) / max(W_ext, |K' - K_0| + sum |terms|,
+    """``(|W_ext + C - (K' - K_0) - sum(terms)| + |C|) / max(W_ext, |K' - K_0| + sum |terms|,
     floor)``.
 
-    The fragment-contact term ``U_fc`` is the work done against the contact forces, which
-    closes the balance whatever those forces do; a conservative contact keeps it at its
-    stored energy, never below zero, so a negative ``U_fc`` is energy the contact created
-    and counts as error.
+    ``C`` (``fragment_created``) is the energy of fragment-contact pairs that a rebuilt
+    candidate list took in (or dropped) while they overlapped: the scheme's own balance
+    includes it, and it counts as error of the contact model.
     """
+    created = terms.get("fragment_created", 0.0)
     kinetic = terms["kinetic"] + terms["kinetic_shadow"] - initial_kinetic
     accounted = kinetic + sum(terms[name] for name in _BALANCE_TERMS)
     scale = max(abs(work), abs(kinetic) + sum(abs(terms[name]) for name in _BALANCE_TERMS),
                 floor)
-    return (abs(work - accounted) + max(-terms["fragment_contact"], 0.0)) / scale
+    return (abs(work + created - accounted) + abs(created)) / scale
 
 
 def _past_peak(history: dict, fraction: float) -> bool:

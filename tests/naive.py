@@ -19,7 +19,18 @@ import math
 
 import numpy as np
 
-from fdem.cohesive_kernels import GIC, GIIC, HOLD, KN, KS, POWER, STATE_COLUMNS, TN0, TS0
+from fdem.cohesive_kernels import (
+    FADE0,
+    FADE1,
+    GIC,
+    GIIC,
+    KN,
+    KS,
+    POWER,
+    STATE_COLUMNS,
+    TN0,
+    TS0,
+)
 from fdem.contact_kernels import JAW_RADIUS, KP, KT, MU, SPEED, X_CENTRE, Y_BOTTOM, Y_TOP0
 from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS
 
@@ -207,20 +218,24 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
                 s["Y_II"] = y_ii
             criterion = (s["G_I"] / gic) ** power + (s["G_II"] / giic) ** power  # eq 11
             if criterion >= 1.0 or s["damage"] >= 1.0:
+                # removal takes the elastic energy left in the element with it
+                s["G_I"] += (1.0 - s["damage"]) * y_i
+                s["G_II"] += (1.0 - s["damage"]) * y_ii
                 s["failed"] = 1.0
                 s["damage"] = 1.0
                 failed_now[k] = 1
         intact = 0.0 if s["failed"] != 0.0 else 1.0 - s["damage"]
         w = float(weights[k])
-        for p, (dn_p, ds_p) in enumerate(pairs):
-            # a failed face pushes back only while its pair still faces: slip below L0 / 2
-            held = s["failed"] == 0.0 or abs(ds_p) < float(law[HOLD]) * w
-            normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0 if held else 0.0)
-            shear_traction = intact * ks * ds_p
-            for i in range(2):
-                force = w * (normal_traction * normal[i] + shear_traction * tangent[i])
-                forces[k, p, i] = force  # side A node of pair p
-                forces[k, 2 + p, i] = -force  # side B node of pair p
+        if s["failed"] != 0.0:
+            forces[k] = _failed_element_forces(x, side_a[k], side_b[k], w, law)
+        else:
+            for p, (dn_p, ds_p) in enumerate(pairs):
+                normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0)
+                shear_traction = intact * ks * ds_p
+                for i in range(2):
+                    force = w * (normal_traction * normal[i] + shear_traction * tangent[i])
+                    forces[k, p, i] = force  # side A node of pair p
+                    forces[k, 2 + p, i] = -force  # side B node of pair p
         new_state[k] = [s[name] for name in STATE_COLUMNS]
     return forces, new_state, failed_now
 
@@ -234,12 +249,14 @@ def cohesive_energy(x, side_a, side_b, weights, law, state):
         intact = 1.0 - float(state[k][columns["damage"]])
         _, _, pairs = cohesive_frame(x, side_a, side_b, k)
         psi = []
-        held_limit = (float(law[HOLD]) * float(weights[k])
-                      if state[k][columns["failed"]] != 0.0 else np.inf)
+        failed = state[k][columns["failed"]] != 0.0
         for dn, ds in pairs:
             free_energy = intact * (0.5 * kn * max(dn, 0.0) ** 2 + 0.5 * ks * ds * ds)
-            held = abs(ds) < held_limit
-            psi.append(free_energy + (0.5 * kn * max(-dn, 0.0) ** 2 if held else 0.0))
+            weight = 0.0
+            if failed and dn < 0.0:
+                weight = handover(float(np.hypot(dn, ds)), float(law[FADE0]),
+                                  float(law[FADE1]))[0]
+            psi.append(free_energy + (1.0 - weight) * 0.5 * kn * max(-dn, 0.0) ** 2)
         length = 2.0 * float(weights[k])
         result[k] = length * 0.5 * (psi[0] + psi[1])
     return result
@@ -331,7 +348,7 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
 
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b,
              weights, law, state, contact_nodes, contact_weights, platen, friction_state,
-             friction_work, damping_work, y_top, fragment_work=0.0):
+             friction_work, damping_work, y_top, pairs=(), corners=None, contact_stiffness=()):
     """The energy account as an array in the order of ``ENERGY_COLUMNS``.
 
     ``kinetic_shadow = -dt^2 / 8 sum m |a|^2`` (with ``kinetic``, the leapfrog kinetic
@@ -361,7 +378,10 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
      account["contact_half_width_bottom"]) = platen_energy(
         x, y_top, contact_nodes, contact_weights, platen, friction_state)
     account["friction"] = float(sum(float(value) for value in friction_work))
-    account["fragment_contact"] = -float(fragment_work)
+    account["fragment_contact"] = sum(
+        pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]))
+        * float(contact_stiffness[t]) * overlap_energy(x[triangles[c]], x[triangles[t]])
+        for c, t in pairs)
     for k in range(len(side_a)):
         if state[k][columns["failed"]] == 0.0:
             continue
@@ -473,3 +493,106 @@ def advance_one_step(dt, clock, x, v, a, mass, free, triangles, gradients, areas
         "damping_work": damping,
         "n_failed": int(failed_now.sum()),
     }
+
+
+# --- fragment contact ------------------------------------------------------------------------
+
+def _clip_left(polygon, a, b):
+    """Part of a convex polygon on the left of the line a -> b (Sutherland-Hodgman)."""
+    def side(p):
+        return (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+
+    out = []
+    for i in range(len(polygon)):
+        p, q = polygon[i], polygon[(i + 1) % len(polygon)]
+        sp, sq = side(p), side(q)
+        if sp >= 0:
+            out.append(p)
+        if sp * sq < 0:
+            out.append(p + sp / (sp - sq) * (q - p))
+    return out
+
+
+def overlap_energy(contactor, target):
+    """integral over (contactor & target) of Munjiza's potential 3 min(lambda) of the
+    target: on each of its sub-triangles (edge, centroid) the potential is linear, so the
+    integral over the clipped polygon is its area times the potential at its centroid."""
+    target = np.asarray(target, dtype=float)
+    centroid = target.mean(axis=0)
+    a, b, c = target
+    area2 = (b[0] - a[0]) * (c[1] - a[1]) - (c[0] - a[0]) * (b[1] - a[1])
+    total = 0.0
+    for j in range(3):
+        sub = [target[j], target[(j + 1) % 3], centroid]
+        polygon = [np.asarray(p, dtype=float) for p in contactor]
+        for m in range(3):
+            if len(polygon) < 3:
+                break
+            polygon = _clip_left(polygon, sub[m], sub[(m + 1) % 3])
+        if len(polygon) < 3:
+            continue
+        poly = np.array(polygon)
+        x, y = poly[:, 0], poly[:, 1]
+        cross = x * np.roll(y, -1) - np.roll(x, -1) * y
+        area = 0.5 * cross.sum()
+        cx = ((x + np.roll(x, -1)) * cross).sum() / (6 * area)
+        cy = ((y + np.roll(y, -1)) * cross).sum() / (6 * area)
+        p, q = target[j], target[(j + 1) % 3]
+        lam = ((p[0] - cx) * (q[1] - cy) - (q[0] - cx) * (p[1] - cy)) / area2
+        total += area * 3.0 * lam
+    return float(total)
+
+
+def handover(s, s0, s1):
+    """Smooth step 0 -> 1 over [s0, s1] (u^2 (3 - 2u)) and its slope."""
+    if s <= s0:
+        return 0.0, 0.0
+    if s >= s1:
+        return 1.0, 0.0
+    u = (s - s0) / (s1 - s0)
+    return u * u * (3 - 2 * u), 6 * u * (1 - u) / (s1 - s0)
+
+
+def pair_weight(x, triangles, corners, c, t, s0, s1):
+    """Handover weight of a contact pair: by the largest distance between the copies of
+    a corner the two triangles share (1 if they share none)."""
+    distances = [float(np.hypot(*(x[triangles[t][u]] - x[triangles[c][w]])))
+                 for u in range(3) for w in range(3) if corners[t][u] == corners[c][w]]
+    return handover(max(distances), s0, s1)[0] if distances else 1.0
+
+
+def _failed_element_forces(x, side_a, side_b, w, law):
+    """(4, 2) forces on (a_A, b_A, a_B, b_B) of a failed element: minus the gradient of
+    sum_p (1 - W(|d_p|)) w kn <-dn_p>^2 / 2, by the chain rule in matrix form
+    (n = R t, t = m / |m|, dt/dm = (I - t t^T) / |m|, m the midline)."""
+    kn = float(law[KN])
+    nodes = [int(side_a[0]), int(side_a[1]), int(side_b[0]), int(side_b[1])]
+    p = np.array([np.asarray(x[i], dtype=float) for i in nodes])
+    m = 0.5 * ((p[1] + p[3]) - (p[0] + p[2]))
+    length = np.linalg.norm(m)
+    t = m / length
+    rotate = np.array([[0.0, 1.0], [-1.0, 0.0]])  # n = (t_y, -t_x)
+    n = rotate @ t
+    dn_dm = ((np.eye(2) - np.outer(t, t)) / length).T @ rotate.T  # d(n . d)/dm for unit d
+    dm_dx = np.array([-0.5, 0.5, -0.5, 0.5])  # m's derivative by each node (times I)
+    forces = np.zeros((4, 2))
+    for a_node, b_node in ((0, 2), (1, 3)):
+        d = p[b_node] - p[a_node]
+        dn, ds = float(d @ n), float(d @ t)
+        if dn >= 0.0:
+            continue
+        distance = float(np.hypot(dn, ds))
+        weight, slope = handover(distance, float(law[FADE0]), float(law[FADE1]))
+        e0 = 0.5 * w * kn * dn * dn
+        grad_dn = np.zeros((4, 2))
+        grad_dn[a_node] -= n
+        grad_dn[b_node] += n
+        frame = dn_dm @ d
+        for j in range(4):
+            grad_dn[j] += dm_dx[j] * frame
+        grad = (1.0 - weight) * w * kn * dn * grad_dn
+        # E = (1 - W) E_0: dE/dx gets -W' E_0 d|d|/dx, d|d|/dx_A = -d / |d|
+        grad[a_node] += slope * e0 * d / distance
+        grad[b_node] -= slope * e0 * d / distance
+        forces -= grad
+    return forces

@@ -268,3 +268,60 @@ def test_mesh_objective_penalty():
     assert law.kn == pytest.approx(50 * 15e9 / 1e-3)
     assert law.ks / law.kn == pytest.approx(LAW.ks / LAW.kn)
     assert (law.tn0, law.GIc) == (LAW.tn0, LAW.GIc)
+
+
+@pytest.mark.parametrize("beta", [0.05, 0.3, 1.0, 3.0])
+@pytest.mark.parametrize("mixed_mode", ["seed003", "effective"])
+def test_work_to_failure_equals_the_fracture_energy(beta, mixed_mode):
+    """Along a proportional path to failure and beyond, the work of the tractions equals
+    G_I + G_II of the failed element."""
+    law = dataclasses.replace(LAW, mixed_mode=mixed_mode)
+    lam0 = 1.0 / math.hypot(law.kn / law.tn0, beta * law.ks / law.ts0)
+    opening = np.linspace(0, 60 * lam0, 60001)
+    path = np.column_stack([opening, beta * opening])
+    tractions, states, failed_at = drive(path, law)
+    assert failed_at is not None
+    assert states[-1, G_I] + states[-1, G_II] == pytest.approx(_work(path, tractions),
+                                                               rel=2e-3)
+
+
+def test_removal_by_eq11_before_full_damage_keeps_the_energy():
+    """An element half damaged with G_I just short of eq 11: the next opening step removes
+    it at D < 1. Stored energy plus fracture energy is continuous across that step (to the
+    work of the step): the elastic energy (1 - D) Y it still held is counted as fracture
+    energy, not lost."""
+    from fdem.cohesive_kernels import DN0, DN_MAX, ONSET, Y_I, cohesive_energy
+
+    mesh = _element()
+    side_a, side_b = mesh.cohesive_side_a, mesh.cohesive_side_b
+    weights = 0.5 * mesh.cohesive_lengths
+    normal = mesh.cohesive_normals[0]
+    law = make_law_array(LAW)
+    dn0 = LAW.tn0 / LAW.kn
+    state = initial_state(1)
+    opening = 10 * dn0
+    state[0, ONSET] = 1.0
+    state[0, DN0] = dn0
+    state[0, DN_MAX] = opening
+    dnf = LAW.delta_nf
+    damage = dnf * (opening - dn0) / (opening * (dnf - dn0))
+    state[0, DAMAGE] = damage
+    state[0, G_I] = 0.9999 * LAW.GIc
+    state[0, Y_I] = 0.5 * LAW.kn * opening**2
+    x0 = mesh.points.copy()
+    x0[side_b[0]] += opening * normal
+    before = cohesive_energy(0, x0, side_a, side_b, weights, law, state) + 2 * weights[0] * (
+        state[0, G_I] + state[0, G_II])
+    out = np.zeros((4, 2))
+    cohesive_element(0, x0, side_a, side_b, weights, law, state, out, 0)
+    force_before = out[2].copy()  # on side B of pair a, the pair that moves
+    x1 = x0.copy()
+    x1[side_b[0]] += 0.02 * dn0 * normal
+    failed = cohesive_element(0, x1, side_a, side_b, weights, law, state, out, 0)
+    assert failed == 1 and damage < 0.95
+    after = cohesive_energy(0, x1, side_a, side_b, weights, law, state) + 2 * weights[0] * (
+        state[0, G_I] + state[0, G_II])
+    # work done on the element over the step: -(force it exerts on the moving node) . dx
+    work = -0.5 * (force_before + out[2]) @ (0.02 * dn0 * normal)
+    assert after == pytest.approx(before + work, rel=1e-3)
+    assert cohesive_energy(0, x1, side_a, side_b, weights, law, state) == 0.0

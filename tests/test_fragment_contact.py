@@ -1,11 +1,17 @@
-"""Fragment contact: the potential's integrals, forces as the potential's gradient, momentum,
-the candidate search, and contact between two bodies in a crushing scene."""
+"""Fragment contact: the potential's integrals, the pair energy, forces as its exact
+gradient, momentum, the candidate search, and two bodies in contact in a crushing scene."""
 
+import naive
 import numpy as np
 import pytest
 
 import fdem
-from fdem.fragment_contact_kernels import candidate_pairs, edge_in_triangle, fragment_contact
+from fdem.fragment_contact_kernels import (
+    candidate_pairs,
+    edge_in_triangle,
+    fragment_contact,
+    overlap_energy,
+)
 
 TRIANGLE = np.array([[0.0, 0.0], [1.0e-3, 0.1e-3], [0.3e-3, 0.9e-3]])
 
@@ -51,107 +57,88 @@ def test_face_integrals_equal_dense_quadrature(ends):
     assert got[5] == pytest.approx(expected_depth, rel=1e-4, abs=1e-12)
 
 
-def _clip(polygon, a, b):
-    """Part of a convex polygon on the left of the line a -> b (Sutherland-Hodgman)."""
-    out = []
-    side = lambda p: (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])  # noqa: E731
-    for i in range(len(polygon)):
-        p, q = polygon[i], polygon[(i + 1) % len(polygon)]
-        sp, sq = side(p), side(q)
-        if sp >= 0:
-            out.append(p)
-        if sp * sq < 0:
-            out.append(p + sp / (sp - sq) * (q - p))
-    return np.array(out)
+CONTACTOR = np.array([[0.2e-3, -0.3e-3], [0.9e-3, 0.25e-3], [0.25e-3, 0.3e-3]])
 
 
-def overlap_energy(body, target, k):
-    """U = k integral over (body & target) of phi_t dA, exactly: phi_t is linear on each of
-    the three sub-triangles (centroid, edge), so the integral over a clipped polygon is its
-    area times phi at its centroid."""
-    centroid = target.mean(axis=0)
-    total = 0.0
-    for j in range(3):
-        sub = np.array([target[j], target[(j + 1) % 3], centroid])
-        poly = body
-        for m in range(3):
-            if len(poly) < 3:
-                break
-            poly = _clip(poly, sub[m], sub[(m + 1) % 3])
-        if len(poly) < 3:
-            continue
-        x, y = poly[:, 0], poly[:, 1]
-        cross = x * np.roll(y, -1) - np.roll(x, -1) * y
-        area = 0.5 * cross.sum()
-        cx = ((x + np.roll(x, -1)) * cross).sum() / (6 * area)
-        cy = ((y + np.roll(y, -1)) * cross).sum() / (6 * area)
-        # phi on sub-triangle j: 3 lambda of the vertex opposite edge (j, j+1)
-        phi = 3.0 * barycentric(np.array([[cx, cy]]), target)[0, (j + 2) % 3]
-        total += k * area * phi
-    return total
+TWO = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)
+APART = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)   # no shared corner
+WINDOW = (0.1e-3, 0.4e-3)
 
 
-def _contact_forces(body, target, k):
-    x = np.vstack([body, target])
-    n = len(body)
-    faces = np.array([[i, (i + 1) % n, 1] for i in range(n)], dtype=np.int64)
-    triangles = np.array([[n, n + 1, n + 2], [0, 1, 2]], dtype=np.int64)
-    pairs = np.array([[f, 0] for f in range(n)], dtype=np.int64)
+def _pair_forces(contactor, target, k, corners=APART):
+    """Forces of the pair (contactor 0, target 1) on the six nodes."""
+    x = np.vstack([contactor, target])
     force = np.zeros_like(x)
-    depth = fragment_contact(x, pairs, len(pairs), faces, triangles, np.array([k, k]), force)
+    depth = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
+                             np.array([k, k]), *WINDOW, force)
     return force, depth
 
 
-BODY = np.array([[0.2e-3, -0.3e-3], [0.8e-3, -0.2e-3], [0.7e-3, 0.35e-3], [0.25e-3, 0.3e-3]])
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3e-3, 0.1e-3), (-0.1e-3, 0.45e-3)])
+def test_overlap_energy_equals_an_independent_clipping(shift):
+    contactor = CONTACTOR + shift
+    assert overlap_energy(contactor, TRIANGLE) == pytest.approx(
+        naive.overlap_energy(contactor, TRIANGLE), rel=1e-12, abs=1e-30)
 
 
-def test_face_forces_are_the_gradient_of_the_overlap_energy():
-    """For a rigid target the forces on the body's nodes are exactly -dU/dx."""
+@pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3e-3, 0.1e-3), (-0.1e-3, 0.45e-3)])
+def test_pair_forces_are_the_gradient_of_the_overlap_energy(shift):
+    """On every node of both triangles (the target deforming too): f = -dU/dx, with U from
+    the independent clipping in tests/naive.py, by central differences."""
     k = 1e9
-    force, depth = _contact_forces(BODY, TRIANGLE, k)
+    contactor = CONTACTOR + shift
+    force, depth = _pair_forces(contactor, TRIANGLE, k)
     assert depth > 0
+    x = np.vstack([contactor, TRIANGLE])
     step = 1e-10
-    for i in range(len(BODY)):
+    for i in range(6):
         for d in range(2):
-            plus, minus = BODY.copy(), BODY.copy()
+            plus, minus = x.copy(), x.copy()
             plus[i, d] += step
             minus[i, d] -= step
-            gradient = (overlap_energy(plus, TRIANGLE, k)
-                        - overlap_energy(minus, TRIANGLE, k)) / (2 * step)
-            assert force[i, d] == pytest.approx(-gradient, rel=1e-5, abs=1e-6 * abs(force).max())
+            gradient = k * (naive.overlap_energy(plus[:3], plus[3:])
+                            - naive.overlap_energy(minus[:3], minus[3:])) / (2 * step)
+            assert force[i, d] == pytest.approx(-gradient, rel=1e-5,
+                                                abs=1e-6 * abs(force).max())
 
 
 def test_contact_conserves_linear_and_angular_momentum():
-    force, _ = _contact_forces(BODY, TRIANGLE, 1e9)
-    x = np.vstack([BODY, TRIANGLE])
+    force, _ = _pair_forces(CONTACTOR, TRIANGLE, 1e9)
+    x = np.vstack([CONTACTOR, TRIANGLE])
     assert abs(force.sum(axis=0)).max() < 1e-12 * abs(force).max()
     r = x - x.mean(axis=0)
     torque = (r[:, 0] * force[:, 1] - r[:, 1] * force[:, 0]).sum()
     assert abs(torque) < 1e-12 * abs(force).max() * 1e-3
 
 
-def test_rigid_translation_of_the_body_does_work_equal_to_the_energy_change():
-    """Pushing the body in along a path and out again: the work of the contact forces
-    equals -Delta U at every point, and the loop returns all of it."""
+def test_a_deforming_pair_returns_its_work():
+    """Both triangles deform and move along a closed loop through contact: the work of the
+    contact forces is -Delta U at every point and zero round the loop."""
     k = 1e9
-    path = np.linspace(0.0, 1.0, 401)
-    direction = np.array([0.1e-3, 0.25e-3])
+    rng = np.random.default_rng(2)
+    modes = rng.normal(0.0, 0.1e-3, (6, 2))
+    start = np.vstack([CONTACTOR, TRIANGLE])
+    path = np.linspace(0.0, 2 * np.pi, 2001)
     work = 0.0
-    f_old = None
+    energies = []
     for s0, s1 in zip(path[:-1], path[1:], strict=True):
-        f0 = _contact_forces(BODY + s0 * direction, TRIANGLE, k)[0][:4].sum(axis=0)
-        f1 = _contact_forces(BODY + s1 * direction, TRIANGLE, k)[0][:4].sum(axis=0)
-        work += 0.5 * (f0 + f1) @ ((s1 - s0) * direction)
-        f_old = f1
-    assert f_old is not None
-    u0 = overlap_energy(BODY, TRIANGLE, k)
-    u1 = overlap_energy(BODY + direction, TRIANGLE, k)
-    assert work == pytest.approx(-(u1 - u0), rel=1e-4)
+        x0 = start + np.sin(s0) * modes + (1 - np.cos(s0)) * modes[::-1]
+        x1 = start + np.sin(s1) * modes + (1 - np.cos(s1)) * modes[::-1]
+        f0 = _pair_forces(x0[:3], x0[3:], k)[0]
+        f1 = _pair_forces(x1[:3], x1[3:], k)[0]
+        work += 0.5 * np.sum((f0 + f1) * (x1 - x0))
+        energies.append(k * overlap_energy(x1[:3], x1[3:]))
+        if len(energies) == 700:
+            assert work == pytest.approx(-(energies[-1] - k * overlap_energy(start[:3],
+                                                                              start[3:])),
+                                         rel=1e-4)
+    assert max(energies) > 0
+    assert abs(work) < 1e-5 * max(energies)
 
 
 def test_candidates_equal_a_brute_force_search():
-    """The cell grid finds every pair whose boxes meet, except corner-sharing ones; a new
-    pair that already penetrates is left out."""
+    """The cell grid finds every pair of member triangles whose boxes (grown by half the
+    skin each) meet, both ways."""
     rng = np.random.default_rng(5)
     theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     scene = fdem.compression_scene(2e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
@@ -159,32 +146,21 @@ def test_candidates_equal_a_brute_force_search():
     x = scene.points + rng.normal(0.0, 2e-5, scene.points.shape)
     # the upper half slides over the lower one
     x[scene.points[:, 1] > 0] += [0.4e-3, -0.6e-3]
-    failed = rng.random(scene.n_cohesive) < 0.7
-    faces = np.concatenate([scene.boundary_faces, scene.cohesive_faces[failed].reshape(-1, 3)])
-    keys = np.arange(len(faces), dtype=np.int64)
-    targets = np.unique(faces[:, 2])
+    members = np.unique(rng.choice(scene.n_triangles, scene.n_triangles // 2))
     tri = scene.triangles
     skin = scene.contact_skin
-    corners = scene.triangle_corners
-    expected, penetrating = [], []
-    for f, (n1, n2, owner) in enumerate(faces):
-        lo = np.minimum(x[n1], x[n2])
-        hi = np.maximum(x[n1], x[n2])
-        for t in targets:
-            if set(corners[t]) & set(corners[owner]):
+    expected = []
+    for c in members:
+        for t in members:
+            if c == t:
                 continue
-            tlo = x[tri[t]].min(axis=0) - skin
-            thi = x[tri[t]].max(axis=0) + skin
-            if np.all(tlo <= hi) and np.all(thi >= lo):
-                expected.append((f, int(t)))
-                if edge_in_triangle(*x[n1], *x[n2], *x[tri[t]].ravel())[5] > 0:
-                    penetrating.append((f, int(t)))
-    assert len(expected) > 100 and len(penetrating) > 10
-    known = np.sort(keys[:, None] * len(tri) + targets[None, :]).ravel()
-    got = candidate_pairs(x, faces, keys, targets, tri, corners, skin, np.inf, np.sort(known))
+            lo_c, hi_c = x[tri[c]].min(axis=0) - skin / 2, x[tri[c]].max(axis=0) + skin / 2
+            lo_t, hi_t = x[tri[t]].min(axis=0) - skin / 2, x[tri[t]].max(axis=0) + skin / 2
+            if np.all(lo_t <= hi_c) and np.all(hi_t >= lo_c):
+                expected.append((int(c), int(t)))
+    assert len(expected) > 50
+    got = candidate_pairs(x, members, tri, skin)
     assert sorted(map(tuple, got.tolist())) == sorted(expected)
-    fresh = candidate_pairs(x, faces, keys, targets, tri, corners, skin, np.inf, keys[:0])
-    assert sorted(map(tuple, fresh.tolist())) == sorted(set(expected) - set(penetrating))
 
 
 def _two_blocks(size):
@@ -215,3 +191,82 @@ def test_two_bodies_in_contact_carry_the_platen_load():
     loose = fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
                        fragment_contact=False)
     assert loose.history["force_bottom"][-1] < 0.05 * bottom
+
+
+def _energy(x, k, corners):
+    return k * naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW) * naive.overlap_energy(
+        x[:3], x[3:])
+
+
+@pytest.mark.parametrize("gap", [0.05e-3, 0.2e-3, 0.3e-3, 0.5e-3])
+def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap):
+    """Two triangles sharing a corner (copies ``gap`` apart): the energy is W(gap) U and
+    the forces, fade included, are its exact gradient."""
+    k = 1e9
+    target = TRIANGLE.copy()
+    # corner 2 of the contactor is the copy of the target's corner 2, moved by gap
+    contactor = np.array([[0.2e-3, 0.2e-3], [0.8e-3, 0.3e-3], target[2] + [gap, 0.0]])
+    corners = np.array([[5, 6, 7], [3, 4, 7]])
+    x = np.vstack([contactor, target])
+    force, _ = _pair_forces(contactor, target, k, corners)
+    weight = naive.handover(gap, *WINDOW)[0]
+    energy = fdem.fragment_contact_kernels.fragment_energy(
+        x, np.array([[0, 1]]), TWO, corners, np.array([k, k]), *WINDOW)
+    assert energy == pytest.approx(_energy(x, k, corners), rel=1e-10, abs=1e-30)
+    if weight == 0.0:
+        assert not force.any()
+        return
+    assert energy > 0
+    step = 1e-10
+    for i in range(6):
+        for d in range(2):
+            plus, minus = x.copy(), x.copy()
+            plus[i, d] += step
+            minus[i, d] -= step
+            gradient = (_energy(plus, k, corners) - _energy(minus, k, corners)) / (2 * step)
+            assert force[i, d] == pytest.approx(-gradient, rel=1e-5,
+                                                abs=1e-6 * abs(force).max())
+
+
+@pytest.mark.parametrize("slip", [0.05e-3, 0.2e-3, 0.3e-3])
+def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
+    """A failed element in compression, its pairs slipped into the handover window: each
+    pair stores (1 - W(|d|)) w kn dn^2 / 2, and the forces (fade and the rotation of the
+    element's frame included) are minus its gradient by central differences; the kernel
+    equals the loop-by-loop reference (matrix chain rule) in forces and energy."""
+    from fdem.cohesive_kernels import cohesive_element, cohesive_energy, initial_state, law_array
+
+    faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
+    x = np.array([[0.0, 0.0], [1e-3, 0.0], [0.0, 0.0], [1e-3, 0.0]])
+    # side B (its normal n = (0, -1) points from A into B) pushed into A: dn < 0, and slid
+    x[2:] += [slip, 3e-6]
+    x[3, 1] += 1e-6
+    side_a = np.array([[0, 1]])
+    side_b = np.array([[2, 3]])
+    weights = np.array([0.5e-3])
+    state = initial_state(1)
+    state[0, 5] = 1.0   # damage
+    state[0, 10] = 1.0  # failed
+
+    def forces(law, x=x):
+        out = np.zeros((5, 2))
+        cohesive_element(0, x, side_a, side_b, weights, law, state, out, 0)
+        return out[:4]
+
+    got = forces(faded)
+    expected, _, _ = naive.cohesive_element(x, side_a, side_b, weights, faded, state)
+    np.testing.assert_allclose(got, expected[0], rtol=1e-11, atol=1e-12 * abs(got).max())
+    energy = cohesive_energy(0, x, side_a, side_b, weights, faded, state)
+    assert energy == pytest.approx(naive.cohesive_energy(x, side_a, side_b, weights, faded,
+                                                         state)[0], rel=1e-12)
+    assert energy > 0
+    step = 1e-12
+    for node in range(4):
+        for d in range(2):
+            plus, minus = x.copy(), x.copy()
+            plus[node, d] += step
+            minus[node, d] -= step
+            gradient = (cohesive_energy(0, plus, side_a, side_b, weights, faded, state)
+                        - cohesive_energy(0, minus, side_a, side_b, weights, faded, state)) / (
+                2 * step)
+            assert got[node, d] == pytest.approx(-gradient, rel=1e-5, abs=1e-6 * abs(got).max())

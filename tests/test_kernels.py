@@ -365,11 +365,15 @@ def test_cohesive_element_matches_naive_in_every_branch(power):
         if branch == "failed":
             assert failed[e] == 0 and np.array_equal(new[e], state[e]), name
         if branch in ("failing", "failed"):
-            pairs = naive.cohesive_frame(x, side_a, side_b, e)[2]
+            _, normal, pairs = naive.cohesive_frame(x, side_a, side_b, e)
+            slip = max(abs(p[1]) for p in pairs) / (2.0 * weights[e])
             for p, (dn_p, _) in enumerate(pairs):
-                # only the compression penalty is left, along the normal
-                assert np.linalg.norm(forces[e, p]) == pytest.approx(
-                    weights[e] * KN * max(-dn_p, 0.0), rel=1e-12, abs=1e-300), name
+                # only the compression penalty is left, along the normal; the rotation of
+                # the frame moves a fraction ~ slip / L of it between the pairs
+                f = forces[e, p]
+                assert abs(f[0] * normal[1] - f[1] * normal[0]) <= 1e-12 * np.linalg.norm(f)
+                assert np.linalg.norm(f) == pytest.approx(
+                    weights[e] * KN * max(-dn_p, 0.0), rel=2 * slip, abs=1e-300), name
         if name.startswith("compression"):
             assert dn < 0.0
 
@@ -615,7 +619,7 @@ def system(square):
     platen[PLATEN["y_bottom"]] = x[:, 1].min() + 4e-6
     platen[PLATEN["y_top0"]] = y_top + platen[PLATEN["speed"]] * time
     clock = np.array([dict(time=time, external_work=1e-4, force_top=2e3, force_bottom=1.9e3,
-                           y_top=y_top, fragment_work=0.0, fragment_depth=0.0)[name]
+                           y_top=y_top, fragment_created=0.0, fragment_depth=0.0)[name]
                       for name in CLOCK_COLUMNS])
     nodes, w = s.contact_nodes, s.contact_weights
     depth = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1], x[nodes, 1] - y_top])
@@ -646,8 +650,7 @@ def system(square):
 def NO_FRAGMENT_CONTACT(n):
     """The fragment-contact arguments of ``advance`` for a scene without free faces."""
     return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
-            np.zeros(0), np.zeros((n, 2)), np.zeros((n, 2)), np.zeros(0, dtype=np.int64),
-            np.zeros((0, 2)), 1.0)
+            np.zeros(0), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0)
 
 
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
@@ -735,12 +738,24 @@ def test_energies_match_naive_in_every_column(system):
              "side_b", "weights", "law", "state", "contact_nodes", "contact_weights", "platen",
              "friction_state", "friction_work", "damping_work")
     y_top = after["clock"][CLOCK_COLUMNS.index("y_top")]
-    got = energies(*(args[name] for name in names), y_top, 2.5e-7)
-    expected = naive.energies(*(args[name] for name in names), y_top, 2.5e-7)
+    # two neighbouring triangles overlap after the random perturbation of the system
+    overlapping = [(c, t) for c in range(len(args["triangles"])) for t in range(c)
+                   if naive.overlap_energy(args["x"][args["triangles"][c]],
+                                           args["x"][args["triangles"][t]]) > 0]
+    pairs = np.array(overlapping[:4], dtype=np.int64).reshape(-1, 2)
+    stiffness = np.full(len(args["triangles"]), 1e9)
+    # corners as if no two triangles shared one (the handover weight is tested elsewhere)
+    corners = np.arange(3 * len(args["triangles"])).reshape(-1, 3)
+    got = energies(*(args[name] for name in names), y_top, pairs, corners, stiffness)
+    expected = naive.energies(*(args[name] for name in names), y_top, pairs, corners,
+                              stiffness)
     assert len(got) == len(ENERGY_COLUMNS)
     for i, column in enumerate(ENERGY_COLUMNS):
         assert expected[i] != 0.0, f"{column} is zero: the case does not exercise it"
-        assert_matches(f"energies.{column}", got[i], expected[i])
+        # the overlaps are slivers about 1e-3 of a triangle wide: clipping them loses about
+        # three digits to cancellation in either implementation
+        rtol = 1e3 * RTOL if column == "fragment_contact" else RTOL
+        assert_matches(f"energies.{column}", got[i], expected[i], rtol)
 
 
 # --- rigid rotation of a meshed particle -----------------------------------------------------
