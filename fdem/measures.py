@@ -25,6 +25,10 @@ fragments
 elastic energy at peak
     Strain energy of the triangles plus elastic energy of the cohesive springs at the
     peak sample (seed 003 section 4.2: the energy stored before breakage), J/m.
+separating crack
+    The failed faces between the two largest fragments (reference positions): the line
+    fitted through their midpoints (principal axis, weighted by face length), its angle
+    to the loading (y) axis and its distance from the particle's area centroid.
 fractal dimension of the projection
     :func:`shapes.box_counting_dimension` of the union of the triangles rasterised by
     :func:`rasterize_triangles` with the resolution rule of :func:`shapes.fractal_dimension`
@@ -45,8 +49,8 @@ from scipy.sparse.csgraph import connected_components
 
 from .errors import InvalidInputError
 
-__all__ = ["Fragments", "Peak", "first_major_peak", "fragments", "projection_dimension",
-           "rasterize_triangles"]
+__all__ = ["Crack", "Fragments", "Peak", "first_major_peak", "fragments",
+           "projection_dimension", "rasterize_triangles", "separating_crack"]
 
 #: Default relative drop after the first major peak.
 PEAK_DROP = 0.2
@@ -187,3 +191,40 @@ def projection_dimension(points, triangles, resolution: int = 512, offsets: int 
 
     return box_counting_dimension(rasterize_triangles(points, triangles, resolution),
                                   offsets=offsets, seed=seed)
+
+
+class Crack(NamedTuple):
+    """The crack between the two largest fragments (:func:`separating_crack`)."""
+
+    found: bool
+    angle: float        # degrees between the fitted line and the loading (y) axis
+    offset: float       # distance of the line from the area centroid (m)
+    length: float       # total length of its faces (m)
+    n_faces: int
+
+
+def separating_crack(cohesive_mesh, failed, labels) -> Crack:
+    """The faces of failed elements whose two triangles lie in fragments 0 and 1."""
+    failed = np.asarray(failed, dtype=bool)
+    tri = cohesive_mesh.cohesive_triangles
+    side = labels[tri]
+    between = failed & (((side[:, 0] == 0) & (side[:, 1] == 1))
+                        | ((side[:, 0] == 1) & (side[:, 1] == 0)))
+    if between.sum() < 2:
+        return Crack(False, math.nan, math.nan, 0.0, int(between.sum()))
+    points = cohesive_mesh.points
+    a = points[cohesive_mesh.cohesive_side_a[between, 0]]
+    b = points[cohesive_mesh.cohesive_side_a[between, 1]]
+    mid = 0.5 * (a + b)
+    length = np.linalg.norm(b - a, axis=1)
+    centre = (mid * length[:, None]).sum(axis=0) / length.sum()
+    spread = ((mid - centre).T * length) @ (mid - centre)
+    direction = np.linalg.eigh(spread)[1][:, -1]
+    angle = math.degrees(math.acos(min(1.0, abs(direction[1]))))
+    corners = points[cohesive_mesh.triangles]
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    area = 0.5 * (e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    centroid = (corners.mean(axis=1) * area[:, None]).sum(axis=0) / area.sum()
+    normal = np.array([-direction[1], direction[0]])
+    offset = abs(float((centroid - centre) @ normal))
+    return Crack(True, angle, offset, float(length.sum()), int(between.sum()))

@@ -28,7 +28,15 @@ from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError
 from .explicit_kernels import ENERGY_COLUMNS
 from .materials import CohesiveLaw, Elastic
-from .measures import Fragments, Peak, first_major_peak, fragments, projection_dimension
+from .measures import (
+    Crack,
+    Fragments,
+    Peak,
+    first_major_peak,
+    fragments,
+    projection_dimension,
+    separating_crack,
+)
 from .mesh import TriMesh
 
 __all__ = ["FORMAT", "HISTORY_COLUMNS", "Result", "load_result"]
@@ -185,6 +193,14 @@ class Result:
                              areas=np.array([area]), n_fragments=1, n_pieces=1,
                              min_fraction=1e-3)
         return fragments(mesh, self.failed)
+
+    @property
+    def separating_crack(self) -> Crack:
+        """The crack between the two largest fragments at the end of the run
+        (:func:`fdem.measures.separating_crack`)."""
+        if not isinstance(self.scene.mesh, CohesiveMesh):
+            return Crack(False, float("nan"), float("nan"), 0.0, 0)
+        return separating_crack(self.scene.mesh, self.failed, self.fragments.labels)
 
     @cached_property
     def fractal_dimension_intact(self) -> float:

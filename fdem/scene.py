@@ -189,7 +189,7 @@ class Scene:
     platens: str = "flat"
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
-    fragment_contact: bool = False
+    fragment_contact: bool = True
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -567,7 +567,7 @@ def compression_scene(
     platens: str = "flat",
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
-    fragment_contact: bool = False,
+    fragment_contact: bool = True,
     mesh_options: dict | None = None,
 ) -> Scene:
     """A particle compressed between two rigid flat platens.

@@ -1,0 +1,154 @@
+"""Crushing tests to the stop rule with fragment contact: fragments, interpenetration,
+energy, the Brazilian disc between curved jaws and the disc between flat platens.
+
+Measured (50 mm disc, SANDSTONE, 1 mm mesh, 0.1 m/s, default stop):
+
+- jaws: first major peak 227 kN/m at a contact half-angle of 3.4 degrees; splitting stress
+  2F/(pi d) = 2.89 MPa = 0.58 tn0 (the arc correction changes it by 0.1 %). Damage starts
+  at 194 kN/m and the first face fails at 219 kN/m, 2 mm inside the disc under the top
+  jaw: the crack starts in the contact wedge, not at the centre, so the Brazilian formula
+  is not met (0.8-1.3 tn0 would need a centre-initiated split; the effective mixed-mode
+  law and the mesh-objective penalty alpha = 50 give 0.58 and 0.57 tn0). The disc then
+  splits along the axis;
+- flat platens: peak 150.6 kN/m, crushing strength 2.71 MPa; the first face fails at
+  147 kN/m, 1.3 mm inside the disc above the bottom platen, while the disc is one piece,
+  and it splits in two (0.61 and 0.39 of its area) at the stop.
+"""
+
+import math
+from collections import deque
+
+import numpy as np
+import pytest
+
+import fdem
+
+H = 1e-3
+RADIUS = 25e-3
+
+
+def _disc(radius, n=1024):
+    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+
+
+def flood_fill(mesh, failed):
+    """Fragment label per triangle by breadth-first search over intact elements."""
+    neighbours = [[] for _ in range(mesh.n_triangles)]
+    for (t_a, t_b), broken in zip(mesh.cohesive_triangles, failed, strict=True):
+        if not broken:
+            neighbours[t_a].append(t_b)
+            neighbours[t_b].append(t_a)
+    labels = np.full(mesh.n_triangles, -1)
+    current = 0
+    for start in range(mesh.n_triangles):
+        if labels[start] >= 0:
+            continue
+        queue = deque([start])
+        labels[start] = current
+        while queue:
+            t = queue.popleft()
+            for u in neighbours[t]:
+                if labels[u] < 0:
+                    labels[u] = current
+                    queue.append(u)
+        current += 1
+    return labels
+
+
+def _same_partition(a, b):
+    pairs = set(zip(a.tolist(), b.tolist(), strict=True))
+    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
+
+
+def _deepest_overlaps(result):
+    h = result.history
+    return max(result.max_penetration, h["fragment_penetration"].max(),
+               h["failed_overlap"].max())
+
+
+@pytest.fixture(scope="module")
+def broken_small_disc():
+    """A 10 mm disc broken to 3 % strain between platens of friction 0.5: its fragments
+    fly and touch (fragment contact and friction both at work)."""
+    return fdem.crush(_disc(5e-3, 400), mesh_size=H, friction=0.5,
+                      stop=fdem.Stop(strain=0.03))
+
+
+def test_broken_disc_has_two_main_fragments_equal_to_a_flood_fill(broken_small_disc):
+    result = broken_small_disc
+    fragments = result.fragments
+    assert (fragments.mass_fractions >= 0.1).sum() >= 2
+    assert _same_partition(fragments.labels, flood_fill(result.scene.mesh, result.failed))
+
+
+def test_broken_disc_energy_and_interpenetration(broken_small_disc):
+    result = broken_small_disc
+    h = result.history
+    assert h["fragment_contact"].max() > 0, "fragment contact never acted"
+    assert h["friction"][-1] > 0
+    assert result.energy_balance_error < 0.02
+    assert abs(h["fragment_created"][-1]) < 1e-3 * h["external_work"][-1]
+    assert _deepest_overlaps(result) < 0.05 * H
+
+
+@pytest.fixture(scope="module")
+def jaws():
+    disc = _disc(RADIUS)
+    first = fdem.crush(disc, mesh_size=H, platens="jaws",
+                       stop=fdem.Stop(strain=0.02, first_failure=True))
+    return first, fdem.crush(disc, mesh_size=H, platens="jaws")
+
+
+def _failed_positions(result):
+    """Reference midpoints of the failed faces."""
+    mesh = result.scene.mesh
+    nodes = mesh.cohesive_side_a[result.failed]
+    return 0.5 * (mesh.points[nodes[:, 0]] + mesh.points[nodes[:, 1]])
+
+
+def test_brazilian_disc_splits_along_the_loading_axis(jaws):
+    first, result = jaws
+    crack = result.separating_crack
+    fractions = result.fragments.mass_fractions
+    assert fractions[0] >= 0.1 and fractions[1] >= 0.1
+    assert crack.found and crack.angle < 15.0 and crack.offset < 0.15 * 2 * RADIUS
+    assert result.energy_balance_error < 0.02
+    assert _deepest_overlaps(result) < 0.05 * H
+    # contact half-angle at the peak, from the contact nodes (module notes for the stress)
+    i = result.peak.index
+    h = result.history
+    half = 0.5 * (h["contact_half_width_top"][i] + h["contact_half_width_bottom"][i])
+    alpha = math.asin(half / RADIUS)
+    assert 0 < math.degrees(alpha) < 10
+    print(f"splitting stress {result.brazilian_strength / 1e6:.2f} MPa = "
+          f"{result.brazilian_strength / fdem.SANDSTONE.cohesive.tn0:.2f} tn0 at alpha "
+          f"{math.degrees(alpha):.1f} deg")
+
+
+def test_brazilian_disc_first_fails_under_a_jaw(jaws):
+    """Shear and tension in the contact wedge start the crack, before the centre reaches
+    tn0: the first failed face lies within 0.2 R of a jaw, below the peak force."""
+    first, result = jaws
+    assert first.stop_reason == "first_failure"
+    y = _failed_positions(first)[:, 1]
+    assert np.all(np.abs(y) > 0.8 * RADIUS)
+    force = 0.5 * (first.history["force_top"][-1] + first.history["force_bottom"][-1])
+    assert force < result.peak_force
+    assert first.n_fragments == 1
+
+
+def test_disc_between_flat_platens_fails_locally_then_splits():
+    """The seed 003 arrangement: the first face fails under a platen (the contact is
+    narrower than an element) while the disc is whole; at the stop it is in two parts."""
+    disc = _disc(RADIUS)
+    first = fdem.crush(disc, mesh_size=H, stop=fdem.Stop(strain=0.02, first_failure=True))
+    y = _failed_positions(first)[:, 1]
+    assert np.all(np.abs(y) > 0.8 * RADIUS)
+    assert first.n_fragments == 1
+    result = fdem.crush(disc, mesh_size=H)
+    assert result.stop_reason == "post_peak"
+    assert (result.fragments.mass_fractions >= 0.1).sum() == 2
+    assert result.crushing_strength == pytest.approx(0.9 * result.peak_force / (2 * RADIUS),
+                                                     rel=1e-3)
+    assert result.energy_balance_error < 0.02
