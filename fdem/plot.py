@@ -19,6 +19,8 @@ def _positions(result, snapshot):
                 result.state["snapshot_failed"][snapshot].astype(bool))
     if "positions" in result.state:
         return result.state["positions"], result.failed
+    if "final_positions" in result.state:
+        return result.state["final_positions"], result.failed
     if "snapshot_positions" in result.state:
         return result.state["snapshot_positions"][-1], result.failed
     return np.asarray(result.scene.points), result.failed

@@ -18,6 +18,11 @@ crush
     measures.
 library
     One library for given targets.
+weibull
+    Weibull fits (eqs 27-29 and maximum likelihood) of a column of a sweep table, per group.
+report
+    A sweep table beside seed 003: per-group statistics, the F_D-strength line, the paper's
+    findings tested by bootstrap, figures (:mod:`studies.report`).
 bench
     Speed of the explicit solver (``python -m studies bench --help``; the same as
     ``python -m studies.bench_solver``).
@@ -102,6 +107,21 @@ def _parser() -> argparse.ArgumentParser:
     lib.add_argument("--out", type=Path, required=True, help="library file (.npz)")
     lib.add_argument("--figure", type=Path, help="also draw the library to this image")
 
+    w = sub.add_parser("weibull", help="Weibull fits of a sweep table's strengths, per group")
+    w.add_argument("table", type=Path, help="results.csv of a sweep (or its folder)")
+    w.add_argument("--column", default="crushing_strength",
+                   help="column to fit (default crushing_strength)")
+    w.add_argument("--confidence", type=float, default=0.90)
+
+    r = sub.add_parser("report", help="a sweep table beside seed 003: statistics, findings, "
+                                      "figures")
+    r.add_argument("table", type=Path, help="results.csv of a sweep (or its folder)")
+    r.add_argument("--out", type=Path, required=True, help="folder for report.md and figures")
+    r.add_argument("--disc", action="store_true",
+                   help="also crush the disc of the same area with the table's settings "
+                        "(the paper's reference)")
+    r.add_argument("--title", default="Table 2")
+
     sub.add_parser("bench", add_help=False,
                    help="solver speed: ns per element-step, threads, numpy baseline, compile, "
                         "memory (options: python -m studies bench --help)")
@@ -150,6 +170,10 @@ def main(argv=None) -> int:
             _run(load_sweep(args.file), args.out or Path(f"{args.file.stem}-output"), args)
         elif args.command == "crush":
             return _crush(args)
+        elif args.command == "weibull":
+            _weibull(args)
+        elif args.command == "report":
+            _report(args)
         elif args.command == "library":
             lib = shapes.generate_library(args.EI, args.Rd, args.Rg, args.n,
                                           tolerance=args.tolerance, seed=args.seed)
@@ -180,6 +204,65 @@ def _run(sweep, out: Path, args) -> None:
               f"{g['max_energy_error']:>16.3g}")
     print(f"{done.cases} cases: {done.run} run now ({done.wall_time:.0f} s), {done.skipped} "
           f"found done, {done.failed} failed (see the error column); table {done.table}")
+
+
+def _weibull(args) -> None:
+    import numpy as np
+
+    from .sweep import read_table
+    from .weibull import fit_mle, fit_rank_regression
+
+    rows = read_table(args.table)
+    if rows and args.column not in rows[0]:
+        raise ValueError(f"no column {args.column!r}; columns: {sorted(rows[0])}")
+    print(f"{'group':<12} {'n':>3} {'m (eq 28)':>9} {'sigma0':>11} {'R^2':>6} "
+          f"{'m MLE unbiased':>15} {'bounds':>16}")
+    for group in dict.fromkeys(r["group"] for r in rows):
+        values = np.array([r[args.column] for r in rows if r["group"] == group
+                           and not r.get("error") and r.get("peak_is_fracture", True)],
+                          dtype=float)
+        values = values[np.isfinite(values)]
+        if len(values) < 3:
+            print(f"{group:<12} {len(values):>3} (fewer than 3 values)")
+            continue
+        rank, mle = fit_rank_regression(values), fit_mle(values, args.confidence)
+        print(f"{group:<12} {len(values):>3} {rank.m:>9.2f} {rank.sigma0:>11.4g} "
+              f"{rank.r2:>6.3f} {mle.m_unbiased:>15.2f} "
+              f"[{mle.m_bounds[0]:.2f}, {mle.m_bounds[1]:.2f}]")
+
+
+def _report(args) -> None:
+    from .report import write_report
+
+    disc = None
+    if args.disc:
+        disc = _disc_reference(args.table)
+    path = write_report(args.table, args.out, disc_strength=disc, title=args.title)
+    print(f"written {path}")
+
+
+def _disc_reference(table: Path) -> float:
+    """Crushing strength of the disc with the area of the table's particles, crushed with
+    the first row's settings."""
+    import math
+
+    import numpy as np
+
+    import fdem
+
+    from .sweep import crush_options, read_table
+
+    rows = [r for r in read_table(table) if not r.get("error")]
+    row = rows[0]
+    diameter = 0.9 * row["peak_force"] / row["crushing_strength"]
+    theta = np.linspace(0.0, 2.0 * math.pi, 1024, endpoint=False)
+    disc = 0.5 * diameter * np.column_stack([np.cos(theta), np.sin(theta)])
+    options = crush_options(row)
+    options.pop("particle", None)
+    result = fdem.crush(disc, **options)
+    print(f"disc reference: d = {diameter * 1e3:.2f} mm, {result.crushing_strength / 1e6:.3f} "
+          f"MPa (peak with a crack: {result.peak_is_fracture})")
+    return result.crushing_strength
 
 
 def _load_contour(path: Path):
