@@ -82,7 +82,7 @@ class Result:
     dt, dt_limit : float
         Time step used and the stable limit estimated for the scene (s).
     dt_limiting : str
-        The term (solid, cohesive, contact) that dominates the critical row.
+        The term (solid, cohesive, contact, fragment) that dominates the critical row.
     steps : int
     wall_time : float
         Seconds spent in the run (not in building the scene).

@@ -374,21 +374,6 @@ class Scene:
         return bool(self.fragment_contact) and self.n_cohesive > 0
 
     @cached_property
-    def boundary_faces(self) -> np.ndarray:
-        """(nb, 3) ``node_1, node_2, triangle`` of each boundary edge (triangle on the left)."""
-        m = self.mesh
-        return np.column_stack([m.boundary_nodes, m.boundary_triangles]).astype(np.int64)
-
-    @cached_property
-    def cohesive_faces(self) -> np.ndarray:
-        """(k, 2, 3) the two faces of each cohesive element as ``node_1, node_2, triangle``
-        with the triangle on the left (side B runs against the reference tangent)."""
-        m = self.mesh
-        a = np.column_stack([m.cohesive_side_a, m.cohesive_triangles[:, 0]])
-        b = np.column_stack([m.cohesive_side_b[:, ::-1], m.cohesive_triangles[:, 1]])
-        return np.stack([a, b], axis=1).astype(np.int64)
-
-    @cached_property
     def n_parts(self) -> int:
         """Separate bodies of the mesh (connected over all its cohesive elements)."""
         m = self.mesh

@@ -106,8 +106,6 @@ class _State:
         self.pairs = np.zeros((0, 2), dtype=np.int64)
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
-        self.n_free_faces = 0
-        self.rebuilds = 0
         self.fragments = scene.has_fragment_contact
         self.contact_stiffness = (scene.fragment_contact_stiffness if self.fragments
                                   else np.zeros(0))
@@ -123,16 +121,15 @@ class _State:
         failed = self.state[:, FAILED] != 0.0
         if not failed.any() and scene.n_parts == 1:
             return
-        members = np.unique(np.concatenate([scene.boundary_faces[:, 2],
-                                            scene.cohesive_faces[failed][:, :, 2].ravel()]))
+        mesh = scene.mesh
+        members = np.unique(np.concatenate([mesh.boundary_triangles,
+                                            mesh.cohesive_triangles[failed].ravel()]))
         before = self.fragment_energy(scene)
         self.pairs = candidate_pairs(self.x, members, self.triangles, scene.contact_skin)
         after = self.fragment_energy(scene)
         self.clock[CLOCK_COLUMNS.index("fragment_created")] += after - before
         self.fragment_nodes = np.unique(self.triangles[members].ravel())
         self.built_at = self.x[self.fragment_nodes].copy()
-        self.n_free_faces = int(failed.sum())
-        self.rebuilds += 1
 
     def fragment_energy(self, scene: Scene) -> float:
         return fragment_energy(self.x, self.pairs, self.triangles, scene.triangle_corners,
