@@ -25,25 +25,31 @@ def disc(radius: float = 0.025, n: int = 4000) -> np.ndarray:
 
 
 def _timed_run(scene):
-    """Run ``scene``, timing the numba driver calls apart from the rest of ``fdem.run``."""
+    """Run ``scene``; return it with the time in the numba step driver (forces, contact
+    forces, update) and in the fragment-contact search (candidate lists), apart from the
+    rest of ``fdem.run`` (history, guards, stop checks)."""
     from fdem import solver
 
-    spent = [0.0]
-    original = solver._State._advance
+    spent = {"driver": 0.0, "search": 0.0}
+    originals = {"driver": solver._State._advance, "search": solver._State.rebuild_contact}
 
-    def timed(self, *args):
-        start = time.perf_counter()
-        try:
-            return original(self, *args)
-        finally:
-            spent[0] += time.perf_counter() - start
+    def timer(name):
+        def timed(self, *args):
+            start = time.perf_counter()
+            try:
+                return originals[name](self, *args)
+            finally:
+                spent[name] += time.perf_counter() - start
+        return timed
 
-    solver._State._advance = timed
+    solver._State._advance = timer("driver")
+    solver._State.rebuild_contact = timer("search")
     try:
         result = fdem.run(scene)
     finally:
-        solver._State._advance = original
-    return result, spent[0]
+        solver._State._advance = originals["driver"]
+        solver._State.rebuild_contact = originals["search"]
+    return result, spent
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -55,8 +61,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--radius", type=float, default=0.025)
     args = p.parse_args(argv)
     print(f"{'platens':>7} {'h mm':>5} {'penalty':>8} {'F peak kN/m':>11} {'sigma_f MPa':>11} "
-          f"{'sigma_t MPa':>11} {'d_peak mm':>9} {'failed (near platen)':>20} {'E err':>8} "
-          f"{'steps':>7} {'wall s':>7} {'driver s':>8}")
+          f"{'sigma_t/tn0':>11} {'d_peak mm':>9} {'failed (near platen)':>20} "
+          f"{'parts >10%':>10} {'crack deg, mm':>13} {'E err':>8} {'steps':>7} "
+          f"{'wall s':>7} {'driver s':>8} {'search s':>8}")
     shape = disc(args.radius)
     for platens in args.platens:
         for h in args.sizes:
@@ -65,18 +72,24 @@ def main(argv: list[str] | None = None) -> int:
                 choice = "table" if penalty == "table" else float(penalty)
                 scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=choice,
                                                platens=platens)
-                result, driver = _timed_run(scene)
+                result, spent = _timed_run(scene)
                 m = scene.mesh
                 mid_y = 0.5 * (m.points[m.cohesive_side_a[:, 0], 1]
                                + m.points[m.cohesive_side_a[:, 1], 1])[result.failed]
                 near = int(np.sum((mid_y > scene.y_top - 5e-3) | (mid_y < scene.y_bottom + 5e-3)))
                 failed = f"{int(result.failed.sum())} ({near})"
+                parts = int((result.fragments.mass_fractions >= 0.1).sum())
+                crack = result.separating_crack
+                where = (f"{crack.angle:.1f}, {crack.offset * 1e3:.1f}" if crack.found
+                         else "-")
+                split = result.brazilian_strength / scene.law.tn0
                 print(f"{platens:>7} {h * 1e3:>5.2g} {penalty:>8} "
                       f"{result.peak_force * 1e-3:>11.1f} {result.crushing_strength / 1e6:>11.3f} "
-                      f"{result.brazilian_strength / 1e6:>11.3f} "
-                      f"{result.displacement_at_peak * 1e3:>9.4f} {failed:>20} "
-                      f"{result.energy_balance_error:>8.1e} {result.steps:>7} "
-                      f"{result.wall_time:>7.2f} {driver:>8.2f}", flush=True)
+                      f"{split:>11.3f} "
+                      f"{result.displacement_at_peak * 1e3:>9.4f} {failed:>20} {parts:>10} "
+                      f"{where:>13} {result.energy_balance_error:>8.1e} {result.steps:>7} "
+                      f"{result.wall_time:>7.2f} {spent['driver']:>8.2f} "
+                      f"{spent['search']:>8.2f}", flush=True)
     return 0
 
 
