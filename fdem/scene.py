@@ -399,11 +399,15 @@ class Scene:
         return 2.0 * self.contact_skin, 5.0 * self.contact_skin
 
     @cached_property
+    def edge_lengths(self) -> np.ndarray:
+        """(m, 3) reference length of edge ``j`` (corner ``j`` to ``j + 1``) of each triangle."""
+        corners = self.points[self.triangles]
+        return np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+
+    @cached_property
     def _edge_heights(self) -> np.ndarray:
         """(m, 3) distance from each edge to the centroid, ``2 A / (3 L)`` (reference)."""
-        corners = self.points[self.triangles]
-        lengths = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
-        return 2.0 * self.areas[:, None] / (3.0 * lengths)
+        return 2.0 * self.areas[:, None] / (3.0 * self.edge_lengths)
 
     @cached_property
     def fragment_contact_stiffness(self) -> np.ndarray:
@@ -419,9 +423,7 @@ class Scene:
     @cached_property
     def contact_skin(self) -> float:
         """Margin of the fragment-contact candidate list: a tenth of the mean edge length."""
-        corners = self.points[self.triangles]
-        return 0.1 * float(np.linalg.norm(np.roll(corners, -1, axis=1) - corners,
-                                          axis=2).mean())
+        return 0.1 * float(self.edge_lengths.mean())
 
     # --- loading and numerics -------------------------------------------------------------
     @property

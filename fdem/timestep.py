@@ -75,8 +75,7 @@ def _fragment_row_sums(scene) -> np.ndarray:
     Cartesian row of a slanted face. Each node may press both its edges into any
     triangle (the largest ``p``) and carry the reaction of faces pressed into its own
     triangle (its ``p``)."""
-    corners = scene.points[scene.triangles]
-    lengths = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+    lengths = scene.edge_lengths
     # node c of a triangle touches edges c (c -> c+1) and c-1
     tributary = lengths + np.roll(lengths, 1, axis=1)
     penalty = scene.fragment_contact_penalty
