@@ -596,3 +596,37 @@ def _failed_element_forces(x, side_a, side_b, w, law):
         grad[b_node] -= slope * e0 * d / distance
         forces -= grad
     return forces
+
+
+# --- fragments -------------------------------------------------------------------------------
+
+def flood_fill(mesh, failed):
+    """Fragment label per triangle: breadth-first search over intact cohesive elements."""
+    from collections import deque
+
+    neighbours = [[] for _ in range(mesh.n_triangles)]
+    for (a, b), broken in zip(mesh.cohesive_triangles, failed, strict=True):
+        if not broken:
+            neighbours[a].append(b)
+            neighbours[b].append(a)
+    labels = np.full(mesh.n_triangles, -1)
+    current = 0
+    for start in range(mesh.n_triangles):
+        if labels[start] >= 0:
+            continue
+        labels[start] = current
+        queue = deque([start])
+        while queue:
+            t = queue.popleft()
+            for u in neighbours[t]:
+                if labels[u] < 0:
+                    labels[u] = current
+                    queue.append(u)
+        current += 1
+    return labels
+
+
+def same_partition(a, b):
+    """True if two labellings split the triangles into the same parts (names aside)."""
+    pairs = set(zip(a.tolist(), b.tolist(), strict=True))
+    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))

@@ -16,8 +16,8 @@ Measured (50 mm disc, SANDSTONE, 1 mm mesh, 0.1 m/s, default stop):
 """
 
 import math
-from collections import deque
 
+import naive
 import numpy as np
 import pytest
 
@@ -30,35 +30,6 @@ RADIUS = 25e-3
 def _disc(radius, n=1024):
     theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
     return radius * np.column_stack([np.cos(theta), np.sin(theta)])
-
-
-def flood_fill(mesh, failed):
-    """Fragment label per triangle by breadth-first search over intact elements."""
-    neighbours = [[] for _ in range(mesh.n_triangles)]
-    for (t_a, t_b), broken in zip(mesh.cohesive_triangles, failed, strict=True):
-        if not broken:
-            neighbours[t_a].append(t_b)
-            neighbours[t_b].append(t_a)
-    labels = np.full(mesh.n_triangles, -1)
-    current = 0
-    for start in range(mesh.n_triangles):
-        if labels[start] >= 0:
-            continue
-        queue = deque([start])
-        labels[start] = current
-        while queue:
-            t = queue.popleft()
-            for u in neighbours[t]:
-                if labels[u] < 0:
-                    labels[u] = current
-                    queue.append(u)
-        current += 1
-    return labels
-
-
-def _same_partition(a, b):
-    pairs = set(zip(a.tolist(), b.tolist(), strict=True))
-    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
 
 
 def _deepest_overlaps(result):
@@ -79,7 +50,8 @@ def test_broken_disc_has_two_main_fragments_equal_to_a_flood_fill(broken_small_d
     result = broken_small_disc
     fragments = result.fragments
     assert (fragments.mass_fractions >= 0.1).sum() >= 2
-    assert _same_partition(fragments.labels, flood_fill(result.scene.mesh, result.failed))
+    assert naive.same_partition(fragments.labels,
+                                naive.flood_fill(result.scene.mesh, result.failed))
 
 
 def test_broken_disc_energy_and_interpenetration(broken_small_disc):

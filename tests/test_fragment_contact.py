@@ -81,6 +81,18 @@ def test_overlap_energy_equals_an_independent_clipping(shift):
         naive.overlap_energy(contactor, TRIANGLE), rel=1e-12, abs=1e-30)
 
 
+def assert_forces_are_minus_gradient(force, energy, x, step):
+    """``force == -d energy / dx`` on every coordinate, by central differences."""
+    for i in range(len(x)):
+        for d in range(2):
+            plus, minus = x.copy(), x.copy()
+            plus[i, d] += step
+            minus[i, d] -= step
+            gradient = (energy(plus) - energy(minus)) / (2 * step)
+            assert force[i, d] == pytest.approx(-gradient, rel=1e-5,
+                                                abs=1e-6 * abs(force).max())
+
+
 @pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3e-3, 0.1e-3), (-0.1e-3, 0.45e-3)])
 def test_pair_forces_are_the_gradient_of_the_overlap_energy(shift):
     """On every node of both triangles (the target deforming too): f = -dU/dx, with U from
@@ -90,16 +102,8 @@ def test_pair_forces_are_the_gradient_of_the_overlap_energy(shift):
     force, depth = _pair_forces(contactor, TRIANGLE, k)
     assert depth > 0
     x = np.vstack([contactor, TRIANGLE])
-    step = 1e-10
-    for i in range(6):
-        for d in range(2):
-            plus, minus = x.copy(), x.copy()
-            plus[i, d] += step
-            minus[i, d] -= step
-            gradient = k * (naive.overlap_energy(plus[:3], plus[3:])
-                            - naive.overlap_energy(minus[:3], minus[3:])) / (2 * step)
-            assert force[i, d] == pytest.approx(-gradient, rel=1e-5,
-                                                abs=1e-6 * abs(force).max())
+    assert_forces_are_minus_gradient(
+        force, lambda y: k * naive.overlap_energy(y[:3], y[3:]), x, 1e-10)
 
 
 def test_contact_conserves_linear_and_angular_momentum():
@@ -217,15 +221,7 @@ def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap):
         assert not force.any()
         return
     assert energy > 0
-    step = 1e-10
-    for i in range(6):
-        for d in range(2):
-            plus, minus = x.copy(), x.copy()
-            plus[i, d] += step
-            minus[i, d] -= step
-            gradient = (_energy(plus, k, corners) - _energy(minus, k, corners)) / (2 * step)
-            assert force[i, d] == pytest.approx(-gradient, rel=1e-5,
-                                                abs=1e-6 * abs(force).max())
+    assert_forces_are_minus_gradient(force, lambda y: _energy(y, k, corners), x, 1e-10)
 
 
 @pytest.mark.parametrize("slip", [0.05e-3, 0.2e-3, 0.3e-3])
@@ -260,13 +256,5 @@ def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
     assert energy == pytest.approx(naive.cohesive_energy(x, side_a, side_b, weights, faded,
                                                          state)[0], rel=1e-12)
     assert energy > 0
-    step = 1e-12
-    for node in range(4):
-        for d in range(2):
-            plus, minus = x.copy(), x.copy()
-            plus[node, d] += step
-            minus[node, d] -= step
-            gradient = (cohesive_energy(0, plus, side_a, side_b, weights, faded, state)
-                        - cohesive_energy(0, minus, side_a, side_b, weights, faded, state)) / (
-                2 * step)
-            assert got[node, d] == pytest.approx(-gradient, rel=1e-5, abs=1e-6 * abs(got).max())
+    assert_forces_are_minus_gradient(
+        got, lambda y: cohesive_energy(0, y, side_a, side_b, weights, faded, state), x, 1e-12)

@@ -1,7 +1,7 @@
 """Crushing measures: the first-major-peak rule on synthetic curves, fragments by flood fill."""
 
-from collections import deque
 
+import naive
 import numpy as np
 import pytest
 
@@ -58,35 +58,6 @@ def test_peak_rule_refuses_bad_input():
         fdem.Stop(strain=0.01, post_peak=0.9)
 
 
-def _flood_fill(mesh, failed):
-    """Independent labelling: breadth-first search over intact cohesive elements."""
-    neighbours = [[] for _ in range(mesh.n_triangles)]
-    for (a, b), broken in zip(mesh.cohesive_triangles, failed, strict=True):
-        if not broken:
-            neighbours[a].append(b)
-            neighbours[b].append(a)
-    labels = np.full(mesh.n_triangles, -1)
-    current = 0
-    for start in range(mesh.n_triangles):
-        if labels[start] >= 0:
-            continue
-        labels[start] = current
-        queue = deque([start])
-        while queue:
-            t = queue.popleft()
-            for u in neighbours[t]:
-                if labels[u] < 0:
-                    labels[u] = current
-                    queue.append(u)
-        current += 1
-    return labels
-
-
-def _same_partition(a, b):
-    pairs = set(zip(a.tolist(), b.tolist(), strict=True))
-    return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
-
-
 @pytest.mark.parametrize("fraction", [0.0, 0.2, 0.5, 0.8])
 def test_fragment_labels_equal_an_independent_flood_fill(fraction):
     theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
@@ -95,8 +66,8 @@ def test_fragment_labels_equal_an_independent_flood_fill(fraction):
     rng = np.random.default_rng(3)
     failed = rng.random(mesh.n_cohesive) < fraction
     result = fragments(mesh, failed)
-    expected = _flood_fill(mesh, failed)
-    assert _same_partition(result.labels, expected)
+    expected = naive.flood_fill(mesh, failed)
+    assert naive.same_partition(result.labels, expected)
     assert result.n_pieces == len(set(expected.tolist()))
     assert result.areas.sum() == pytest.approx(mesh.solid.area, rel=1e-12)
     assert np.all(np.diff(result.areas) <= 0)
