@@ -29,6 +29,7 @@ from .errors import (
     MeshingError,
     UnstableTimeStepError,
 )
+from .loading import AdaptiveLoading
 from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
 from .measures import Fragments, Peak, first_major_peak
 from .mesh import MeshQuality, TriMesh, mesh_contour
@@ -39,6 +40,7 @@ from .timestep import TimeStep
 
 __all__ = [
     "SANDSTONE",
+    "AdaptiveLoading",
     "CohesiveLaw",
     "CohesiveMesh",
     "Elastic",

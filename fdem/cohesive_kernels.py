@@ -73,7 +73,7 @@ from .config import kernel, outlined
 from .fragment_contact_kernels import handover
 
 __all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_elements", "cohesive_energy",
-           "failed_face_gaps", "law_array"]
+           "failed_face_gaps", "law_array", "onset_measure"]
 
 #: Columns of the per-element state array.
 STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
@@ -349,6 +349,22 @@ def cohesive_energy(k, x, side_a, side_b, weights, law, state):
         else:
             energy += 0.5 * kn * dn * dn + remaining * 0.5 * ks * ds * ds
     return weights[k] * energy
+
+
+@outlined
+def onset_measure(x, side_a, side_b, law, state):
+    """Largest QUADS measure ``(<kn dn> / tn0)^2 + (ks ds / ts0)^2`` (eq 3) over the
+    elements, at the mid-element separation; 1 for an element past onset (damaged or
+    failed), 0 without elements. Onset happens where it reaches 1."""
+    largest = 0.0
+    for k in range(side_a.shape[0]):
+        if state[k, ONSET] != 0.0:
+            return 1.0
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
+        dn = max(0.5 * (dn_a + dn_b), 0.0)
+        ds = 0.5 * (ds_a + ds_b)
+        largest = max(largest, (law[KN_TN0] * dn) ** 2 + (law[KS_TS0] * ds) ** 2)
+    return largest
 
 
 @kernel

@@ -48,7 +48,8 @@ VERSION = 2
 INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
 
 #: History columns, per unit thickness (N/m, J/m) and SI otherwise.
-HISTORY_COLUMNS = ("time", "displacement", "force_top", "force_bottom", "external_work",
+HISTORY_COLUMNS = ("time", "displacement", "platen_speed", "speed_change_work", "force_top",
+                   "force_bottom", "external_work",
                    *(name for name in ENERGY_COLUMNS if name not in INTERNAL_COLUMNS),
                    "fragment_penetration", "fragment_created", "energy_error")
 
@@ -64,11 +65,12 @@ class Result:
     ----------
     history : dict of str to (n,) arrays
         Samples taken between chunks of steps (:data:`HISTORY_COLUMNS`): time, platen
-        displacement (gap decrease), compressive forces of the top and bottom platens,
-        external work of the platens, kinetic and strain energy, cohesive elastic energy,
-        fracture dissipation by mode, damping work, contact energy (normal and tangential
-        springs), friction dissipation, relative energy balance error, failed elements,
-        largest damage, deepest platen penetration.
+        displacement (gap decrease), platen speed and the work of its changes
+        (:mod:`fdem.loading`, part of the external work), compressive forces of the top
+        and bottom platens, external work of the platens, kinetic and strain energy,
+        cohesive elastic energy, fracture dissipation by mode, damping work, contact energy
+        (normal and tangential springs), friction dissipation, relative energy balance
+        error, failed elements, largest damage, deepest platen penetration.
     energy_balance_error : float
         Largest relative energy balance error over the history,
         ``|W_ext - (K' - K_0 + U + U_coh + G_I + G_II + W_damp + U_c + W_fric)| / max(W_ext, sum
@@ -321,6 +323,7 @@ def _json_scalar(value):
 
 def load_result(path) -> Result:
     """Read a result written by :meth:`Result.save`, rebuilding its scene (no remeshing)."""
+    from .loading import AdaptiveLoading
     from .scene import Scene, Stop
 
     path = Path(path)
@@ -356,7 +359,9 @@ def load_result(path) -> Result:
                 snapshot_strain=p["snapshot_strain"],
                 initial_velocity=p["initial_velocity"],
                 damping_reference=p["damping_reference"],
-                fragment_contact=p["fragment_contact"], info=p["info"])
+                fragment_contact=p["fragment_contact"],
+                loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
+                info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays
                      if name.startswith("state/")}
             return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],

@@ -24,6 +24,7 @@ from scipy.sparse.csgraph import connected_components
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError, UnstableTimeStepError
 from .linear import lumped_masses, stiffness_ratio
+from .loading import AdaptiveLoading
 from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
 from .mesh import TriMesh, mesh_contour
 from .timestep import TimeStep, stable_time_step
@@ -167,6 +168,10 @@ class Scene:
         failed cohesive elements), active once a face is free: Munjiza's potential with
         exact forces, handed over smoothly from a failed pair's compression penalty
         (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
+    loading : AdaptiveLoading, optional
+        Adaptive platen speed (:mod:`fdem.loading`): fast on the elastic approach,
+        ``platen_speed`` from near the onset of damage through the first major peak, fast
+        again after it. None (the default) keeps ``platen_speed`` throughout.
     """
 
     mesh: CohesiveMesh | TriMesh
@@ -190,6 +195,7 @@ class Scene:
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
     fragment_contact: bool = True
+    loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -243,6 +249,12 @@ class Scene:
         if self.damping_reference not in ("affine", "mean"):
             raise InvalidInputError(f"damping_reference must be 'affine' or 'mean', got "
                                     f"{self.damping_reference!r}")
+        if self.loading is not None and not isinstance(self.loading, AdaptiveLoading):
+            raise InvalidInputError(f"loading must be None (constant platen speed) or an "
+                                    f"fdem.AdaptiveLoading, got {self.loading!r}")
+        if self.loading is not None and self.initial_velocity != "affine":
+            raise InvalidInputError("adaptive loading starts from the affine velocity field: "
+                                    "use initial_velocity='affine' with it")
         if int(self.history_points) < 2:
             raise InvalidInputError("history_points must be at least 2")
         set_(self, "history_points", int(self.history_points))
@@ -528,6 +540,7 @@ class Scene:
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
             "fragment_contact": self.fragment_contact,
+            "loading": None if self.loading is None else self.loading.describe(),
             "info": self.info,
         }
 
@@ -555,6 +568,7 @@ def compression_scene(
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
     fragment_contact: bool = True,
+    loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,
 ) -> Scene:
     """A particle compressed between two rigid flat platens.
@@ -598,6 +612,6 @@ def compression_scene(
         friction=friction, safety=safety, dt=dt, force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
-        snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
+        snapshot_strain=snapshot_strain, fragment_contact=fragment_contact, loading=loading,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

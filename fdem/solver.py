@@ -21,7 +21,7 @@ import time
 import numba
 import numpy as np
 
-from .cohesive_kernels import DAMAGE, FAILED, initial_state, law_array
+from .cohesive_kernels import DAMAGE, FAILED, initial_state, law_array, onset_measure
 from .config import PARALLEL_MIN_ELEMENTS
 from .contact_kernels import PLATEN_COLUMNS
 from .errors import InstabilityError, InvalidInputError
@@ -35,6 +35,7 @@ from .explicit_kernels import (
     energies,
 )
 from .fragment_contact_kernels import candidate_pairs, fragment_energy
+from .loading import APPROACH, PEAK, POST_PEAK
 from .measures import PEAK_WINDOW, first_major_peak
 from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, Result
 from .scene import Scene, compression_scene
@@ -56,7 +57,8 @@ class _State:
         self.dt = 0.0
         self.v = np.zeros_like(self.x)
         self.a = np.zeros_like(self.x)
-        affine = -scene.platen_speed * (self.x[:, 1] - scene.y_bottom) / scene.height
+        speed = scene.platen_speed if scene.loading is None else scene.loading.fast
+        affine = -speed * (self.x[:, 1] - scene.y_bottom) / scene.height
         self.damping_force = np.zeros((scene.n_nodes, 2))
         if scene.initial_velocity == "affine" and scene.damping_reference == "affine":
             # no impact wave at t = 0, no damping force, the bottom node at rest
@@ -84,7 +86,9 @@ class _State:
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
         surface_bottom, surface_top = scene.platen_surfaces
-        platen.update(y_bottom=surface_bottom, y_top0=surface_top, speed=scene.platen_speed,
+        self.y_top_start = surface_top
+        self.speed_change_work = 0.0
+        platen.update(y_bottom=surface_bottom, y_top0=surface_top, speed=speed,
                       kp=scene.platen_penalty, mu=scene.friction,
                       kt=scene.platen_penalty if scene.friction > 0 else 0.0,
                       jaw_radius=scene.jaw_radius, x_centre=scene.x_centre)
@@ -130,6 +134,45 @@ class _State:
         self.clock[CLOCK_COLUMNS.index("fragment_created")] += after - before
         self.fragment_nodes = np.unique(self.triangles[members].ravel())
         self.built_at = self.x[self.fragment_nodes].copy()
+
+    @property
+    def speed(self) -> float:
+        return float(self.platen[PLATEN_COLUMNS.index("speed")])
+
+    @property
+    def displacement(self) -> float:
+        """Platen displacement (gap decrease) so far."""
+        return self.y_top_start - float(self.clock[CLOCK_COLUMNS.index("y_top")])
+
+    def set_speed(self, scene: Scene, speed: float) -> None:
+        """Drive the top platen at ``speed`` from now on, with the affine increment of the
+        velocity field (:mod:`fdem.loading`); its kinetic energy is platen work."""
+        old = self.speed
+        if speed == old:
+            return
+        time = float(self.clock[CLOCK_COLUMNS.index("time")])
+        y_top = float(self.clock[CLOCK_COLUMNS.index("y_top")])
+        y_bottom = float(self.platen[PLATEN_COLUMNS.index("y_bottom")])
+        # the kernel places the platen at y_top0 - speed t: keep it where it is
+        self.platen[PLATEN_COLUMNS.index("y_top0")] = y_top + speed * time
+        self.platen[PLATEN_COLUMNS.index("speed")] = speed
+        increment = -(speed - old) * (self.x[:, 1] - y_bottom) / (y_top - y_bottom)
+        increment *= scene.free[:, 1]
+        # between chunks v is the full-step velocity: the leapfrog kinetic energy
+        # m v_{n-1/2} . v_{n+1/2} / 2 changes by m ((v + dv)^2 - v^2) / 2
+        work = 0.5 * float(scene.masses @ ((self.v[:, 1] + increment) ** 2 - self.v[:, 1] ** 2))
+        self.v[:, 1] += increment
+        self.reference[:, 1] += increment
+        self.clock[CLOCK_COLUMNS.index("external_work")] += work
+        self.speed_change_work += work
+        logger.info("platen speed %.3g -> %.3g m/s at %.4g mm, impulse work %.3g J/m", old,
+                    speed, 1e3 * self.displacement, work)
+
+    def onset_measure(self) -> float:
+        """Largest QUADS measure of the cohesive elements (1 past onset)."""
+        if not len(self.side_a):
+            return 0.0
+        return float(onset_measure(self.x, self.side_a, self.side_b, self.law, self.state))
 
     def fragment_energy(self, scene: Scene) -> float:
         return fragment_energy(self.x, self.pairs, self.triangles, scene.triangle_corners,
@@ -189,7 +232,7 @@ class _Snapshots:
 
     def take(self, force: bool = False) -> None:
         time = float(self.state.clock[CLOCK_COLUMNS.index("time")])
-        displacement = self.scene.platen_speed * time
+        displacement = self.state.displacement
         if not force and displacement < self.next:
             return
         self.next = displacement + self.interval
@@ -254,22 +297,37 @@ def run(scene: Scene, progress=None) -> Result:
     dt = step.dt
     state = _State(scene)
     limit = scene.stop.displacement_limit(scene.height)
-    total_steps = math.ceil(limit / (scene.platen_speed * dt)) if math.isfinite(limit) else None
-    if scene.stop.max_steps is not None:
-        total_steps = min(total_steps or scene.stop.max_steps, scene.stop.max_steps)
-    # a sample at least every 1e-5 of platen strain, so that the peak is resolved even when
-    # the stop limit is far beyond it
-    fine = scene.history_strain * scene.height / (scene.platen_speed * dt)
-    chunk = max(1, min(math.ceil(total_steps / scene.history_points), math.ceil(fine)))
+    max_steps = scene.stop.max_steps
     history = {name: [] for name in (*HISTORY_COLUMNS, *INTERNAL_COLUMNS)}
     clock = dict(zip(CLOCK_COLUMNS, range(len(CLOCK_COLUMNS)), strict=True))
+    speeds = (None if scene.loading is None
+              else scene.loading.speeds(scene.platen_speed))
+    phase = PEAK if speeds is None else APPROACH
+
+    def schedule(steps: int) -> tuple[int | None, int]:
+        """The step count at which the displacement limit is reached at the current speed,
+        and the chunk: about ``history_points`` samples up to the limit, and at least one
+        per ``history_strain`` of platen strain so that the peak is resolved even when the
+        limit is far beyond it."""
+        speed = state.speed
+        target = None
+        if math.isfinite(limit):
+            target = steps + math.ceil((limit - state.displacement) / (speed * dt))
+        if max_steps is not None:
+            target = min(target or max_steps, max_steps)
+        fine = scene.history_strain * scene.height / (speed * dt)
+        total = math.ceil(limit / (speed * dt)) if math.isfinite(limit) else target
+        if max_steps is not None:
+            total = min(total, max_steps)
+        return target, max(1, min(math.ceil(total / scene.history_points), math.ceil(fine)))
 
     def record() -> dict[str, float]:
         terms = state.energies(scene)
         work = float(state.clock[clock["external_work"]])
         terms["energy_error"] = _balance_error(work, terms, state.initial_kinetic, floor)
         t = float(state.clock[clock["time"]])
-        sample = {"time": t, "displacement": scene.platen_speed * t,
+        sample = {"time": t, "displacement": state.displacement,
+                  "platen_speed": state.speed, "speed_change_work": state.speed_change_work,
                   "force_top": float(state.clock[clock["force_top"]]),
                   "force_bottom": float(state.clock[clock["force_bottom"]]),
                   "external_work": work, **terms}
@@ -287,12 +345,13 @@ def run(scene: Scene, progress=None) -> Result:
     if snapshots is not None:
         snapshots.take(force=True)
     steps = 0
+    target, chunk = schedule(steps)
     reason = None
     wall = time.perf_counter()
     if state.fragments:
         state.rebuild_contact(scene)
     while reason is None:
-        n = min(chunk, total_steps - steps)
+        n = min(chunk, target - steps)
         status, done = state.advance(scene, n, dt, scene.stop.first_failure)
         steps += done
         # a failure (or motion beyond the skin) changes the fragment contact's candidates:
@@ -322,14 +381,23 @@ def run(scene: Scene, progress=None) -> Result:
             reason = "first_failure"
         elif scene.stop.post_peak is not None and _past_peak(history, scene.stop.post_peak):
             reason = "post_peak"
-        elif steps >= total_steps:
-            reason = ("max_steps" if scene.stop.max_steps is not None
-                      and steps >= scene.stop.max_steps
-                      and scene.platen_speed * steps * dt < limit else "displacement")
+        elif steps >= target:
+            reason = ("max_steps" if max_steps is not None and steps >= max_steps
+                      and state.displacement < limit * (1.0 - 1e-12) else "displacement")
+        elif phase == APPROACH and state.onset_measure() >= scene.loading.onset:
+            phase = PEAK
+        elif phase == PEAK and speeds is not None and first_major_peak(
+                0.5 * (np.asarray(history["force_top"])
+                       + np.asarray(history["force_bottom"]))).found:
+            phase = POST_PEAK
+        if speeds is not None and reason is None and state.speed != speeds[phase]:
+            state.set_speed(scene, speeds[phase])
+            target, chunk = schedule(steps)
         if snapshots is not None:
             snapshots.take(force=reason is not None)
         if progress is not None:
-            progress(min(1.0, steps / total_steps))
+            progress(min(1.0, max(state.displacement / limit if math.isfinite(limit) else 0.0,
+                                  steps / max_steps if max_steps else 0.0)))
     wall = time.perf_counter() - wall
     arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
     for name in INTERNAL_COLUMNS:
