@@ -26,6 +26,10 @@ report
 bench
     Speed of the explicit solver (``python -m studies bench --help``; the same as
     ``python -m studies.bench_solver``).
+accuracy
+    Error against run time (:mod:`studies.accuracy`): the disc and three Table 2 particles
+    over platen speed, adaptive loading, damping, safety factor, mesh and penalty, against
+    converged references; a CSV, a summary and the error-time figure with its Pareto front.
 """
 
 from __future__ import annotations
@@ -125,6 +129,9 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("bench", add_help=False,
                    help="solver speed: ns per element-step, threads, numpy baseline, compile, "
                         "memory (options: python -m studies bench --help)")
+    sub.add_parser("accuracy", add_help=False,
+                   help="error against run time, adaptive loading, defaults (options: "
+                        "python -m studies accuracy --help)")
     return p
 
 
@@ -144,6 +151,10 @@ def main(argv=None) -> int:
         from .bench_solver import main as bench
 
         return bench(argv[1:])
+    if argv[:1] == ["accuracy"]:
+        from .accuracy import main as accuracy
+
+        return accuracy(argv[1:])
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")

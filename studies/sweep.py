@@ -151,6 +151,7 @@ _SIGNATURE = inspect.signature(fdem.compression_scene).parameters
 SOLVER_OPTIONS: dict[str, tuple[str, ...]] = {
     name: _kinds(p.annotation) for name, p in _SIGNATURE.items() if name != "particle"}
 _STOP_FIELDS = tuple(f.name for f in dataclasses.fields(fdem.Stop))
+_LOADING_FIELDS = tuple(f.name for f in dataclasses.fields(fdem.AdaptiveLoading))
 #: Materials a sweep may name: the :class:`fdem.Rock` constants of :mod:`fdem`.
 MATERIALS = {name: value for name, value in vars(fdem).items() if isinstance(value, fdem.Rock)}
 
@@ -158,6 +159,7 @@ _KIND_TEXT = {
     "float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
     "dict": "a table", "Stop": f"a table of fdem.Stop fields ({', '.join(_STOP_FIELDS)})",
     "Rock": f"a material name ({', '.join(sorted(MATERIALS))})",
+    "AdaptiveLoading": f"a table of fdem.AdaptiveLoading fields ({', '.join(_LOADING_FIELDS)})",
 }
 
 
@@ -215,6 +217,19 @@ def _as_kind(kind: str, value, where: str):
                              f"{', '.join(_STOP_FIELDS)}")
         try:
             return True, dataclasses.asdict(fdem.Stop(**value))
+        except (TypeError, ValueError) as error:
+            raise ValueError(f"{where}: {error}") from None
+    if kind == "AdaptiveLoading":
+        if isinstance(value, fdem.AdaptiveLoading):
+            return True, value.describe()
+        if not isinstance(value, Mapping):
+            return False, None
+        unknown = sorted(set(value) - set(_LOADING_FIELDS))
+        if unknown:
+            raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: "
+                             f"{', '.join(_LOADING_FIELDS)}")
+        try:
+            return True, fdem.AdaptiveLoading(**value).describe()
         except (TypeError, ValueError) as error:
             raise ValueError(f"{where}: {error}") from None
     if kind == "dict" and isinstance(value, Mapping):
@@ -279,6 +294,8 @@ def _crush_options(settings: Mapping) -> dict:
         options["material"] = MATERIALS[options["material"]]
     if isinstance(options.get("stop"), Mapping):
         options["stop"] = fdem.Stop(**options["stop"])
+    if isinstance(options.get("loading"), Mapping):
+        options["loading"] = fdem.AdaptiveLoading(**options["loading"])
     if isinstance(options.get("outputs"), list):
         options["outputs"] = tuple(options["outputs"])
     return options
@@ -762,24 +779,41 @@ def _decode(raw: bytes, n_cells: int) -> list[str] | None:
     return cells if len(cells) == n_cells else None
 
 
-def _scan(path: Path) -> tuple[list[list[str]], int, bool]:
+def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
     """Valid rows of a table, the byte offset after the last one, and whether an invalid
-    last line (cut by a kill) was found after it."""
+    last line (cut by a kill) was found after it.
+
+    ``older``: also read a table written before some solver keywords existed (its header
+    lacks only ``solver.`` columns); their cells are filled with the keyword's default,
+    which is what those cases ran with. Such a table can be read, not resumed.
+    """
     columns = table_columns()
     data = path.read_bytes()
     header_end = data.find(b"\n")
     header = data[:header_end].decode(errors="replace") if header_end >= 0 else ""
-    if header != ",".join(columns):
-        have = header.split(",")
+    have = header.split(",")
+    missing = [c for c in columns if c not in have]
+    readable = (older and not set(have) - set(columns) and have[-1] == columns[-1]
+                and all(c.startswith("solver.") for c in missing))
+    if header != ",".join(columns) and not readable:
         differ = sorted(set(have) ^ set(columns))
         raise ValueError(f"{path}: its header is not that of this version's results table "
                          f"(columns differing: {differ[:6]}); move it away or use another "
                          "output folder")
+    fill = {c: _cell(SOLVER_DEFAULTS[c.removeprefix("solver.")]) for c in missing}
+    order = [have.index(c) if c in have else c for c in columns[:-1]]
+
+    def _decode_row(raw: bytes):
+        cells = _decode(raw, len(have) - 1)
+        if cells is None or not missing:
+            return cells
+        return [cells[i] if isinstance(i, int) else fill[i] for i in order]
+
     rows, end, position, cut = [], header_end + 1, header_end + 1, False
     while position < len(data):
         newline = data.find(b"\n", position)
         line_end = len(data) if newline < 0 else newline
-        cells = None if newline < 0 else _decode(data[position:line_end], len(columns) - 1)
+        cells = None if newline < 0 else _decode_row(data[position:line_end])
         if cells is None:
             if cut:
                 raise ValueError(f"{path}: invalid line at byte {line_end} after another "
@@ -874,14 +908,15 @@ def read_table(path, typed: bool = True) -> list[dict]:
     """The rows of a sweep's ``results.csv`` (or of its folder), sorted by case id.
 
     A cut last line (a sweep killed while writing it) is dropped with a warning; an invalid
-    line followed by valid ones raises ``ValueError``. ``typed``: numbers, booleans and
+    line followed by valid ones raises ``ValueError``. A table of an earlier version that
+    lacks solver keywords added since reads with their defaults. ``typed``: numbers, booleans and
     the solver settings as Python values (missing floats NaN, missing integers None);
     otherwise the cells as written. The ``crc32`` column is left out.
     """
     path = Path(path)
     if path.is_dir():
         path = path / TABLE
-    rows, _, cut = _scan(path)
+    rows, _, cut = _scan(path, older=True)
     if cut:
         log.warning("%s: dropped a cut last line", path)
     columns = table_columns()[:-1]

@@ -1,0 +1,658 @@
+"""Error against run time: ``python -m studies accuracy``.
+
+Crushes the 50 mm disc and three Table 2 particles (one per index: ``EI=0.6`` particle 0,
+``Rd=0.5`` particle 0, ``Rg=0.003`` particle 2, the first of its group whose peak is a
+fracture) over the numerical settings of a run, and measures each run's error against
+a reference run of the same particle, mesh and penalty:
+
+- platen speed (10, 3, 1, 0.3, 0.1, 0.03 m/s); the reference is 0.01 m/s;
+- adaptive loading (:class:`fdem.AdaptiveLoading`: 1 m/s on the elastic approach, the
+  slow speed from a QUADS measure ``onset`` through the first major peak);
+- damping (fraction of critical of the first mode) and time-step safety factor;
+- mesh size (2, 1, 0.5 mm) and penalty (Table 1 kn, the mesh-objective kn = alpha E / h
+  with alpha 50), for the disc (and the penalty for one particle);
+- mass scaling: density times ``s`` at speed ``v`` against density at ``v sqrt(s)``,
+  once (the two runs are the same run in displacement, :func:`mass_scaling`);
+- small node perturbations (1 % of h, interior nodes) of a setting: the spread of the
+  peak force and of the fragment count over 5 realisations, which no speed removes;
+- mesh-induced scatter: one shape on 10 meshes (interior nodes moved by up to 15 % of
+  h) at the default settings, beside the Weibull spread of its Table 2 group.
+
+Errors: ``|q - q_ref| / q_ref`` for the peak force, the crushing strength (0.9 F'/d: the
+same relative error as the peak force, d being fixed) and the displacement at the peak.
+The Pareto front of each particle is the set of runs that no other run beats in both
+wall time and peak-force error.
+
+Every case is one JSON file in ``<out>/cases/`` written atomically when it finishes, so
+an interrupted study resumes where it stopped; ``accuracy.csv`` (one row per case with
+its errors), ``summary.md`` and the figures are written from them at the end (and by
+``--report-only``). Runs use local worker processes with numba on one thread each;
+wall times are those of ``fdem.run`` (not meshing or compiling), measured with the
+workers side by side.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import csv
+import dataclasses
+import json
+import logging
+import math
+import multiprocessing
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import fdem
+
+log = logging.getLogger(__name__)
+
+#: The particles of the study: the disc and one Table 2 particle per index.
+PARTICLES = ("disc", "EI=0.6/0", "Rd=0.5/0", "Rg=0.003/2")
+#: Constant platen speeds (m/s) and the reference speed.
+SPEEDS = (10.0, 3.0, 1.0, 0.3, 0.1, 0.03)
+REFERENCE_SPEED = 0.01
+#: Platen friction of every run (that of the Table 2 study).
+FRICTION = 0.5
+#: Peak-force error the defaults must meet.
+TARGET_ERROR = 0.02
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One run of the study.
+
+    ``loading`` is ``(fast, onset)`` of :class:`fdem.AdaptiveLoading` or None;
+    ``perturbation`` the amplitude of the interior-node perturbation over h (0: the mesh
+    as gmsh makes it) with ``seed``; ``density_scale`` multiplies the density.
+    """
+
+    family: str
+    particle: str
+    platen_speed: float
+    mesh_size: float = 1e-3
+    penalty: str = "table"
+    damping: float = 0.1
+    safety: float = 0.8
+    loading: tuple | None = None
+    perturbation: float = 0.0
+    seed: int = 0
+    density_scale: float = 1.0
+    diameter: float = 0.05
+
+    @property
+    def case_id(self) -> str:
+        parts = [self.family, self.particle.replace("/", "-").replace("=", ""),
+                 f"h{self.mesh_size * 1e3:g}mm", f"k{self.penalty}", f"v{self.platen_speed:g}",
+                 f"c{self.damping:g}", f"s{self.safety:g}"]
+        if self.loading is not None:
+            parts.append(f"a{self.loading[0]:g}-{self.loading[1]:g}")
+        if self.perturbation:
+            parts.append(f"p{self.perturbation:g}-{self.seed}")
+        if self.density_scale != 1.0:
+            parts.append(f"m{self.density_scale:g}")
+        if self.diameter != 0.05:
+            parts.append(f"d{self.diameter * 1e3:g}mm")
+        return "_".join(parts)
+
+    @property
+    def reference_key(self) -> tuple:
+        """Runs compared with one reference share this key."""
+        return (self.particle, self.mesh_size, self.penalty, self.diameter)
+
+
+def _disc(diameter: float, n: int = 4000) -> np.ndarray:
+    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    return 0.5 * diameter * np.column_stack([np.cos(theta), np.sin(theta)])
+
+
+def particle_contour(name: str, folder: Path | None = None, diameter: float = 0.05):
+    """The contour (m) of a study particle: "disc" or "<Table 2 group>/<index>" (its
+    library generated in ``folder``, or reused from it)."""
+    if name == "disc":
+        return _disc(diameter)
+    from shapes.table2 import PARTICLES_PER_GROUP, TABLE2_GROUPS
+
+    from .libraries import write_libraries
+
+    group, index = name.split("/")
+    chosen = [g for g in TABLE2_GROUPS if g.name == group]
+    if not chosen:
+        raise ValueError(f"unknown Table 2 group {group!r}")
+    # the whole group, as the Table 2 study generated it
+    libraries = write_libraries(folder or Path("."), chosen, n=PARTICLES_PER_GROUP,
+                                figures=False)
+    return np.array(libraries[group].contours[int(index)])
+
+
+def perturbed_mesh(mesh: fdem.TriMesh, amplitude: float, seed: int, h: float):
+    """``mesh`` with its interior nodes moved by up to ``amplitude h`` in x and y
+    (uniform), the boundary kept."""
+    points = np.array(mesh.points, dtype=float)
+    boundary = np.unique(np.asarray(mesh.boundary_edges).ravel())
+    interior = np.setdiff1d(np.arange(len(points)), boundary)
+    rng = np.random.default_rng(seed)
+    points[interior] += amplitude * h * rng.uniform(-1.0, 1.0, (len(interior), 2))
+    return fdem.TriMesh(points, mesh.triangles)
+
+
+def run_setting(setting: Setting, contour: np.ndarray) -> dict:
+    """Crush one setting; return its measures (a JSON-ready dict)."""
+    material = fdem.SANDSTONE
+    if setting.density_scale != 1.0:
+        solid = dataclasses.replace(material.solid,
+                                    density=material.solid.density * setting.density_scale)
+        material = dataclasses.replace(material, solid=solid)
+    mesh = fdem.mesh_contour(contour, setting.mesh_size)
+    if setting.perturbation:
+        mesh = perturbed_mesh(mesh, setting.perturbation, setting.seed, setting.mesh_size)
+    loading = None if setting.loading is None else fdem.AdaptiveLoading(*setting.loading)
+    penalty = setting.penalty if setting.penalty == "table" else float(setting.penalty)
+    result = fdem.crush(mesh, material, setting.mesh_size, platen_speed=setting.platen_speed,
+                        damping=setting.damping, safety=setting.safety, loading=loading,
+                        cohesive_penalty=penalty, friction=FRICTION)
+    crack = result.separating_crack
+    return {
+        **dataclasses.asdict(setting), "case_id": setting.case_id,
+        "peak_force": result.peak_force,
+        "peak_forces_top_bottom": list(result.peak_forces_top_bottom) if result.peak.found
+        else None,
+        "crushing_strength": result.crushing_strength,
+        "displacement_at_peak": result.displacement_at_peak,
+        "peak_is_fracture": bool(result.peak_is_fracture),
+        "n_fragments": result.n_fragments, "n_pieces": result.fragments.n_pieces,
+        "crack_angle": None if crack is None else crack.angle,
+        "energy_balance_error": result.energy_balance_error, "dt": result.dt,
+        "dt_limit": result.dt_limit, "steps": result.steps, "wall_time": result.wall_time,
+        "n_triangles": result.scene.n_triangles, "stop_reason": result.stop_reason,
+        "speed_change_work": float(result.history["speed_change_work"][-1]),
+        "external_work": float(result.history["external_work"][-1]),
+        "final_displacement": float(result.history["displacement"][-1]),
+    }
+
+
+# --- the plan ---------------------------------------------------------------------------
+
+def plan(size: str = "full") -> list[Setting]:
+    """The settings of the study, most needed first ("full", or "reduced": a 10 mm disc
+    on a 1 mm mesh, for the tests)."""
+    if size == "reduced":
+        d = 0.01
+        base = {"particle": "disc", "diameter": d}
+        out = [Setting("reference", platen_speed=0.03, **base)]
+        out += [Setting("speed", platen_speed=v, **base) for v in (1.0, 0.3, 0.1)]
+        out += [Setting("adaptive", platen_speed=0.03, loading=(1.0, 1.0), **base)]
+        out += [Setting("mass_scaling", platen_speed=0.1, density_scale=100.0, **base)]
+        out += [Setting("perturbed", platen_speed=0.3, perturbation=0.01, seed=s, **base)
+                for s in (1, 2)]
+        out += [Setting("mesh_scatter", platen_speed=0.1, perturbation=0.15, seed=s, **base)
+                for s in (1, 2, 3)]
+        return out
+    if size != "full":
+        raise ValueError(f"size must be 'full' or 'reduced', got {size!r}")
+    out = []
+    for p in PARTICLES:
+        out.append(Setting("reference", p, REFERENCE_SPEED))
+        out += [Setting("speed", p, v) for v in SPEEDS]
+    for p in PARTICLES:
+        out += [Setting("adaptive", p, v, loading=(1.0, onset))
+                for onset in (1.0, 0.8) for v in (0.1, 0.03, 0.01)]
+    for p in PARTICLES:
+        out += [Setting("damping", p, v, damping=c) for v in (0.3, 0.1) for c in (0.02, 0.3, 1.0)]
+        out += [Setting("safety", p, 0.1, safety=s) for s in (0.5, 0.95)]
+    out.append(Setting("mass_scaling", "disc", 0.1, density_scale=100.0))
+    # mesh convergence (disc) and the mesh-objective penalty
+    for h in (2e-3, 1e-3):
+        for k in ("table", "50"):
+            if not (h == 1e-3 and k == "table"):
+                out.append(Setting("reference", "disc", REFERENCE_SPEED, mesh_size=h, penalty=k))
+                out += [Setting("speed", "disc", v, mesh_size=h, penalty=k)
+                        for v in (1.0, 0.3, 0.1, 0.03)]
+                out.append(Setting("adaptive", "disc", 0.03, mesh_size=h, penalty=k,
+                                   loading=(1.0, 1.0)))
+    out.append(Setting("reference", "Rd=0.5/0", REFERENCE_SPEED, penalty="50"))
+    out += [Setting("speed", "Rd=0.5/0", v, penalty="50") for v in (1.0, 0.3, 0.1, 0.03)]
+    out.append(Setting("adaptive", "Rd=0.5/0", 0.03, penalty="50", loading=(1.0, 1.0)))
+    for k in ("table", "50"):
+        out.append(Setting("reference", "disc", 0.03, mesh_size=5e-4, penalty=k,
+                           loading=(1.0, 1.0)))
+        out += [Setting("speed", "disc", v, mesh_size=5e-4, penalty=k) for v in (0.3, 0.1)]
+    # the spread no setting removes, and the mesh-induced scatter
+    for p in ("disc", "Rd=0.5/0"):
+        for v in (1.0, 0.3, 0.1):
+            out += [Setting("perturbed", p, v, perturbation=0.01, seed=s) for s in range(1, 6)]
+        out += [Setting("perturbed", p, 0.03, loading=(1.0, 1.0), perturbation=0.01, seed=s)
+                for s in range(1, 6)]
+    out += [Setting("mesh_scatter", "Rd=0.5/0", 0.1, perturbation=0.15, seed=s)
+            for s in range(1, 11)]
+    return out
+
+
+# --- running ----------------------------------------------------------------------------
+
+def _task(item: tuple) -> dict:
+    setting, contour = item
+    try:
+        return run_setting(setting, contour)
+    except (fdem.errors.FdemError, ValueError) as error:
+        return {**dataclasses.asdict(setting), "case_id": setting.case_id,
+                "error": f"{type(error).__name__}: {error}"}
+
+
+def _write_json(path: Path, data: dict) -> None:
+    temporary = path.with_suffix(".tmp")
+    temporary.write_text(json.dumps(data, indent=1, default=_jsonable))
+    os.replace(temporary, path)
+
+
+def _jsonable(value):
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON-ready: {value!r}")
+
+
+def run_study(out, size: str = "full", workers: int = 2, families=None) -> list[dict]:
+    """Run (or resume) the study into ``out``; return every case's record."""
+    from .sweep import _init_worker
+
+    out = Path(out)
+    cases = out / "cases"
+    cases.mkdir(parents=True, exist_ok=True)
+    settings = [s for s in plan(size) if families is None or s.family in families]
+    pending = [s for s in settings if not (cases / f"{s.case_id}.json").exists()]
+    log.info("accuracy: %d cases, %d to run", len(settings), len(pending))
+    contours = {}
+    for s in pending:
+        key = (s.particle, s.diameter)
+        if key not in contours:
+            contours[key] = particle_contour(s.particle, out / "libraries", s.diameter)
+    start = time.perf_counter()
+    if workers == 0:
+        for i, s in enumerate(pending):
+            _write_json(cases / f"{s.case_id}.json", _task((s, contours[s.particle, s.diameter])))
+            log.info("%d/%d %s", i + 1, len(pending), s.case_id)
+    elif pending:
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(
+                workers, mp_context=context, initializer=_init_worker,
+                initargs=(os.getpid(),)) as pool:
+            futures = {pool.submit(_task, (s, contours[s.particle, s.diameter])): s
+                       for s in pending}
+            for i, future in enumerate(concurrent.futures.as_completed(futures)):
+                s = futures[future]
+                _write_json(cases / f"{s.case_id}.json", future.result())
+                log.info("%d/%d %s (%.0f s)", i + 1, len(pending), s.case_id,
+                         time.perf_counter() - start)
+    return read_cases(out, settings)
+
+
+def read_cases(out, settings=None) -> list[dict]:
+    """The records in ``<out>/cases`` (of ``settings`` only, if given)."""
+    folder = Path(out) / "cases"
+    wanted = None if settings is None else {s.case_id for s in settings}
+    records = []
+    for path in sorted(folder.glob("*.json")):
+        record = json.loads(path.read_text())
+        if wanted is None or record["case_id"] in wanted:
+            records.append(record)
+    return records
+
+
+# --- analysis ---------------------------------------------------------------------------
+
+_ERROR_OF = ("peak_force", "crushing_strength", "displacement_at_peak")
+
+
+def with_errors(records: list[dict]) -> list[dict]:
+    """The records with the relative errors against their reference (``ref_<q>`` and
+    ``error_<q>``), NaN where the reference (or the run) is missing or failed."""
+    references = {}
+    for r in records:
+        if r["family"] == "reference" and "error" not in r:
+            key = (r["particle"], r["mesh_size"], r["penalty"], r["diameter"])
+            references[key] = r
+    rows = []
+    for r in records:
+        row = dict(r)
+        ref = references.get((r["particle"], r["mesh_size"], r["penalty"], r["diameter"]))
+        for q in _ERROR_OF:
+            value = r.get(q)
+            good = ref is not None and value is not None and ref.get(q)
+            row[f"ref_{q}"] = ref[q] if ref is not None else math.nan
+            row[f"error_{q}"] = (abs(value - ref[q]) / abs(ref[q]) if good else math.nan)
+        rows.append(row)
+    return rows
+
+
+def pareto_front(times, errors) -> np.ndarray:
+    """Indices of the points that no other point beats in both time and error (ties in
+    time keep the lower error), ordered by time."""
+    times = np.asarray(times, dtype=float)
+    errors = np.asarray(errors, dtype=float)
+    order = np.lexsort((errors, times))
+    front, best = [], math.inf
+    for i in order:
+        if np.isfinite(errors[i]) and errors[i] < best:
+            front.append(i)
+            best = errors[i]
+    return np.array(front, dtype=int)
+
+
+def _front_families(row) -> bool:
+    return row["family"] in ("speed", "adaptive", "damping", "safety")
+
+
+def speedups(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
+    """Per particle (1 mm, Table 1 kn): the fastest constant-speed run and the fastest
+    adaptive run within ``target`` peak-force error, and the ratio of their wall times."""
+    out = []
+    for p in sorted({r["particle"] for r in rows}):
+        group = [r for r in rows if r["particle"] == p and r["mesh_size"] == 1e-3
+                 and r["penalty"] == "table" and "error" not in r
+                 and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
+
+        def fastest(family, group=group):
+            ok = [r for r in group if r["family"] == family
+                  and r["error_peak_force"] <= target]
+            return min(ok, key=lambda r: r["wall_time"]) if ok else None
+
+        constant, adaptive = fastest("speed"), fastest("adaptive")
+        both = constant is not None and adaptive is not None
+        out.append({"particle": p, "constant": constant, "adaptive": adaptive,
+                    "ratio": constant["wall_time"] / adaptive["wall_time"] if both else math.nan,
+                    "steps_ratio": constant["steps"] / adaptive["steps"] if both else math.nan})
+    return out
+
+
+def spreads(rows: list[dict]) -> list[dict]:
+    """Mean and spread of the peak force and the fragment count over the perturbed
+    realisations of each setting."""
+    groups: dict = {}
+    for r in rows:
+        if r["family"] in ("perturbed", "mesh_scatter") and "error" not in r:
+            key = (r["family"], r["particle"], r["platen_speed"], r["loading"] is not None)
+            groups.setdefault(key, []).append(r)
+    out = []
+    for (family, particle, speed, adaptive), group in sorted(groups.items()):
+        peaks = np.array([r["peak_force"] for r in group])
+        fragments = np.array([r["n_fragments"] for r in group])
+        strengths = np.array([r["crushing_strength"] for r in group])
+        out.append({"family": family, "particle": particle, "speed": speed,
+                    "adaptive": adaptive, "runs": len(group),
+                    "peak_mean": peaks.mean(), "peak_cv": peaks.std(ddof=1) / peaks.mean()
+                    if len(group) > 1 else math.nan,
+                    "strength_mean": strengths.mean(),
+                    "fragments_mean": fragments.mean(),
+                    "fragments_sd": fragments.std(ddof=1) if len(group) > 1 else math.nan})
+    return out
+
+
+def weibull_cv(m: float) -> float:
+    """Coefficient of variation of a Weibull distribution of modulus ``m``:
+    ``sqrt(Gamma(1 + 2/m) / Gamma(1 + 1/m)^2 - 1)``."""
+    return math.sqrt(math.gamma(1.0 + 2.0 / m) / math.gamma(1.0 + 1.0 / m) ** 2 - 1.0)
+
+
+def group_spread(table, group: str) -> dict | None:
+    """The strength CV of a Table 2 group and its unbiased ML Weibull modulus, from a
+    sweep table (fracture peaks only)."""
+    from .sweep import read_table
+    from .weibull import fit_mle
+
+    if table is None or not Path(table).exists():
+        return None
+    strengths = np.array([r["crushing_strength"] for r in read_table(table)
+                          if r["group"] == group and r["peak_is_fracture"]])
+    if len(strengths) < 3:
+        return None
+    fit = fit_mle(strengths)
+    return {"group": group, "n": len(strengths),
+            "cv": strengths.std(ddof=1) / strengths.mean(), "m": fit.m}
+
+
+# --- reporting --------------------------------------------------------------------------
+
+CSV_COLUMNS = ("case_id", "family", "particle", "mesh_size", "penalty", "platen_speed",
+               "loading", "damping", "safety", "perturbation", "seed", "density_scale",
+               "diameter", "peak_force", "ref_peak_force", "error_peak_force",
+               "crushing_strength", "error_crushing_strength", "displacement_at_peak",
+               "error_displacement_at_peak", "peak_is_fracture", "n_fragments", "n_pieces",
+               "energy_balance_error", "dt", "dt_limit", "steps", "wall_time", "n_triangles",
+               "stop_reason", "speed_change_work", "external_work", "error")
+
+
+def write_csv(rows: list[dict], path) -> Path:
+    path = Path(path)
+    with path.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(CSV_COLUMNS)
+        for r in rows:
+            writer.writerow([_csv_cell(r.get(c)) for c in CSV_COLUMNS])
+    return path
+
+
+def _csv_cell(value) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, list | tuple):
+        return "/".join(f"{v:g}" for v in value)
+    if isinstance(value, float):
+        return "" if math.isnan(value) else repr(value)
+    return str(value)
+
+
+def _label(r) -> str:
+    if r["family"] == "adaptive":
+        return f"adaptive {r['platen_speed']:g} m/s, onset {r['loading'][1]:g}"
+    if r["family"] == "damping":
+        return f"{r['platen_speed']:g} m/s, damping {r['damping']:g}"
+    if r["family"] == "safety":
+        return f"{r['platen_speed']:g} m/s, safety {r['safety']:g}"
+    return f"{r['platen_speed']:g} m/s"
+
+
+def plot_error_time(rows: list[dict], path) -> Path:
+    """Log-log peak-force error against wall time per particle (1 mm, Table 1 kn), the
+    Pareto front drawn."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    particles = sorted({r["particle"] for r in rows}, key=_particle_order)
+    fig, axes = plt.subplots(1, len(particles), figsize=(4.2 * len(particles), 3.8),
+                             squeeze=False)
+    styles = {"speed": ("o", "C0", "constant speed"), "adaptive": ("s", "C3", "adaptive"),
+              "damping": ("^", "C2", "damping"), "safety": ("v", "C4", "safety factor")}
+    for ax, p in zip(axes[0], particles, strict=True):
+        group = [r for r in rows if r["particle"] == p and r["mesh_size"] == 1e-3
+                 and r["penalty"] == "table" and r["perturbation"] == 0.0
+                 and r["density_scale"] == 1.0 and r["family"] in styles
+                 and "error" not in r and np.isfinite(r["error_peak_force"])]
+        if not group:
+            continue
+        floor = 1e-4
+        for family, (marker, colour, label) in styles.items():
+            sub = [r for r in group if r["family"] == family]
+            if sub:
+                ax.scatter([r["wall_time"] for r in sub],
+                           [max(r["error_peak_force"], floor) for r in sub], marker=marker,
+                           color=colour, label=label, zorder=3)
+        for r in group:
+            if r["family"] == "speed":
+                ax.annotate(f"{r['platen_speed']:g}", (r["wall_time"],
+                            max(r["error_peak_force"], floor)), fontsize=7,
+                            xytext=(3, 3), textcoords="offset points")
+        front = pareto_front([r["wall_time"] for r in group],
+                             [max(r["error_peak_force"], floor) for r in group])
+        ax.step([group[i]["wall_time"] for i in front],
+                [max(group[i]["error_peak_force"], floor) for i in front], where="post",
+                color="k", lw=1, label="Pareto front")
+        ax.axhline(TARGET_ERROR, color="0.5", ls="--", lw=0.8)
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall time of the run (s)")
+        ax.set_title(p, fontsize=10)
+    axes[0, 0].set_ylabel("peak-force error vs 0.01 m/s")
+    axes[0, 0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return Path(path)
+
+
+def _particle_order(name: str) -> int:
+    return PARTICLES.index(name) if name in PARTICLES else len(PARTICLES)
+
+
+def _percent(x) -> str:
+    return "-" if x is None or not np.isfinite(x) else f"{100 * x:.2f} %"
+
+
+def summary_markdown(rows: list[dict], table2=None) -> str:
+    """The study's findings as markdown tables."""
+    lines = ["# Error against run time", "",
+             "Errors are relative to the reference run of the same particle, mesh and "
+             f"penalty (constant {REFERENCE_SPEED:g} m/s unless noted). Wall time: "
+             "`fdem.run` only, two runs side by side on the 2 cores, one numba thread each.",
+             ""]
+    main = [r for r in rows if r["mesh_size"] == 1e-3 and r["penalty"] == "table"
+            and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
+    lines += ["## 1 mm mesh, Table 1 kn", "",
+              "| particle | setting | peak (kN/m) | error peak | error d_peak | fragments | "
+              "energy error | steps | wall (s) | on front |", "|---" * 10 + "|"]
+    for p in sorted({r["particle"] for r in main}, key=_particle_order):
+        group = [r for r in main if r["particle"] == p and "error" not in r]
+        if not group:
+            continue
+        fronted = [r for r in group if _front_families(r)]
+        front = {fronted[i]["case_id"] for i in pareto_front(
+            [r["wall_time"] for r in fronted], [r["error_peak_force"] for r in fronted])}
+        for r in sorted(group, key=lambda r: (r["family"] != "reference", r["family"],
+                                              -r["platen_speed"], r["damping"], r["safety"])):
+            lines.append(
+                f"| {p} | {r['family']}: {_label(r)} | {r['peak_force'] / 1e3:.1f} | "
+                f"{_percent(r['error_peak_force'])} | {_percent(r['error_displacement_at_peak'])}"
+                f" | {r['n_fragments']} | {r['energy_balance_error']:.2%} | {r['steps']} | "
+                f"{r['wall_time']:.1f} | {'yes' if r['case_id'] in front else ''} |")
+    lines += ["", f"## Adaptive loading against constant speed (peak error <= "
+              f"{TARGET_ERROR:.0%})", "",
+              "| particle | fastest constant speed | wall (s) | fastest adaptive | wall (s) | "
+              "speed-up (wall) | (steps) |", "|---" * 7 + "|"]
+    for s in speedups(rows):
+        c, a = s["constant"], s["adaptive"]
+        lines.append(f"| {s['particle']} | {_label(c) if c else 'none'} | "
+                     f"{c['wall_time']:.1f} | " if c else f"| {s['particle']} | none | - | ")
+        lines[-1] += (f"{_label(a)} | {a['wall_time']:.1f} | {s['ratio']:.1f} x | "
+                      f"{s['steps_ratio']:.1f} x |" if a else "none | - | - | - |")
+    lines += ["", "## Mesh and penalty (disc; reference speed)", "",
+              "| mesh (mm) | penalty | reference peak (kN/m) | crushing strength (MPa) | "
+              "d_peak (mm) | dt (ns) | reference wall (s) |", "|---|---|---|---|---|---|---|"]
+    for r in sorted((r for r in rows if r["family"] == "reference" and r["particle"] == "disc"
+                     and "error" not in r),
+                    key=lambda r: (r["penalty"], -r["mesh_size"])):
+        how = " (adaptive 0.03 m/s)" if r["loading"] else ""
+        lines.append(f"| {r['mesh_size'] * 1e3:g} | {r['penalty']}{how} | "
+                     f"{r['peak_force'] / 1e3:.1f} | {r['crushing_strength'] / 1e6:.3f} | "
+                     f"{r['displacement_at_peak'] * 1e3:.4f} | {r['dt'] * 1e9:.1f} | "
+                     f"{r['wall_time']:.1f} |")
+    other = [r for r in rows if (r["mesh_size"] != 1e-3 or r["penalty"] != "table")
+             and r["family"] in ("speed", "adaptive") and "error" not in r]
+    if other:
+        lines += ["", "| particle | mesh (mm) | penalty | setting | peak (kN/m) | error | "
+                  "wall (s) |", "|---|---|---|---|---|---|---|"]
+        for r in sorted(other, key=lambda r: (r["particle"], r["penalty"], -r["mesh_size"],
+                                              r["family"], -r["platen_speed"])):
+            lines.append(f"| {r['particle']} | {r['mesh_size'] * 1e3:g} | {r['penalty']} | "
+                         f"{r['family']}: {_label(r)} | {r['peak_force'] / 1e3:.1f} | "
+                         f"{_percent(r['error_peak_force'])} | {r['wall_time']:.1f} |")
+    mass = [r for r in rows if r["family"] == "mass_scaling" and "error" not in r]
+    for r in mass:
+        twin = next((t for t in rows if t["family"] in ("speed", "reference")
+                     and t["particle"] == r["particle"] and t["diameter"] == r["diameter"]
+                     and t["mesh_size"] == r["mesh_size"] and t["penalty"] == r["penalty"]
+                     and t["perturbation"] == 0.0 and t["density_scale"] == 1.0
+                     and math.isclose(t["platen_speed"],
+                                      r["platen_speed"] * math.sqrt(r["density_scale"]))), None)
+        if twin is not None:
+            lines += ["", "## Mass scaling", "",
+                      f"Density x {r['density_scale']:g} at {r['platen_speed']:g} m/s against "
+                      f"the density at {twin['platen_speed']:g} m/s: peak "
+                      f"{r['peak_force']:.6g} and {twin['peak_force']:.6g} N/m (relative "
+                      f"difference {abs(r['peak_force'] / twin['peak_force'] - 1):.1e}), "
+                      f"steps {r['steps']} and {twin['steps']}, dt {r['dt']:.4g} and "
+                      f"{twin['dt']:.4g} s: the same run, so mass scaling by s buys nothing "
+                      f"a speed times sqrt(s) does not."]
+    spread = spreads(rows)
+    if spread:
+        lines += ["", "## Spread over perturbed meshes", "",
+                  "| family | particle | setting | runs | peak mean (kN/m) | peak CV | "
+                  "fragments mean | fragments sd |", "|---|---|---|---|---|---|---|---|"]
+        for s in spread:
+            how = f"adaptive {s['speed']:g} m/s" if s["adaptive"] else f"{s['speed']:g} m/s"
+            lines.append(f"| {s['family']} | {s['particle']} | {how} | {s['runs']} | "
+                         f"{s['peak_mean'] / 1e3:.1f} | {_percent(s['peak_cv'])} | "
+                         f"{s['fragments_mean']:.2f} | {s['fragments_sd']:.2f} |")
+        scatter = [s for s in spread if s["family"] == "mesh_scatter"]
+        for s in scatter:
+            group = group_spread(table2, s["particle"].split("/")[0]) if "/" in s["particle"] \
+                else None
+            if group is not None:
+                lines += ["", f"Mesh-induced scatter of {s['particle']}: strength CV "
+                          f"{_percent(s['peak_cv'])} over {s['runs']} meshes, against CV "
+                          f"{_percent(group['cv'])} of the {group['n']} fracture strengths of "
+                          f"its Table 2 group (unbiased ML Weibull m {group['m']:.2f}, "
+                          f"whose CV is {_percent(weibull_cv(group['m']))}). A group's "
+                          f"variance holds the mesh variance: the shape-driven part is "
+                          f"about {_percent(_shape_cv(group['cv'], s['peak_cv']))}."]
+    return "\n".join(lines) + "\n"
+
+
+def _shape_cv(group_cv: float, mesh_cv: float) -> float:
+    """The CV left to shape once the (independent) mesh variance is taken out."""
+    return math.sqrt(max(group_cv**2 - mesh_cv**2, 0.0))
+
+
+def write_report(rows: list[dict], out, table2=None) -> dict:
+    """``accuracy.csv``, ``summary.md`` and ``error_time.png`` in ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows = with_errors(rows)
+    paths = {"csv": write_csv(rows, out / "accuracy.csv"),
+             "figure": plot_error_time(rows, out / "error_time.png")}
+    (out / "summary.md").write_text(summary_markdown(rows, table2))
+    paths["summary"] = out / "summary.md"
+    return paths
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m studies accuracy", description=__doc__.split(
+        "\n\n")[0])
+    p.add_argument("--out", type=Path, default=Path("accuracy-output"))
+    p.add_argument("--reduced", action="store_true",
+                   help="a 10 mm disc on a 1 mm mesh: seconds, for the tests")
+    p.add_argument("--workers", type=int, default=2, help="worker processes (0: in process)")
+    p.add_argument("--families", nargs="+", help="only these families of cases")
+    p.add_argument("--report-only", action="store_true", help="write the report from the "
+                   "cases already run")
+    p.add_argument("--table2", type=Path, default=Path("docs/table2/results.csv"),
+                   help="Table 2 results for the group spread beside the mesh scatter")
+    args = p.parse_args(argv)
+    size = "reduced" if args.reduced else "full"
+    if args.report_only:
+        rows = read_cases(args.out, plan(size))
+    else:
+        rows = run_study(args.out, size, workers=args.workers, families=args.families)
+    paths = write_report(rows, args.out, args.table2)
+    print(paths["summary"].read_text())
+    print(f"wrote {', '.join(str(v) for v in paths.values())}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

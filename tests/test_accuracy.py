@@ -1,0 +1,114 @@
+"""The error-against-run-time study, reduced: a 10 mm disc on a 1 mm mesh."""
+
+import csv
+import json
+import math
+
+import numpy as np
+import pytest
+
+from studies import accuracy
+
+
+@pytest.fixture(scope="module")
+def reduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("accuracy")
+    records = accuracy.run_study(out, "reduced", workers=0)
+    return out, records
+
+
+def test_reduced_study_writes_its_report(reduced):
+    out, records = reduced
+    assert len(records) == len(accuracy.plan("reduced"))
+    assert not [r for r in records if "error" in r]
+    paths = accuracy.write_report(records, out / "report")
+    with open(paths["csv"]) as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(records)
+    assert tuple(rows[0]) == accuracy.CSV_COLUMNS
+    reference = [r for r in rows if r["family"] == "reference"]
+    assert len(reference) == 1 and float(reference[0]["error_peak_force"]) == 0.0
+    for r in rows:
+        # every run has a reference: an error, and the strength shares the peak's error
+        # (0.9 F' / d with d fixed)
+        assert math.isfinite(float(r["error_peak_force"]))
+        assert float(r["error_crushing_strength"]) == pytest.approx(
+            float(r["error_peak_force"]), rel=1e-9, abs=1e-15)
+        assert float(r["energy_balance_error"]) < 0.01
+    assert paths["figure"].stat().st_size > 10_000
+    text = paths["summary"].read_text()
+    assert "## Mass scaling" in text and "## Spread over perturbed meshes" in text
+
+
+def test_mass_scaling_is_a_faster_platen(reduced):
+    """Density times s at speed v is the run at the density and speed v sqrt(s): the
+    equations of motion in displacement are the same, with time scaled by sqrt(s), so
+    the runs agree step for step (the time step, the damping rate and the sampling all
+    scale with it)."""
+    _, records = reduced
+    scaled = next(r for r in records if r["family"] == "mass_scaling")
+    twin = next(r for r in records if r["family"] == "speed" and math.isclose(
+        r["platen_speed"], scaled["platen_speed"] * math.sqrt(scaled["density_scale"])))
+    assert scaled["steps"] == twin["steps"]
+    assert scaled["dt"] == pytest.approx(twin["dt"] * math.sqrt(scaled["density_scale"]),
+                                         rel=1e-12)
+    assert scaled["peak_force"] == pytest.approx(twin["peak_force"], rel=1e-9)
+    assert scaled["displacement_at_peak"] == pytest.approx(twin["displacement_at_peak"],
+                                                           rel=1e-9)
+
+
+def test_adaptive_run_is_on_the_front_of_the_reduced_study(reduced):
+    """The adaptive 0.03 m/s run is within 1 % of the 0.03 m/s reference in under a
+    third of its steps; a constant speed that fast is further off."""
+    _, records = reduced
+    rows = accuracy.with_errors(records)
+    adaptive = next(r for r in rows if r["family"] == "adaptive")
+    reference = next(r for r in rows if r["family"] == "reference")
+    assert adaptive["error_peak_force"] < 0.01
+    assert adaptive["steps"] < reference["steps"] / 3
+    assert adaptive["speed_change_work"] != 0.0
+
+
+def test_resumed_study_runs_nothing_again(reduced, monkeypatch):
+    out, records = reduced
+    monkeypatch.setattr(accuracy, "run_setting", lambda *a: pytest.fail("ran again"))
+    again = accuracy.run_study(out, "reduced", workers=0)
+    assert [r["case_id"] for r in again] == [r["case_id"] for r in records]
+
+
+def test_a_cut_case_file_is_never_read(reduced, tmp_path):
+    """Case files are written to a temporary name and renamed: only complete files carry
+    the case's name."""
+    out, records = reduced
+    names = sorted(p.name for p in (out / "cases").iterdir())
+    assert all(name.endswith(".json") for name in names)
+    for name in names:
+        json.loads((out / "cases" / name).read_text())
+
+
+def test_pareto_front_of_known_points():
+    times = [1.0, 2.0, 3.0, 4.0, 2.0, 0.5]
+    errors = [0.10, 0.05, 0.07, 0.01, 0.03, 0.20]
+    # 0.5 s (0.20), 1 s (0.10), 2 s (0.03 beats 0.05), 4 s (0.01); 3 s is beaten by 2 s
+    assert accuracy.pareto_front(times, errors).tolist() == [5, 0, 4, 3]
+
+
+def test_weibull_cv():
+    # m = 1 is the exponential distribution (CV 1); CV about 1.2 / m for m of 3-10
+    assert accuracy.weibull_cv(1.0) == pytest.approx(1.0)
+    assert accuracy.weibull_cv(2.0) == pytest.approx(math.sqrt(4 / math.pi - 1))
+    assert accuracy.weibull_cv(5.0) == pytest.approx(0.229, abs=1e-3)
+
+
+def test_perturbed_mesh_keeps_the_boundary():
+    import fdem
+
+    theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
+    mesh = fdem.mesh_contour(5e-3 * np.column_stack([np.cos(theta), np.sin(theta)]), 1e-3)
+    moved = accuracy.perturbed_mesh(mesh, 0.25, 1, 1e-3)
+    boundary = np.unique(np.asarray(mesh.boundary_edges).ravel())
+    shift = np.abs(np.asarray(moved.points) - np.asarray(mesh.points))
+    np.testing.assert_array_equal(shift[boundary], 0.0)
+    interior = np.setdiff1d(np.arange(len(shift)), boundary)
+    assert 0.0 < shift[interior].max() <= 0.25e-3
+    assert moved.quality.min_angle > 5.0
