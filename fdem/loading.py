@@ -18,6 +18,15 @@ a platen that changed speed alone would send a stress wave ``rho c_p (s - s')`` 
 for 1 m/s in sandstone) into the particle. The kinetic energy the increment adds or
 removes is work of the platens (an impulse): it is counted in the external work, and
 kept apart in the history column ``speed_change_work``.
+
+The increment removes the affine part of the fast approach's motion, not its dynamic
+part: an irregular particle at 1 m/s can carry a top force 30 % above the bottom one.
+That excess relaxes once the platen is slow, and its fall must not be read as a peak:
+the first major peak (and so the post-peak stop and the return to the fast speed) is
+searched only from ``settle`` periods ``2 H / c_p`` of the first compressional mode
+after the switch (:func:`peak_search_start`; damping 0.1 of critical takes the first
+mode down by ``exp(-pi)`` in five). The approach must also end before any damage, so
+``onset`` below 1 leaves a margin for the dynamic excess.
 """
 
 from __future__ import annotations
@@ -25,9 +34,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .errors import InvalidInputError
 
-__all__ = ["APPROACH", "PEAK", "POST_PEAK", "AdaptiveLoading"]
+__all__ = ["APPROACH", "PEAK", "POST_PEAK", "AdaptiveLoading", "peak_search_start"]
 
 #: Phases of an adaptive run, in order.
 APPROACH, PEAK, POST_PEAK = 0, 1, 2
@@ -48,11 +59,15 @@ class AdaptiveLoading:
         (71 %) of its onset traction (the measure grows as the load squared).
     post_peak : float, optional
         Platen speed (m/s) once the first major peak is found; default ``fast``.
+    settle : float
+        Periods ``2 H / c_p`` after the switch to the slow speed before the peak search
+        starts.
     """
 
     fast: float = 1.0
-    onset: float = 0.8
+    onset: float = 0.5
     post_peak: float | None = None
+    settle: float = 5.0
 
     def __post_init__(self) -> None:
         for name in ("fast", "post_peak"):
@@ -62,6 +77,10 @@ class AdaptiveLoading:
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise InvalidInputError(f"AdaptiveLoading.{name} must be a positive speed in "
                                         f"m/s, got {value!r}")
+        if not (isinstance(self.settle, int | float) and math.isfinite(self.settle)
+                and self.settle >= 0):
+            raise InvalidInputError(f"AdaptiveLoading.settle is a number of periods >= 0, "
+                                    f"got {self.settle!r}")
         if not (isinstance(self.onset, int | float) and 0.0 < self.onset <= 1.0):
             raise InvalidInputError(f"AdaptiveLoading.onset is a QUADS measure in (0, 1] "
                                     f"(1: the first onset of damage), got {self.onset!r}")
@@ -73,4 +92,23 @@ class AdaptiveLoading:
         return float(self.fast), float(slow), float(after)
 
     def describe(self) -> dict:
-        return {"fast": self.fast, "onset": self.onset, "post_peak": self.post_peak}
+        return {"fast": self.fast, "onset": self.onset, "post_peak": self.post_peak,
+                "settle": self.settle}
+
+
+def peak_search_start(time, speeds, scene) -> int | None:
+    """First history sample from which the first major peak is searched: 0 at constant
+    speed; for adaptive loading the first sample ``settle`` periods ``2 H / c_p`` after
+    the switch to the slow speed, None before that (``time`` and ``speeds`` are the
+    history's time and platen speed columns)."""
+    if scene.loading is None:
+        return 0
+    speeds = np.asarray(speeds)
+    slow = np.flatnonzero(speeds == scene.platen_speed)
+    if not slow.size:
+        return None
+    time = np.asarray(time)
+    switch = time[max(int(slow[0]) - 1, 0)]
+    period = 2.0 * scene.height / scene.solid.p_wave_speed
+    settled = np.flatnonzero(time >= switch + scene.loading.settle * period)
+    return int(settled[0]) if settled.size else None

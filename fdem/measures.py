@@ -75,8 +75,13 @@ def _smoothed(force: np.ndarray, window: int) -> np.ndarray:
     return np.convolve(padded, kernel, mode="valid")
 
 
-def first_major_peak(force, drop: float = PEAK_DROP, window: int = PEAK_WINDOW) -> Peak:
-    """The first major peak of ``force`` (see the module notes for the rule)."""
+def first_major_peak(force, drop: float = PEAK_DROP, window: int = PEAK_WINDOW,
+                     start: int = 0) -> Peak:
+    """The first major peak of ``force`` (see the module notes for the rule), searched
+    from sample ``start`` on (indices count from the start of ``force``)."""
+    if start:
+        peak = first_major_peak(np.asarray(force)[start:], drop, window)
+        return peak._replace(index=peak.index + start, drop_index=peak.drop_index + start)
     force = np.asarray(force, dtype=np.float64)
     if force.ndim != 1 or len(force) == 0 or not np.all(np.isfinite(force)):
         raise InvalidInputError("force must be a non-empty 1D array of finite values")

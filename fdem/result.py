@@ -27,6 +27,7 @@ import numpy as np
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError
 from .explicit_kernels import ENERGY_COLUMNS
+from .loading import peak_search_start
 from .materials import CohesiveLaw, Elastic
 from .measures import (
     Crack,
@@ -130,8 +131,14 @@ class Result:
     # --- crushing measures (definitions in fdem.measures) ------------------------------------
     @cached_property
     def peak(self) -> Peak:
-        """First major peak of the mean platen force (:func:`fdem.measures.first_major_peak`)."""
-        return first_major_peak(self.force)
+        """First major peak of the mean platen force (:func:`fdem.measures.first_major_peak`);
+        with adaptive loading searched from the settled slow phase on
+        (:func:`fdem.loading.peak_search_start`)."""
+        start = peak_search_start(self.history["time"], self.history["platen_speed"],
+                                  self.scene) if self.scene.loading is not None else 0
+        if start is None:  # never settled at the slow speed: no peak was searched for
+            return first_major_peak(self.force)._replace(found=False)
+        return first_major_peak(self.force, start=start)
 
     @property
     def peak_force(self) -> float:

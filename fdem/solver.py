@@ -35,7 +35,7 @@ from .explicit_kernels import (
     energies,
 )
 from .fragment_contact_kernels import candidate_pairs, fragment_energy
-from .loading import APPROACH, PEAK, POST_PEAK
+from .loading import APPROACH, PEAK, POST_PEAK, peak_search_start
 from .measures import PEAK_WINDOW, first_major_peak
 from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, Result
 from .scene import Scene, compression_scene
@@ -268,10 +268,11 @@ def _balance_error(work: float, terms: dict[str, float], initial_kinetic: float,
     return (abs(work + created - accounted) + abs(created)) / scale
 
 
-def _past_peak(history: dict, fraction: float) -> bool:
-    """True once the smoothed mean force is down to ``fraction`` of the first major peak."""
+def _past_peak(history: dict, fraction: float, start: int) -> bool:
+    """True once the smoothed mean force is down to ``fraction`` of the first major peak
+    (searched from sample ``start``)."""
     force = 0.5 * (np.asarray(history["force_top"]) + np.asarray(history["force_bottom"]))
-    peak = first_major_peak(force)
+    peak = first_major_peak(force, start=start)
     if not peak.found:
         return False
     tail = force[-PEAK_WINDOW:].mean()
@@ -303,6 +304,9 @@ def run(scene: Scene, progress=None) -> Result:
     speeds = (None if scene.loading is None
               else scene.loading.speeds(scene.platen_speed))
     phase = PEAK if speeds is None else APPROACH
+    # the first sample of the peak search (None while an adaptive run is not yet settled
+    # at its slow speed, fdem.loading)
+    start = 0 if speeds is None else None
 
     def schedule(steps: int) -> tuple[int | None, int]:
         """The step count at which the displacement limit is reached at the current speed,
@@ -377,18 +381,21 @@ def run(scene: Scene, progress=None) -> Result:
             raise InstabilityError(
                 f"the energy balance error exceeded {scene.energy_tolerance:g}", step=steps,
                 dt=dt, dt_limit=step.limit, energy_balance_error=sample["energy_error"])
+        if start is None:
+            start = peak_search_start(history["time"], history["platen_speed"], scene)
         if status == FAILURE_EVENT:
             reason = "first_failure"
-        elif scene.stop.post_peak is not None and _past_peak(history, scene.stop.post_peak):
+        elif (start is not None and scene.stop.post_peak is not None
+              and _past_peak(history, scene.stop.post_peak, start)):
             reason = "post_peak"
         elif steps >= target:
             reason = ("max_steps" if max_steps is not None and steps >= max_steps
                       and state.displacement < limit * (1.0 - 1e-12) else "displacement")
         elif phase == APPROACH and state.onset_measure() >= scene.loading.onset:
             phase = PEAK
-        elif phase == PEAK and speeds is not None and first_major_peak(
+        elif phase == PEAK and start is not None and speeds is not None and first_major_peak(
                 0.5 * (np.asarray(history["force_top"])
-                       + np.asarray(history["force_bottom"]))).found:
+                       + np.asarray(history["force_bottom"])), start=start).found:
             phase = POST_PEAK
         if speeds is not None and reason is None and state.speed != speeds[phase]:
             state.set_speed(scene, speeds[phase])

@@ -59,6 +59,11 @@ SPEEDS = (10.0, 3.0, 1.0, 0.3, 0.1, 0.03)
 REFERENCE_SPEED = 0.01
 #: Platen friction of every run (that of the Table 2 study).
 FRICTION = 0.5
+#: Adaptive loadings tried: (slow, fast, onset) of fdem.AdaptiveLoading.
+ADAPTIVE = ((0.03, 0.1, 0.5), (0.03, 0.3, 0.5), (0.03, 1.0, 0.5), (0.03, 0.3, 0.8),
+            (0.01, 0.1, 0.5), (0.1, 1.0, 0.5))
+#: Platen speed of the mesh-scatter runs (the package's default).
+MESH_SCATTER_SPEED = 0.03
 #: Peak-force error the defaults must meet.
 TARGET_ERROR = 0.02
 
@@ -186,7 +191,7 @@ def plan(size: str = "full") -> list[Setting]:
         base = {"particle": "disc", "diameter": d}
         out = [Setting("reference", platen_speed=0.03, **base)]
         out += [Setting("speed", platen_speed=v, **base) for v in (1.0, 0.3, 0.1)]
-        out += [Setting("adaptive", platen_speed=0.03, loading=(1.0, 1.0), **base)]
+        out += [Setting("adaptive", platen_speed=0.03, loading=(0.3, 0.5), **base)]
         out += [Setting("mass_scaling", platen_speed=0.1, density_scale=100.0, **base)]
         out += [Setting("perturbed", platen_speed=0.3, perturbation=0.01, seed=s, **base)
                 for s in (1, 2)]
@@ -200,35 +205,33 @@ def plan(size: str = "full") -> list[Setting]:
         out.append(Setting("reference", p, REFERENCE_SPEED))
         out += [Setting("speed", p, v) for v in SPEEDS]
     for p in PARTICLES:
-        out += [Setting("adaptive", p, v, loading=(1.0, onset))
-                for onset in (1.0, 0.8) for v in (0.1, 0.03, 0.01)]
+        out += [Setting("adaptive", p, slow, loading=(fast, onset))
+                for slow, fast, onset in ADAPTIVE]
     for p in PARTICLES:
-        out += [Setting("damping", p, v, damping=c) for v in (0.3, 0.1) for c in (0.02, 0.3, 1.0)]
+        out += [Setting("damping", p, 0.1, damping=c) for c in (0.02, 0.3, 1.0)]
         out += [Setting("safety", p, 0.1, safety=s) for s in (0.5, 0.95)]
     out.append(Setting("mass_scaling", "disc", 0.1, density_scale=100.0))
-    # mesh convergence (disc) and the mesh-objective penalty
-    for h in (2e-3, 1e-3):
-        for k in ("table", "50"):
-            if not (h == 1e-3 and k == "table"):
-                out.append(Setting("reference", "disc", REFERENCE_SPEED, mesh_size=h, penalty=k))
-                out += [Setting("speed", "disc", v, mesh_size=h, penalty=k)
-                        for v in (1.0, 0.3, 0.1, 0.03)]
-                out.append(Setting("adaptive", "disc", 0.03, mesh_size=h, penalty=k,
-                                   loading=(1.0, 1.0)))
-    out.append(Setting("reference", "Rd=0.5/0", REFERENCE_SPEED, penalty="50"))
-    out += [Setting("speed", "Rd=0.5/0", v, penalty="50") for v in (1.0, 0.3, 0.1, 0.03)]
-    out.append(Setting("adaptive", "Rd=0.5/0", 0.03, penalty="50", loading=(1.0, 1.0)))
-    for k in ("table", "50"):
-        out.append(Setting("reference", "disc", 0.03, mesh_size=5e-4, penalty=k,
-                           loading=(1.0, 1.0)))
-        out += [Setting("speed", "disc", v, mesh_size=5e-4, penalty=k) for v in (0.3, 0.1)]
+    # mesh convergence (disc) and the mesh-objective penalty, whose time step is 5-7
+    # times smaller: its references at 1 and 0.5 mm run slower only where it matters
+    disc = {"particle": "disc"}
+    out.append(Setting("reference", platen_speed=REFERENCE_SPEED, mesh_size=2e-3, **disc))
+    out.append(Setting("reference", platen_speed=REFERENCE_SPEED, mesh_size=2e-3,
+                       penalty="50", **disc))
+    out.append(Setting("reference", platen_speed=0.03, penalty="50", **disc))
+    for h, k in ((2e-3, "table"), (2e-3, "50"), (1e-3, "50")):
+        out += [Setting("speed", platen_speed=v, mesh_size=h, penalty=k, **disc)
+                for v in (1.0, 0.3, 0.1)]
+        out.append(Setting("adaptive", platen_speed=0.03, mesh_size=h, penalty=k,
+                           loading=(0.3, 0.5), **disc))
+    out.append(Setting("reference", platen_speed=0.03, mesh_size=5e-4, **disc))
+    out.append(Setting("speed", platen_speed=0.1, mesh_size=5e-4, **disc))
+    # no reference: at 0.5 mm the mesh-objective time step is 7 times smaller again
+    out.append(Setting("speed", platen_speed=0.1, mesh_size=5e-4, penalty="50", **disc))
     # the spread no setting removes, and the mesh-induced scatter
     for p in ("disc", "Rd=0.5/0"):
-        for v in (1.0, 0.3, 0.1):
+        for v in (0.3, 0.1, 0.03):
             out += [Setting("perturbed", p, v, perturbation=0.01, seed=s) for s in range(1, 6)]
-        out += [Setting("perturbed", p, 0.03, loading=(1.0, 1.0), perturbation=0.01, seed=s)
-                for s in range(1, 6)]
-    out += [Setting("mesh_scatter", "Rd=0.5/0", 0.1, perturbation=0.15, seed=s)
+    out += [Setting("mesh_scatter", "Rd=0.5/0", MESH_SCATTER_SPEED, perturbation=0.15, seed=s)
             for s in range(1, 11)]
     return out
 

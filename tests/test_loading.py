@@ -125,6 +125,7 @@ def test_adaptive_loading_survives_the_result_file(tmp_path, disc_mesh):
     ({"post_peak": -1.0}, "positive speed"),
     ({"onset": 0.0}, "QUADS measure in (0, 1]"),
     ({"onset": 1.5}, "QUADS measure in (0, 1]"),
+    ({"settle": -1.0}, "periods >= 0"),
 ])
 def test_bad_adaptive_loading_is_refused(options, message):
     with pytest.raises(fdem.errors.InvalidInputError, match=message.replace("(", r"\(")
@@ -136,3 +137,28 @@ def test_adaptive_loading_needs_the_affine_start(disc_mesh):
     with pytest.raises(fdem.errors.InvalidInputError, match="affine"):
         fdem.compression_scene(disc_mesh, mesh_size=1e-3, loading=fdem.AdaptiveLoading(),
                                initial_velocity="rest")
+
+
+def test_peak_search_skips_the_approach_and_the_settling(disc_mesh):
+    """An adaptive run's peak is searched from ``settle`` periods ``2 H / c_p`` after the
+    switch to the slow speed: a drop in the approach (here a synthetic one) is not a
+    peak; at constant speed the search starts at 0."""
+    from fdem.loading import peak_search_start
+
+    loading = fdem.AdaptiveLoading(fast=1.0, onset=0.5, settle=2.0)
+    scene = fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.1,
+                                   loading=loading)
+    period = 2.0 * scene.height / scene.solid.p_wave_speed
+    time = np.arange(40) * 0.5 * period
+    speeds = np.where(np.arange(40) < 10, 1.0, 0.1)
+    # the switch is at sample 9 (the chunk ending at 10 ran slow): settled 4 samples on
+    assert peak_search_start(time, speeds, scene) == 13
+    assert peak_search_start(time[:12], speeds[:12], scene) is None
+    assert peak_search_start(time[:9], speeds[:9], scene) is None
+    constant = fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.1)
+    assert peak_search_start(time, speeds, constant) == 0
+    force = np.concatenate([np.linspace(0, 10, 8), np.ones(6), np.linspace(1, 20, 12),
+                            np.linspace(20, 2, 14)])
+    assert fdem.first_major_peak(force).index == 7  # the drop after 10 is a peak from 0
+    later = fdem.first_major_peak(force, start=13)
+    assert later.found and later.index == 25 and later.force == 20.0
