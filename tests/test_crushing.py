@@ -42,7 +42,7 @@ def _deepest_overlaps(result):
 def broken_small_disc():
     """A 10 mm disc broken to 3 % strain between platens of friction 0.5: its fragments
     fly and touch (fragment contact and friction both at work)."""
-    return fdem.crush(_disc(5e-3, 400), mesh_size=H, friction=0.5,
+    return fdem.crush(_disc(5e-3, 400), mesh_size=H, platen_speed=0.1, friction=0.5,
                       stop=fdem.Stop(strain=0.03))
 
 
@@ -67,9 +67,9 @@ def test_broken_disc_energy_and_interpenetration(broken_small_disc):
 @pytest.fixture(scope="module")
 def jaws():
     disc = _disc(RADIUS)
-    first = fdem.crush(disc, mesh_size=H, platens="jaws",
+    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws",
                        stop=fdem.Stop(strain=0.02, first_failure=True))
-    return first, fdem.crush(disc, mesh_size=H, platens="jaws")
+    return first, fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws")
 
 
 def _failed_positions(result):
@@ -114,11 +114,12 @@ def test_disc_between_flat_platens_fails_locally_then_splits():
     """The seed 003 arrangement: the first face fails under a platen (the contact is
     narrower than an element) while the disc is whole; at the stop it is in two parts."""
     disc = _disc(RADIUS)
-    first = fdem.crush(disc, mesh_size=H, stop=fdem.Stop(strain=0.02, first_failure=True))
+    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, stop=fdem.Stop(strain=0.02,
+                       first_failure=True))
     y = _failed_positions(first)[:, 1]
     assert np.all(np.abs(y) > 0.8 * RADIUS)
     assert first.n_fragments == 1
-    result = fdem.crush(disc, mesh_size=H)
+    result = fdem.crush(disc, mesh_size=H, platen_speed=0.1)
     assert result.stop_reason == "post_peak"
     assert (result.fragments.mass_fractions >= 0.1).sum() == 2
     assert result.crushing_strength == pytest.approx(0.9 * result.peak_force / (2 * RADIUS),

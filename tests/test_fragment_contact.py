@@ -146,7 +146,7 @@ def test_candidates_equal_a_brute_force_search():
     rng = np.random.default_rng(5)
     theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     scene = fdem.compression_scene(2e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
-                                   mesh_size=0.5e-3)
+                                   mesh_size=0.5e-3, platen_speed=0.1)
     x = scene.points + rng.normal(0.0, 2e-5, scene.points.shape)
     # the upper half slides over the lower one
     x[scene.points[:, 1] > 0] += [0.4e-3, -0.6e-3]

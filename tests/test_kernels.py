@@ -603,7 +603,8 @@ def system(square):
     element about to fail by energy, one softened, one failed.
     """
     rng = np.random.default_rng(71)
-    scene = fdem.compression_scene(square, mesh_size=SIZE, damping=0.05, friction=0.3)
+    scene = fdem.compression_scene(square, mesh_size=SIZE, platen_speed=0.1, damping=0.05,
+                                   friction=0.3)
     s = _State(scene)
     n = scene.n_nodes
     centre = s.x.mean(axis=0)

@@ -135,7 +135,8 @@ def test_bad_adaptive_loading_is_refused(options, message):
 
 def test_adaptive_loading_needs_the_affine_start(disc_mesh):
     with pytest.raises(fdem.errors.InvalidInputError, match="affine"):
-        fdem.compression_scene(disc_mesh, mesh_size=1e-3, loading=fdem.AdaptiveLoading(),
+        fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.1,
+                               loading=fdem.AdaptiveLoading(),
                                initial_velocity="rest")
 
 

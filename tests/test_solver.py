@@ -70,7 +70,7 @@ def small_disc():
 
 @pytest.mark.parametrize("start, damping", [("affine", 0.0), ("affine", 0.5), ("rest", 0.5)])
 def test_elastic_disc_compression_conserves_energy(small_disc, start, damping):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, cohesive=False,
                                    stop=fdem.Stop(strain=0.005), damping=damping,
                                    initial_velocity=start, history_points=3000)
     result = fdem.run(scene)
@@ -90,7 +90,7 @@ def test_elastic_disc_compression_conserves_energy(small_disc, start, damping):
 
 
 def test_energy_balance_up_to_the_first_failed_element(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.1,
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.1,
                                    stop=fdem.Stop(strain=0.05, first_failure=True))
     result = fdem.run(scene)
     assert result.stop_reason == "first_failure"
@@ -103,7 +103,8 @@ def test_energy_balance_up_to_the_first_failed_element(small_disc):
 
 
 def test_friction_work_is_accounted(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, friction=0.5, damping=0.1,
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, friction=0.5,
+                                   damping=0.1,
                                    stop=fdem.Stop(strain=0.01))
     result = fdem.run(scene)
     assert result.energy_balance_error < 0.01
@@ -120,7 +121,7 @@ def test_max_steps_stop_and_no_platen_force_at_the_start(small_disc):
 
 
 def test_result_round_trip(tmp_path, small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.1,
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.1,
                                    stop=fdem.Stop(strain=0.004), outputs=("final_state",))
     result = fdem.run(scene)
     path = result.save(tmp_path / "run")
@@ -153,27 +154,29 @@ def test_malformed_result_files_are_refused(tmp_path):
 
 
 def test_user_time_step_above_the_limit_is_refused(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3)
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1)
     limit = scene.time_step.limit
-    too_large = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=1.01 * limit)
+    too_large = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
+                                       dt=1.01 * limit)
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit"):
         _ = too_large.time_step
-    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=1.01 * limit, force_dt=True)
+    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
+                                    dt=1.01 * limit, force_dt=True)
     assert forced.time_step.dt == pytest.approx(1.01 * limit)
-    ok = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=0.5 * limit)
+    ok = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, dt=0.5 * limit)
     assert ok.time_step.dt == 0.5 * limit
 
 
 def test_time_step_reports_its_terms(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3)
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1)
     step = scene.time_step
     assert step.limit <= min(step.solid, step.cohesive, step.contact)
-    stiff = fdem.compression_scene(small_disc, mesh_size=0.25e-3,
+    stiff = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
                                    material=ROCK.with_cohesive(ROCK.cohesive.with_penalty(
                                        100 * ROCK.cohesive.kn)))
     assert stiff.time_step.limiting == "cohesive"
     assert stiff.time_step.limit < 0.5 * step.limit
-    damped = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.5)
+    damped = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.5)
     assert damped.time_step.limit < step.limit
 
 
@@ -184,15 +187,17 @@ def test_stiffness_loss_of_table1_penalty_is_reported():
     disc = _disc(5e-3, 800)
     ratios = []
     for size in (2e-3, 1e-3, 0.5e-3):
-        scene = fdem.compression_scene(disc, mesh_size=size)
+        scene = fdem.compression_scene(disc, mesh_size=size, platen_speed=0.1)
         ratios.append(scene.stiffness_ratio)
     assert ratios[0] > ratios[1] > ratios[2]
     one_d = [1.0 / (1.0 + ROCK.solid.E / (ROCK.cohesive.kn * h)) for h in (2e-3, 1e-3, 0.5e-3)]
     for ratio, estimate in zip(ratios, one_d, strict=True):
         assert 0.3 * estimate < ratio < estimate
-    objective = fdem.compression_scene(disc, mesh_size=1e-3, cohesive_penalty=50.0)
+    objective = fdem.compression_scene(disc, mesh_size=1e-3, platen_speed=0.1,
+                                       cohesive_penalty=50.0)
     assert objective.stiffness_ratio > 0.9
-    assert objective.time_step.limit < fdem.compression_scene(disc, mesh_size=1e-3).time_step.limit
+    assert objective.time_step.limit < fdem.compression_scene(disc, mesh_size=1e-3,
+                                                              platen_speed=0.1).time_step.limit
 
 
 @pytest.mark.parametrize("options, message", [
@@ -216,13 +221,14 @@ def test_bad_stops_and_materials_are_refused(small_disc):
     with pytest.raises(fdem.InvalidInputError, match="nu must lie"):
         fdem.Elastic(E=1e9, nu=0.5, density=1000.0)
     with pytest.raises(fdem.InvalidInputError, match="unknown options"):
-        fdem.crush(small_disc, mesh_size=0.25e-3, speed=1.0)
+        fdem.crush(small_disc, mesh_size=0.25e-3, platen_speed=0.1, speed=1.0)
 
 
 def test_instability_error_says_what_to_change(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.002))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
+                                   stop=fdem.Stop(strain=0.002))
     limit = scene.time_step.limit
-    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, dt=3.0 * limit,
+    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, dt=3.0 * limit,
                                     force_dt=True, stop=fdem.Stop(strain=0.002))
     with pytest.raises(fdem.InstabilityError) as info:
         fdem.run(forced)
@@ -234,7 +240,7 @@ def test_instability_error_says_what_to_change(small_disc):
 
 
 def test_runs_are_reproducible(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, damping=0.1,
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.1,
                                    stop=fdem.Stop(strain=0.004))
     first, second = fdem.run(scene), fdem.run(scene)
     np.testing.assert_array_equal(first.history["force_top"], second.history["force_top"])
