@@ -550,7 +550,7 @@ def compression_scene(
     material: Rock = SANDSTONE,
     mesh_size: float = 1e-3,
     *,
-    platen_speed: float = 0.1,
+    platen_speed: float = 0.03,
     damping: float = 0.1,
     friction: float = 0.0,
     stop: Stop = DEFAULT_STOP,
@@ -587,6 +587,12 @@ def compression_scene(
     platen_penalty : float, optional
         Contact stiffness per unit length (Pa/m); default ``E / ((1 - nu^2) h)``, which
         keeps the penetration below about 1 % of h at the contact stresses of crushing.
+
+    platen_speed : float
+        Top platen speed, m/s. The default 0.03 m/s is the fastest constant speed whose
+        first major peak lies within 2 % of the 0.01 m/s reference on the 50 mm disc and
+        on three Table 2 particles (``python -m studies accuracy``, ``docs/accuracy``): at
+        0.1 m/s one of them, an angular particle, peaks 45 % too high.
 
     The other parameters are those of :class:`Scene` (here ``damping`` defaults to 0.1,
     relative to each node's running mean velocity).

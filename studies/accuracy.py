@@ -450,8 +450,9 @@ def _csv_cell(value) -> str:
 
 
 def _label(r) -> str:
-    if r["family"] == "adaptive":
-        return f"adaptive {r['platen_speed']:g} m/s, onset {r['loading'][1]:g}"
+    if r["loading"] is not None:
+        fast, onset = r["loading"]
+        return f"{fast:g} m/s to QUADS {onset:g}, then {r['platen_speed']:g} m/s"
     if r["family"] == "damping":
         return f"{r['platen_speed']:g} m/s, damping {r['damping']:g}"
     if r["family"] == "safety":
@@ -522,8 +523,10 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
     lines = ["# Error against run time", "",
              "Errors are relative to the reference run of the same particle, mesh and "
              f"penalty (constant {REFERENCE_SPEED:g} m/s unless noted). Wall time: "
-             "`fdem.run` only, two runs side by side on the 2 cores, one numba thread each.",
-             ""]
+             "`fdem.run` only, two runs side by side on the 2 cores, one numba thread each "
+             "(at times beside a third process: the steps are the cost measure that does "
+             "not depend on the load of the machine). Adaptive runs read "
+             "'fast m/s to QUADS onset, then slow m/s'.", ""]
     main = [r for r in rows if r["mesh_size"] == 1e-3 and r["penalty"] == "table"
             and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
     lines += ["## 1 mm mesh, Table 1 kn", "",
@@ -559,8 +562,7 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
     for r in sorted((r for r in rows if r["family"] == "reference" and r["particle"] == "disc"
                      and "error" not in r),
                     key=lambda r: (r["penalty"], -r["mesh_size"])):
-        how = " (adaptive 0.03 m/s)" if r["loading"] else ""
-        lines.append(f"| {r['mesh_size'] * 1e3:g} | {r['penalty']}{how} | "
+        lines.append(f"| {r['mesh_size'] * 1e3:g} | {r['penalty']} ({_label(r)}) | "
                      f"{r['peak_force'] / 1e3:.1f} | {r['crushing_strength'] / 1e6:.3f} | "
                      f"{r['displacement_at_peak'] * 1e3:.4f} | {r['dt'] * 1e9:.1f} | "
                      f"{r['wall_time']:.1f} |")

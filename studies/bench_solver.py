@@ -1,7 +1,8 @@
 """Benchmark of the explicit solver: numba step cost, threads, numpy baseline, compile, runs.
 
 On the 50 mm disc (4000-vertex contour) built with
-``fdem.compression_scene(disc, mesh_size=h, damping=0.1, stop=Stop(strain=0.01))``,
+``fdem.compression_scene(disc, mesh_size=h, damping=0.1, platen_speed=0.1,
+stop=Stop(strain=0.01))``,
 for each mesh size ``h`` this prints
 
 - the node, triangle and cohesive counts and the time step;
@@ -76,7 +77,7 @@ def disc(radius: float = DISC_RADIUS, n: int = DISC_VERTICES) -> np.ndarray:
 
 def table_scene(size: float, contour: np.ndarray | None = None) -> fdem.Scene:
     contour = disc() if contour is None else contour
-    return fdem.compression_scene(contour, mesh_size=size, damping=0.1,
+    return fdem.compression_scene(contour, mesh_size=size, damping=0.1, platen_speed=0.1,
                                   stop=fdem.Stop(strain=0.01, first_failure=False))
 
 
@@ -347,7 +348,7 @@ fdem.run(fdem.compression_scene(contour, mesh_size=4e-3, stop=fdem.Stop(strain=0
 rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 tracemalloc.start()
 start = time.perf_counter()
-scene = fdem.compression_scene(contour, mesh_size=size, damping=0.1,
+scene = fdem.compression_scene(contour, mesh_size=size, damping=0.1, platen_speed=0.1,
                                stop=fdem.Stop(strain=0.02, first_failure=True))
 scene.time_step
 built = time.perf_counter()

@@ -7,6 +7,7 @@ or so on 2 cores.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 import signal
@@ -61,7 +62,8 @@ def test_tiny_sweep_file_parses_into_its_cases():
     options = cases[0].options
     assert options == {"mesh_size": 5e-3, "friction": 0.0, "stop": fdem.Stop(strain=0.01)}
     # the row records every keyword of compression_scene, defaults included
-    assert cases[0].solver["platen_speed"] == 0.1
+    default = inspect.signature(fdem.compression_scene).parameters["platen_speed"].default
+    assert cases[0].solver["platen_speed"] == default
     assert cases[0].solver["material"] == "SANDSTONE"
 
 
