@@ -37,6 +37,10 @@ ALGORITHMS = {"frontal-delaunay": 6, "delaunay": 5, "meshadapt": 1}
 #: A mesh whose smallest angle (degrees) is below this is reported with a warning.
 POOR_MIN_ANGLE = 15.0
 
+#: A mesh with an edge longer than this times the size is not refined: it is meshed again
+#: with Delaunay, or refused.
+MAX_EDGE_OVER_SIZE = 2.0
+
 # Largest element size relative to the area-equivalent diameter: coarser than this the
 # particle is less than two elements across and the "mesh" is a handful of triangles.
 _MAX_SIZE_OVER_DIAMETER = 0.5
@@ -530,6 +534,17 @@ def _triangulate(
     return points, triangles
 
 
+def _meshed(boundary: np.ndarray, size: float, algorithm: str, verbose: bool) -> TriMesh:
+    node_points, triangles = _triangulate(boundary, size, ALGORITHMS[algorithm], verbose)
+    mesh = TriMesh(node_points, triangles).compacted()
+    if mesh.quality.n_boundary_edges != len(boundary):
+        raise MeshingError(
+            f"gmsh changed the boundary: {mesh.quality.n_boundary_edges} boundary edges "
+            f"instead of {len(boundary)}"
+        )
+    return mesh
+
+
 def mesh_contour(
     contour: np.ndarray,
     size: float,
@@ -571,7 +586,8 @@ def mesh_contour(
         If ``size`` is not positive and finite, or exceeds half the particle's
         area-equivalent diameter.
     MeshingError
-        If gmsh fails.
+        If gmsh fails, or leaves an edge longer than twice ``size`` with both the asked
+        algorithm and Delaunay (an unrefined mesh, see the notes).
 
     Notes
     -----
@@ -580,9 +596,11 @@ def mesh_contour(
     offset); gmsh then meshes that polygon with exactly one element per edge and sizes
     ``size`` inside (Frontal-Delaunay by default). gmsh runs in-process, silent unless
     ``verbose``, single-threaded with a fixed random seed so the same input gives the
-    same mesh; each call initialises and finalises gmsh (or, if the caller has a gmsh
-    session open, adds and removes its own model), so nothing accumulates over
-    thousands of calls.
+    same mesh. Frontal-Delaunay can stop refining behind a boundary rippled below the
+    size; a mesh with an edge longer than twice the size is then made with Delaunay
+    (with a warning), or refused. Each call initialises and finalises gmsh (or, if the
+    caller has a gmsh session open, adds and removes its own model), so nothing
+    accumulates over thousands of calls.
     """
     points = normalized_contour(contour)
     if isinstance(size, bool) or not isinstance(size, (int, float, np.integer, np.floating)):
@@ -601,13 +619,19 @@ def mesh_contour(
         raise InvalidInputError(f"algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}")
 
     boundary = _resampled(points, size, float(corner_angle), preserve_area)
-    node_points, triangles = _triangulate(boundary, size, ALGORITHMS[algorithm], verbose)
-    mesh = TriMesh(node_points, triangles).compacted()
-    if mesh.quality.n_boundary_edges != len(boundary):
+    mesh = _meshed(boundary, size, algorithm, verbose)
+    if mesh.quality.edge_length_max > MAX_EDGE_OVER_SIZE * size and algorithm != "delaunay":
+        # frontal-Delaunay can stop refining behind a boundary rippled below the size
+        # (seen: 340 triangles with 49 mm edges at 1 mm); Delaunay refines it
+        logger.warning(
+            "gmsh %s left edges of %.3g m at size %.3g m; meshing again with delaunay",
+            algorithm, mesh.quality.edge_length_max, size)
+        mesh = _meshed(boundary, size, "delaunay", verbose)
+    if mesh.quality.edge_length_max > MAX_EDGE_OVER_SIZE * size:
         raise MeshingError(
-            f"gmsh changed the boundary: {mesh.quality.n_boundary_edges} boundary edges "
-            f"instead of {len(boundary)}"
-        )
+            f"gmsh left edges of {mesh.quality.edge_length_max:.3g} m, more than "
+            f"{MAX_EDGE_OVER_SIZE:g} times the size {size:.3g} m: the mesh is not refined; "
+            "smooth the contour below the mesh size or try another algorithm")
     quality = mesh.quality
     logger.debug(
         "meshed contour (%d vertices, boundary %d) at size %.3g: %s; area error %.2e",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 import resource
 import sys
@@ -461,3 +462,31 @@ def test_compacted_drops_unused_nodes():
     compact = mesh.compacted()
     assert np.array_equal(compact.points, mesh.points[1:])
     assert np.array_equal(compact.triangles, [[0, 1, 2]])
+
+
+def _rippled_disc(amplitude, harmonic=196, radius=0.025, n=8192):
+    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
+    r = radius * (1.0 + amplitude * np.sin(harmonic * theta))
+    return np.column_stack([r * np.cos(theta), r * np.sin(theta)])
+
+
+def test_an_unrefined_frontal_mesh_is_meshed_again_with_delaunay(caplog):
+    """A 50 mm disc rippled by 0.37 mm at 0.8 mm wavelength: gmsh's frontal-Delaunay
+    stops refining (340 triangles, 49 mm edges at size 1 mm); the mesh is made again
+    with Delaunay, refined, with a warning."""
+    contour = _rippled_disc(0.015)
+    with caplog.at_level(logging.WARNING, logger="fdem.mesh"):
+        mesh = fdem.mesh_contour(contour, 1e-3)
+    assert "meshing again with delaunay" in caplog.text
+    assert mesh.quality.edge_length_max <= 2e-3
+    assert mesh.quality.area == pytest.approx(fdem.polygon_area(contour), rel=1e-9)
+    assert len(mesh.triangles) > 0.8 * mesh.quality.area / (np.sqrt(3) / 4 * 1e-6)
+
+
+def test_a_mesh_no_algorithm_refines_is_refused(monkeypatch):
+    from fdem import mesh as meshing
+
+    coarse = fdem.mesh_contour(_rippled_disc(0.0, n=64), 10e-3)
+    monkeypatch.setattr(meshing, "_meshed", lambda *args: coarse)
+    with pytest.raises(fdem.errors.MeshingError, match="not refined"):
+        fdem.mesh_contour(_rippled_disc(0.0, n=64), 1e-3)
