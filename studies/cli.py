@@ -30,6 +30,9 @@ accuracy
     Error against run time (:mod:`studies.accuracy`): the disc and three Table 2 particles
     over platen speed, adaptive loading, damping, safety factor, mesh and penalty, against
     converged references; a CSV, a summary and the error-time figure with its Pareto front.
+stability
+    The numerical stability suite on stiff and extreme cases (:mod:`studies.stability`):
+    each case completes with a small energy error or is refused with a clear error.
 """
 
 from __future__ import annotations
@@ -132,6 +135,9 @@ def _parser() -> argparse.ArgumentParser:
     sub.add_parser("accuracy", add_help=False,
                    help="error against run time, adaptive loading, defaults (options: "
                         "python -m studies accuracy --help)")
+    sub.add_parser("stability", add_help=False,
+                   help="stability suite on stiff and extreme cases (options: "
+                        "python -m studies stability --help)")
     return p
 
 
@@ -155,6 +161,10 @@ def main(argv=None) -> int:
         from .accuracy import main as accuracy
 
         return accuracy(argv[1:])
+    if argv[:1] == ["stability"]:
+        from .stability import main as stability
+
+        return stability(argv[1:])
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
