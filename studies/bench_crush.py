@@ -1,7 +1,7 @@
 """One crushing test of the 50 mm disc to the default stop, and its mesh sensitivity.
 
-``python -m studies.bench_crush`` runs ``fdem.crush`` (Table 1 sandstone, 0.1 m/s,
-damping 0.1, the default post-peak stop) for each mesh size, penalty and platen choice
+``python -m studies.bench_crush`` runs ``fdem.crush`` (Table 1 sandstone, the default
+platen speed, damping 0.1, the default post-peak stop) for each mesh size, penalty and platen choice
 asked for, and prints the first major peak, crushing and Brazilian strengths, the
 displacement at the peak, the failed faces at the stop and how many of them lie within 5
 mm of a platen (local crushing) or not (a split), the energy balance error, the
