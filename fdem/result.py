@@ -165,6 +165,18 @@ class Result:
                 float(self.history["force_bottom"][:end].max()))
 
     @property
+    def peak_imbalance(self) -> float:
+        """``|F_top - F_bottom| / (F_top + F_bottom)`` at the peak sample; nan without a
+        peak. Quasi-statically both platens carry the load; a large imbalance means the
+        peak is dynamic (a fast platen) or a contact spike (a platen penalty too stiff for
+        the run), not the particle's strength."""
+        if not self.peak.found:
+            return float("nan")
+        top = self.history["force_top"][self.peak.index]
+        bottom = self.history["force_bottom"][self.peak.index]
+        return float(abs(top - bottom) / (top + bottom)) if top + bottom > 0 else float("nan")
+
+    @property
     def displacement_at_peak(self) -> float:
         return float(self.history["displacement"][self.peak.index]) if self.peak.found \
             else float("nan")

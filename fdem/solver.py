@@ -416,13 +416,23 @@ def run(scene: Scene, progress=None) -> Result:
         extra.update(snapshots.arrays())
     logger.info("run: %d steps of %.3g s in %.3g s, energy error %.2g, stop %s", steps, dt,
                 wall, float(arrays["energy_error"].max()), reason)
-    return Result(
+    result = Result(
         history=arrays, energy_balance_error=float(arrays["energy_error"].max()), dt=dt,
         dt_limit=step.limit, dt_limiting=step.limiting, steps=steps, wall_time=wall,
         stop_reason=reason, damage=state.state[:, DAMAGE].copy(),
         failed=state.state[:, FAILED] != 0.0, stiffness_ratio=scene.stiffness_ratio,
         max_penetration=float(arrays["max_penetration"].max()), scene=scene, state=extra)
+    if result.peak_imbalance > PEAK_IMBALANCE:
+        logger.warning(
+            "the platens carry %.3g and %.3g N/m at the first major peak (imbalance %.2f): "
+            "the peak is dynamic or a contact spike, not a quasi-static strength; lower the "
+            "platen speed or the platen penalty", result.history["force_top"][result.peak.index],
+            result.history["force_bottom"][result.peak.index], result.peak_imbalance)
+    return result
 
+
+#: Top-bottom imbalance of the platen forces at the peak above which a run warns.
+PEAK_IMBALANCE = 0.05
 
 _SCENE_OPTIONS = frozenset(inspect.signature(compression_scene).parameters) - {"particle"}
 

@@ -453,13 +453,6 @@ def _guard(budget: float) -> Callable[[float], None]:
     return progress
 
 
-def peak_imbalance(result: fdem.Result) -> float:
-    """``|F_top - F_bottom| / (F_top + F_bottom)`` at the first major peak's sample."""
-    i = result.peak.index
-    top, bottom = result.history["force_top"][i], result.history["force_bottom"][i]
-    return float(abs(top - bottom) / (top + bottom))
-
-
 def _finite_history(result: fdem.Result) -> bool:
     return all(np.all(np.isfinite(values)) for values in result.history.values())
 
@@ -497,9 +490,9 @@ def judge(case: Case, result: fdem.Result | None, error: Exception | None) -> tu
             f"damage {result.history['max_damage'].max():.3g})")
     elif not math.isfinite(result.crushing_strength):
         problems.append("strength not finite")
-    elif case.quasi_static and not peak_imbalance(result) <= PEAK_IMBALANCE:
+    elif case.quasi_static and not result.peak_imbalance <= PEAK_IMBALANCE:
         problems.append(f"peak not carried by both platens (imbalance "
-                        f"{peak_imbalance(result):.3g})")
+                        f"{result.peak_imbalance:.3g})")
     longest = float(result.scene.edge_lengths.max()) / h
     if not longest <= MAX_EDGE_RATIO:
         problems.append(f"mesh edges up to {longest:.3g} h")
@@ -527,7 +520,7 @@ def _row(case: Case, result: fdem.Result | None, error: Exception | None,
             energy_error=result.energy_balance_error, dt=result.dt, dt_limit=result.dt_limit,
             dt_limiting=result.dt_limiting, steps=result.steps, wall_time=result.wall_time,
             peak_force=result.peak_force, crushing_strength=result.crushing_strength,
-            peak_imbalance=peak_imbalance(result) if result.peak.found else math.nan,
+            peak_imbalance=result.peak_imbalance,
             n_fragments=result.n_fragments, failed_faces=int(result.failed.sum()),
             max_edge_h=float(result.scene.edge_lengths.max()) / h,
             platen_penetration_h=result.max_penetration / h,

@@ -163,3 +163,19 @@ def test_peak_search_skips_the_approach_and_the_settling(disc_mesh):
     assert fdem.first_major_peak(force).index == 7  # the drop after 10 is a peak from 0
     later = fdem.first_major_peak(force, start=13)
     assert later.found and later.index == 25 and later.force == 20.0
+
+
+def test_peak_imbalance_flags_a_dynamic_peak(disc_mesh, caplog):
+    """Both platens carry a quasi-static peak (imbalance under 2 % at 0.1 m/s); at
+    30 m/s the top platen carries more and the run warns that the peak is dynamic."""
+    import logging
+
+    slow = fdem.crush(disc_mesh, mesh_size=1e-3, platen_speed=0.1, friction=0.5)
+    i = slow.peak.index
+    top, bottom = slow.history["force_top"][i], slow.history["force_bottom"][i]
+    assert slow.peak_imbalance == pytest.approx(abs(top - bottom) / (top + bottom))
+    assert slow.peak_imbalance < 0.02
+    with caplog.at_level(logging.WARNING, logger="fdem.solver"):
+        fast = fdem.crush(disc_mesh, mesh_size=1e-3, platen_speed=30.0, friction=0.5)
+    assert fast.peak_imbalance > 0.05
+    assert "the peak is dynamic or a contact spike" in caplog.text
