@@ -1,10 +1,13 @@
 """Adaptive platen speed: fast on the elastic approach, slow through the peak.
 
 The cohesive law is rate-independent, so the speed only sets how far the explicit
-solution lies from the quasi-static one. That distance matters where the particle
-softens, from the onset of damage through the first major peak, and hardly on the
-elastic approach, where the response is linear and a fast platen only adds a small
-kinetic energy. :class:`AdaptiveLoading` drives the platen at ``fast`` until the largest
+solution lies from the quasi-static one. The premise of this controller is that the
+distance matters where the particle softens, from the onset of damage through the first
+major peak, and hardly on an elastic approach. It holds for the disc; it does not hold
+for irregular particles, which seat, slide on frictional platens and chip corners on the
+approach, all path-dependent (``python -m studies accuracy``, ``docs/accuracy``: no
+controller tried beat the best constant speed at 2 % error on the Table 2 particles).
+:class:`AdaptiveLoading` drives the platen at ``fast`` until the largest
 QUADS measure of the intact cohesive elements (eq 3, 1 at onset) reaches ``onset``, at
 the scene's ``platen_speed`` from there until the first major peak is found (its 20 %
 drop, :func:`fdem.measures.first_major_peak`), and at ``post_peak`` after it (the stop

@@ -140,6 +140,21 @@ def cohesive_frame(x, side_a, side_b, k):
     return tangent, normal, pairs
 
 
+def onset_measure(x, side_a, side_b, law, state):
+    """Largest QUADS measure over the elements at their mid-element separation, 1 once
+    any element is past onset."""
+    kn, ks, tn0, ts0 = (float(law[i]) for i in range(4))
+    largest = 0.0
+    for k in range(len(side_a)):
+        if state[k][0] != 0.0:
+            return 1.0
+        (dn_a, ds_a), (dn_b, ds_b) = cohesive_frame(x, side_a, side_b, k)[2]
+        dn = max(0.5 * (dn_a + dn_b), 0.0)
+        ds = 0.5 * (ds_a + ds_b)
+        largest = max(largest, (kn * dn / tn0) ** 2 + (ks * ds / ts0) ** 2)
+    return largest
+
+
 #: A mode whose onset component is below this fraction of its pure-mode onset separation
 #: is absent from the onset (pure-mode onset of the other mode, to round-off).
 ABSENT_FRACTION = 1e-9

@@ -25,6 +25,7 @@ from fdem.cohesive_kernels import (
     cohesive_energy,
     initial_state,
     law_array,
+    onset_measure,
 )
 from fdem.contact_kernels import PLATEN_COLUMNS, platen_contact, platen_energy
 from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS, advance, energies
@@ -449,6 +450,24 @@ def test_cohesive_element_matches_naive_along_random_loading_paths(law):
         seen["compression"] += int(np.sum(amplitude * np.cos(direction) < 0.0))
         seen["failure"] += int(failed.sum())
     assert all(count > 0 for count in seen.values()), seen
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_onset_measure_matches_naive(mesh, law, seed):
+    """The largest QUADS measure of a randomly deformed, rotated mesh; 1 once one element
+    is past onset."""
+    rng = np.random.default_rng(seed)
+    side_a = writeable(mesh.cohesive_side_a, np.int64)
+    side_b = writeable(mesh.cohesive_side_b, np.int64)
+    x = writeable(mesh.points) + rng.uniform(-1.0, 1.0, mesh.points.shape) * 1e-7
+    x = x @ rotation(rng.uniform(-np.pi, np.pi)).T
+    state = initial_state(mesh.n_cohesive)
+    got = onset_measure(x, side_a, side_b, law, state)
+    assert 0.0 < got < 1.0
+    assert_matches("cohesive.onset_measure", np.array([got]),
+                   np.array([naive.onset_measure(x, side_a, side_b, law, state)]))
+    state[rng.integers(mesh.n_cohesive), 0] = 1.0
+    assert onset_measure(x, side_a, side_b, law, state) == 1.0
 
 
 def test_cohesive_energy_matches_naive(law):
