@@ -147,7 +147,8 @@ def _fake(energy_error=1e-3, failed=0, peak=1e5, history_value=1.0, penetration=
         scene=scene, history=history, energy_balance_error=energy_error,
         force=0.5 * (history["force_top"] + history["force_bottom"]),
         failed=np.arange(10) < failed, peak=SimpleNamespace(found=True, index=1),
-        peak_force=peak, crushing_strength=0.9 * peak / 0.05, max_penetration=penetration)
+        peak_force=peak, crushing_strength=0.9 * peak / 0.05, max_penetration=penetration,
+        peak_imbalance=abs(1e5 - bottom) / (1e5 + bottom))
 
 
 COMPLETES = stability.Case("made_up", "", lambda size: None)
