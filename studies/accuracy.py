@@ -105,11 +105,6 @@ class Setting:
             parts.append(f"d{self.diameter * 1e3:g}mm")
         return "_".join(parts)
 
-    @property
-    def reference_key(self) -> tuple:
-        """Runs compared with one reference share this key."""
-        return (self.particle, self.mesh_size, self.penalty, self.diameter)
-
 
 def _disc(diameter: float, n: int = 4000) -> np.ndarray:
     theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
@@ -314,15 +309,14 @@ _ERROR_OF = ("peak_force", "crushing_strength", "displacement_at_peak")
 def with_errors(records: list[dict]) -> list[dict]:
     """The records with the relative errors against their reference (``ref_<q>`` and
     ``error_<q>``), NaN where the reference (or the run) is missing or failed."""
-    references = {}
-    for r in records:
-        if r["family"] == "reference" and "error" not in r:
-            key = (r["particle"], r["mesh_size"], r["penalty"], r["diameter"])
-            references[key] = r
+    def key(r):  # runs compared with one reference share it
+        return (r["particle"], r["mesh_size"], r["penalty"], r["diameter"])
+
+    references = {key(r): r for r in records if r["family"] == "reference" and "error" not in r}
     rows = []
     for r in records:
         row = dict(r)
-        ref = references.get((r["particle"], r["mesh_size"], r["penalty"], r["diameter"]))
+        ref = references.get(key(r))
         for q in _ERROR_OF:
             value = r.get(q)
             good = ref is not None and value is not None and ref.get(q)
