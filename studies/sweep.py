@@ -150,16 +150,22 @@ _SIGNATURE = inspect.signature(fdem.compression_scene).parameters
 #: Keyword of :func:`fdem.compression_scene` -> the kinds of value it takes.
 SOLVER_OPTIONS: dict[str, tuple[str, ...]] = {
     name: _kinds(p.annotation) for name, p in _SIGNATURE.items() if name != "particle"}
-_STOP_FIELDS = tuple(f.name for f in dataclasses.fields(fdem.Stop))
-_LOADING_FIELDS = tuple(f.name for f in dataclasses.fields(fdem.AdaptiveLoading))
+#: Options given as a table of a dataclass's fields, by the annotation's name.
+_TABLE_KINDS = {"Stop": fdem.Stop, "AdaptiveLoading": fdem.AdaptiveLoading}
+
+
+def _fields(cls) -> tuple[str, ...]:
+    return tuple(f.name for f in dataclasses.fields(cls))
+
+
 #: Materials a sweep may name: the :class:`fdem.Rock` constants of :mod:`fdem`.
 MATERIALS = {name: value for name, value in vars(fdem).items() if isinstance(value, fdem.Rock)}
 
 _KIND_TEXT = {
     "float": "a number", "int": "an integer", "bool": "true or false", "str": "a string",
-    "dict": "a table", "Stop": f"a table of fdem.Stop fields ({', '.join(_STOP_FIELDS)})",
-    "Rock": f"a material name ({', '.join(sorted(MATERIALS))})",
-    "AdaptiveLoading": f"a table of fdem.AdaptiveLoading fields ({', '.join(_LOADING_FIELDS)})",
+    "dict": "a table", "Rock": f"a material name ({', '.join(sorted(MATERIALS))})",
+    **{kind: f"a table of fdem.{kind} fields ({', '.join(_fields(cls))})"
+       for kind, cls in _TABLE_KINDS.items()},
 }
 
 
@@ -206,30 +212,21 @@ def _as_kind(kind: str, value, where: str):
             raise ValueError(f"{where}: a sweep records its material by name, so it must be "
                              f"one of the constants {', '.join(sorted(MATERIALS))} of fdem")
         return False, None
-    if kind == "Stop":
-        if isinstance(value, fdem.Stop):
+    if kind in _TABLE_KINDS:
+        # an option given as a table of a frozen dataclass's fields (fdem.Stop,
+        # fdem.AdaptiveLoading): recorded as that table
+        cls = _TABLE_KINDS[kind]
+        if isinstance(value, cls):
             return True, dataclasses.asdict(value)
         if not isinstance(value, Mapping):
             return False, None
-        unknown = sorted(set(value) - set(_STOP_FIELDS))
+        fields = _fields(cls)
+        unknown = sorted(set(value) - set(fields))
         if unknown:
             raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: "
-                             f"{', '.join(_STOP_FIELDS)}")
+                             f"{', '.join(fields)}")
         try:
-            return True, dataclasses.asdict(fdem.Stop(**value))
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"{where}: {error}") from None
-    if kind == "AdaptiveLoading":
-        if isinstance(value, fdem.AdaptiveLoading):
-            return True, value.describe()
-        if not isinstance(value, Mapping):
-            return False, None
-        unknown = sorted(set(value) - set(_LOADING_FIELDS))
-        if unknown:
-            raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: "
-                             f"{', '.join(_LOADING_FIELDS)}")
-        try:
-            return True, fdem.AdaptiveLoading(**value).describe()
+            return True, dataclasses.asdict(cls(**value))
         except (TypeError, ValueError) as error:
             raise ValueError(f"{where}: {error}") from None
     if kind == "dict" and isinstance(value, Mapping):
@@ -292,10 +289,9 @@ def _crush_options(settings: Mapping) -> dict:
     options = dict(settings)
     if "material" in options:
         options["material"] = MATERIALS[options["material"]]
-    if isinstance(options.get("stop"), Mapping):
-        options["stop"] = fdem.Stop(**options["stop"])
-    if isinstance(options.get("loading"), Mapping):
-        options["loading"] = fdem.AdaptiveLoading(**options["loading"])
+    for key, kind in (("stop", "Stop"), ("loading", "AdaptiveLoading")):
+        if isinstance(options.get(key), Mapping):
+            options[key] = _TABLE_KINDS[kind](**options[key])
     if isinstance(options.get("outputs"), list):
         options["outputs"] = tuple(options["outputs"])
     return options
