@@ -37,7 +37,9 @@ def _next_half_edge(half_edge: np.ndarray) -> np.ndarray:
 class CohesiveMesh:
     """Triangles with their own nodes, tied by 4-node cohesive elements on internal edges.
 
-    Node ``3 t + c`` is corner ``c`` of triangle ``t``. Every internal edge of the
+    Node ``c m + t`` is corner ``c`` of triangle ``t`` (of ``m``; corner-major, so that
+    the solver reads each corner's coordinates for all triangles in consecutive
+    entries; the solver also runs meshes numbered otherwise). Every internal edge of the
     original mesh, from original node ``a`` to ``b`` with ``a < b``, carries one cohesive
     element between the triangle ``T_A`` on its left (where the edge runs a -> b
     counter-clockwise) and ``T_B`` on its right (where it runs b -> a).
@@ -47,7 +49,7 @@ class CohesiveMesh:
     points : (3 m, 2) float64
         Node coordinates (each original node repeated once per triangle using it).
     triangles : (m, 3) int64
-        Counter-clockwise triangles; row ``t`` is ``3 t, 3 t + 1, 3 t + 2``.
+        Counter-clockwise triangles; row ``t`` is ``t, m + t, 2 m + t``.
     original_node : (3 m,) int64
         Node of the original mesh that each node duplicates.
     cohesive_side_a, cohesive_side_b : (k, 2) int64
@@ -219,9 +221,8 @@ def insert_cohesive(mesh: TriMesh) -> CohesiveMesh:
     -----
     Fully vectorised: the half-edges are sorted by their undirected node pair
     (:attr:`TriMesh.edges`); an edge with two half-edges is internal, and the half-edge
-    running from its lower to its higher node id belongs to side A. Because node
-    ``3 t + c`` is corner ``c`` of triangle ``t`` and half-edge ``3 t + j`` starts at corner
-    ``j``, a half-edge index is also the duplicated node it starts from.
+    running from its lower to its higher node id belongs to side A. Half-edge ``3 t + j``
+    starts at corner ``j`` of triangle ``t``, which is the duplicated node ``j m + t``.
     """
     if not isinstance(mesh, TriMesh):
         raise InvalidInputError(f"insert_cohesive needs a TriMesh, got {type(mesh).__name__}")
@@ -230,27 +231,34 @@ def insert_cohesive(mesh: TriMesh) -> CohesiveMesh:
             "the mesh has nodes used by no triangle; call mesh.compacted() first"
         )
     topology = mesh._topology
+    m = mesh.n_triangles
     internal = (topology.forward >= 0) & (topology.backward >= 0)
     half_a = topology.forward[internal]  # runs a -> b in T_A
     half_b = topology.backward[internal]  # runs b -> a in T_B
-    side_a = np.column_stack([half_a, _next_half_edge(half_a)])
-    side_b = np.column_stack([_next_half_edge(half_b), half_b])
 
-    points = mesh.points[mesh.triangles.ravel()]
+    def node(half_edge):
+        """The duplicated node a half-edge starts from."""
+        return (half_edge % 3) * m + half_edge // 3
+
+    side_a = np.column_stack([node(half_a), node(_next_half_edge(half_a))])
+    side_b = np.column_stack([node(_next_half_edge(half_b)), node(half_b)])
+
+    original_node = np.ascontiguousarray(mesh.triangles.T).ravel()
+    points = mesh.points[original_node]
     lengths = np.linalg.norm(points[side_a[:, 1]] - points[side_a[:, 0]], axis=1)
 
     boundary = ~internal
     half_boundary = np.where(topology.forward >= 0, topology.forward, topology.backward)[boundary]
     return CohesiveMesh(
         points=points,
-        triangles=np.arange(3 * mesh.n_triangles, dtype=np.int64).reshape(-1, 3),
-        original_node=mesh.triangles.ravel(),
+        triangles=np.ascontiguousarray(np.arange(3 * m, dtype=np.int64).reshape(3, m).T),
+        original_node=original_node,
         cohesive_side_a=side_a,
         cohesive_side_b=side_b,
         cohesive_triangles=np.column_stack([half_a // 3, half_b // 3]),
         cohesive_local_edges=np.column_stack([half_a % 3, half_b % 3]),
         cohesive_lengths=lengths,
-        boundary_nodes=np.column_stack([half_boundary, _next_half_edge(half_boundary)]),
+        boundary_nodes=np.column_stack([node(half_boundary), node(_next_half_edge(half_boundary))]),
         boundary_triangles=half_boundary // 3,
         boundary_local_edges=half_boundary % 3,
     )

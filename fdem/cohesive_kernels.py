@@ -72,8 +72,8 @@ import numpy as np
 from .config import kernel, outlined
 from .fragment_contact_kernels import handover
 
-__all__ = ["STATE_COLUMNS", "cohesive_element", "cohesive_elements", "cohesive_energy",
-           "failed_face_gaps", "law_array", "onset_measure"]
+__all__ = ["STATE_COLUMNS", "cohesive_block", "cohesive_element", "cohesive_elements",
+           "cohesive_energy", "failed_face_gaps", "law_array", "onset_measure"]
 
 #: Columns of the per-element state array.
 STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
@@ -204,124 +204,195 @@ def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, twice_length, law, out, ow
         out[own_b, 1] += push * (dn * ny + ds * ty)
 
 
+@kernel
+def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride):
+    """Update the damage of element ``k`` and write its nodal forces; 1 if it failed now.
+
+    ``out[base + r stride]`` receives the force on node ``r`` of ``a_A, b_A, a_B, b_B``
+    (forces acting on the nodes, not resisting forces).
+    """
+    kn = law[KN]
+    ks = law[KS]
+    a_a = side_a[k, 0]
+    b_a = side_a[k, 1]
+    a_b = side_b[k, 0]
+    b_b = side_b[k, 1]
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(
+        x[a_a, 0], x[a_a, 1], x[b_a, 0], x[b_a, 1], x[a_b, 0], x[a_b, 1], x[b_b, 0], x[b_b, 1])
+    failed_now = 0
+    if state[k, FAILED] == 0.0:
+        dn = 0.5 * (dn_a + dn_b)
+        ds = 0.5 * (ds_a + ds_b)
+        dn_pos = max(dn, 0.0)
+        ds_abs = abs(ds)
+        if state[k, ONSET] == 0.0:
+            q = (law[KN_TN0] * dn_pos) ** 2 + (law[KS_TS0] * ds_abs) ** 2
+            if q >= 1.0:
+                r = 1.0 / math.sqrt(q)
+                state[k, ONSET] = 1.0
+                dn0 = dn_pos * r
+                ds0 = ds_abs * r
+                if law[EFFECTIVE] != 0.0:
+                    state[k, DN0], state[k, DS0] = _effective_onset(
+                        dn0, ds0, kn, ks, law[GIC], law[GIIC], law[POWER])
+                    state[k, DN_MAX] = math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs)
+                else:
+                    # a component at round-off level is an absent mode (see notes)
+                    state[k, DN0] = 0.0 if dn0 < ABSENT * law[TN0] / kn else dn0
+                    state[k, DS0] = 0.0 if ds0 < ABSENT * law[TS0] / ks else ds0
+                    state[k, DN_MAX] = dn_pos
+                    state[k, DS_MAX] = ds_abs
+        damage_old = state[k, DAMAGE]
+        if state[k, ONSET] != 0.0:
+            if law[EFFECTIVE] != 0.0:
+                state[k, DN_MAX] = max(state[k, DN_MAX],
+                                       math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs))
+                damage = mode_damage(state[k, DN_MAX], state[k, DN0], state[k, DS0])
+            else:
+                state[k, DN_MAX] = max(state[k, DN_MAX], dn_pos)
+                state[k, DS_MAX] = max(state[k, DS_MAX], ds_abs)
+                d_n = mode_damage(state[k, DN_MAX], state[k, DN0], law[DNF])
+                d_s = mode_damage(state[k, DS_MAX], state[k, DS0], law[DSF])
+                damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
+            if damage > damage_old:
+                state[k, DAMAGE] = damage
+        # Y is kept from the onset on (before it D does not change); at the onset step
+        # the trapezoid in D starts from the current Y
+        y_i = 0.0
+        y_ii = 0.0
+        if state[k, ONSET] != 0.0:
+            pa = max(dn_a, 0.0)
+            pb = max(dn_b, 0.0)
+            y_i = 0.25 * kn * (pa * pa + pb * pb)
+            y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
+            if damage_old == 0.0 and state[k, Y_I] == 0.0 and state[k, Y_II] == 0.0:
+                state[k, Y_I] = y_i
+                state[k, Y_II] = y_ii
+        increment = state[k, DAMAGE] - damage_old
+        if increment > 0.0:
+            state[k, G_I] += 0.5 * (y_i + state[k, Y_I]) * increment
+            state[k, G_II] += 0.5 * (y_ii + state[k, Y_II]) * increment
+            # eq 11 can only become true when G_I or G_II grew
+            ratio_i = state[k, G_I] / law[GIC]
+            ratio_ii = state[k, G_II] / law[GIIC]
+            if law[POWER] == 2.0:
+                criterion = ratio_i * ratio_i + ratio_ii * ratio_ii
+            else:
+                criterion = ratio_i ** law[POWER] + ratio_ii ** law[POWER]
+            if state[k, DAMAGE] >= 1.0 or criterion >= 1.0:
+                # the elastic energy (1 - D) Y the element still holds goes with it
+                state[k, G_I] += (1.0 - state[k, DAMAGE]) * y_i
+                state[k, G_II] += (1.0 - state[k, DAMAGE]) * y_ii
+                state[k, FAILED] = 1.0
+                state[k, DAMAGE] = 1.0
+                failed_now = 1
+        if state[k, ONSET] != 0.0:
+            state[k, Y_I] = y_i
+            state[k, Y_II] = y_ii
+    remaining = 1.0 - state[k, DAMAGE]
+    w = weights[k]
+    if state[k, FAILED] != 0.0:
+        # midline length |m|: the frame's rotation enters the exact compression force
+        mx = 0.5 * (x[b_a, 0] + x[b_b, 0] - x[a_a, 0] - x[a_b, 0])
+        my = 0.5 * (x[b_a, 1] + x[b_b, 1] - x[a_a, 1] - x[a_b, 1])
+        twice_length = 2.0 * math.sqrt(mx * mx + my * my)
+        for r in range(4):
+            out[base + r * stride, 0] = 0.0
+            out[base + r * stride, 1] = 0.0
+        _failed_pair(dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
+                     base, base + 2 * stride, base + stride, base + 3 * stride)
+        _failed_pair(dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
+                     base + stride, base + 3 * stride, base, base + 2 * stride)
+    else:
+        # traction at pair a, then pair b
+        fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, remaining)
+        out[base, 0] = fx
+        out[base, 1] = fy
+        out[base + 2 * stride, 0] = -fx
+        out[base + 2 * stride, 1] = -fy
+        fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, remaining)
+        out[base + stride, 0] = fx
+        out[base + stride, 1] = fy
+        out[base + 3 * stride, 0] = -fx
+        out[base + 3 * stride, 1] = -fy
+    return failed_now
+
+
 @outlined
 def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, row):
     """Update the damage of elements ``start <= k < stop`` and write their nodal forces.
 
     ``out[row + 4 k : row + 4 k + 4]`` receives the forces on nodes ``a_A, b_A, a_B, b_B``
     of element ``k`` (forces acting on the nodes, not resisting forces). Returns the
-    number of elements that failed in this call. One call handles a block of elements:
-    the body touches the arrays only by indexing, so no array reference is counted per
-    element.
+    number of elements that failed in this call.
     """
     failed = 0
+    for k in range(start, stop):
+        failed += _update_element(k, x, side_a, side_b, weights, law, state, out, row + 4 * k, 1)
+    return failed
+
+
+@outlined
+def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, positions,
+                   measure, out, row):
+    """:func:`cohesive_elements` for ``start <= k < stop`` in the solver's component-major
+    layout: ``x`` is (2, n) and ``out[d, row + r n_k + k]`` receives component d of the
+    force on node r of element k (``n_k`` elements). Returns the number that failed.
+
+    An element before onset whose QUADS measure stays below 1 is linear, ``t = K d``:
+    after gathering the node coordinates into ``positions`` (8, n_k), one pass computes
+    its forces and the measure (to ``measure``) on consecutive entries only (SIMD lanes);
+    the elements past onset or reaching it are then updated one by one by the full law,
+    which overwrites their forces. ``active[k]`` (int8) is 1 once element k is past onset
+    (it mirrors ``state[k, onset]`` in a compact array, so that the pass that picks the
+    elements for the full law does not stream the whole state). The results equal
+    :func:`cohesive_elements` exactly.
+    """
+    n = side_a.shape[0]
     kn = law[KN]
     ks = law[KS]
-    for k in range(start, stop):
-        base = row + 4 * k
-        a_a = side_a[k, 0]
-        b_a = side_a[k, 1]
-        a_b = side_b[k, 0]
-        b_b = side_b[k, 1]
+    kn_tn0 = law[KN_TN0]
+    ks_ts0 = law[KS_TS0]
+    first = np.uint64(start)
+    end = np.uint64(stop)
+    for k in range(first, end):
+        for j in range(2):
+            i = side_a[k, j]
+            positions[2 * j, k] = x[0, i]
+            positions[2 * j + 1, k] = x[1, i]
+            i = side_b[k, j]
+            positions[4 + 2 * j, k] = x[0, i]
+            positions[5 + 2 * j, k] = x[1, i]
+    # unsigned indices and rows of length n (see fdem.triangle_kernels.triangle_block)
+    out_x = out[0, row:row + 4 * n].reshape((4, n))
+    out_y = out[1, row:row + 4 * n].reshape((4, n))
+    for k in range(first, end):
         tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(
-            x[a_a, 0], x[a_a, 1], x[b_a, 0], x[b_a, 1], x[a_b, 0], x[a_b, 1], x[b_b, 0], x[b_b, 1])
-        failed_now = 0
-        if state[k, FAILED] == 0.0:
-            dn = 0.5 * (dn_a + dn_b)
-            ds = 0.5 * (ds_a + ds_b)
-            dn_pos = max(dn, 0.0)
-            ds_abs = abs(ds)
-            if state[k, ONSET] == 0.0:
-                q = (law[KN_TN0] * dn_pos) ** 2 + (law[KS_TS0] * ds_abs) ** 2
-                if q >= 1.0:
-                    r = 1.0 / math.sqrt(q)
-                    state[k, ONSET] = 1.0
-                    dn0 = dn_pos * r
-                    ds0 = ds_abs * r
-                    if law[EFFECTIVE] != 0.0:
-                        state[k, DN0], state[k, DS0] = _effective_onset(
-                            dn0, ds0, kn, ks, law[GIC], law[GIIC], law[POWER])
-                        state[k, DN_MAX] = math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs)
-                    else:
-                        # a component at round-off level is an absent mode (see notes)
-                        state[k, DN0] = 0.0 if dn0 < ABSENT * law[TN0] / kn else dn0
-                        state[k, DS0] = 0.0 if ds0 < ABSENT * law[TS0] / ks else ds0
-                        state[k, DN_MAX] = dn_pos
-                        state[k, DS_MAX] = ds_abs
-            damage_old = state[k, DAMAGE]
-            if state[k, ONSET] != 0.0:
-                if law[EFFECTIVE] != 0.0:
-                    state[k, DN_MAX] = max(state[k, DN_MAX],
-                                           math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs))
-                    damage = mode_damage(state[k, DN_MAX], state[k, DN0], state[k, DS0])
-                else:
-                    state[k, DN_MAX] = max(state[k, DN_MAX], dn_pos)
-                    state[k, DS_MAX] = max(state[k, DS_MAX], ds_abs)
-                    d_n = mode_damage(state[k, DN_MAX], state[k, DN0], law[DNF])
-                    d_s = mode_damage(state[k, DS_MAX], state[k, DS0], law[DSF])
-                    damage = min(1.0, math.sqrt(d_n * d_n + d_s * d_s))
-                if damage > damage_old:
-                    state[k, DAMAGE] = damage
-            # Y is kept from the onset on (before it D does not change); at the onset step
-            # the trapezoid in D starts from the current Y
-            y_i = 0.0
-            y_ii = 0.0
-            if state[k, ONSET] != 0.0:
-                pa = max(dn_a, 0.0)
-                pb = max(dn_b, 0.0)
-                y_i = 0.25 * kn * (pa * pa + pb * pb)
-                y_ii = 0.25 * ks * (ds_a * ds_a + ds_b * ds_b)
-                if damage_old == 0.0 and state[k, Y_I] == 0.0 and state[k, Y_II] == 0.0:
-                    state[k, Y_I] = y_i
-                    state[k, Y_II] = y_ii
-            increment = state[k, DAMAGE] - damage_old
-            if increment > 0.0:
-                state[k, G_I] += 0.5 * (y_i + state[k, Y_I]) * increment
-                state[k, G_II] += 0.5 * (y_ii + state[k, Y_II]) * increment
-                # eq 11 can only become true when G_I or G_II grew
-                ratio_i = state[k, G_I] / law[GIC]
-                ratio_ii = state[k, G_II] / law[GIIC]
-                if law[POWER] == 2.0:
-                    criterion = ratio_i * ratio_i + ratio_ii * ratio_ii
-                else:
-                    criterion = ratio_i ** law[POWER] + ratio_ii ** law[POWER]
-                if state[k, DAMAGE] >= 1.0 or criterion >= 1.0:
-                    # the elastic energy (1 - D) Y the element still holds goes with it
-                    state[k, G_I] += (1.0 - state[k, DAMAGE]) * y_i
-                    state[k, G_II] += (1.0 - state[k, DAMAGE]) * y_ii
-                    state[k, FAILED] = 1.0
-                    state[k, DAMAGE] = 1.0
-                    failed_now = 1
-            if state[k, ONSET] != 0.0:
-                state[k, Y_I] = y_i
-                state[k, Y_II] = y_ii
-        remaining = 1.0 - state[k, DAMAGE]
+            positions[0, k], positions[1, k], positions[2, k], positions[3, k],
+            positions[4, k], positions[5, k], positions[6, k], positions[7, k])
+        dn = 0.5 * (dn_a + dn_b)
+        ds = 0.5 * (ds_a + ds_b)
+        measure[k] = (kn_tn0 * max(dn, 0.0)) ** 2 + (ks_ts0 * abs(ds)) ** 2
         w = weights[k]
-        if state[k, FAILED] != 0.0:
-            # midline length |m|: the frame's rotation enters the exact compression force
-            mx = 0.5 * (x[b_a, 0] + x[b_b, 0] - x[a_a, 0] - x[a_b, 0])
-            my = 0.5 * (x[b_a, 1] + x[b_b, 1] - x[a_a, 1] - x[a_b, 1])
-            twice_length = 2.0 * math.sqrt(mx * mx + my * my)
-            for r in range(4):
-                out[base + r, 0] = 0.0
-                out[base + r, 1] = 0.0
-            _failed_pair(dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
-                         base, base + 2, base + 1, base + 3)
-            _failed_pair(dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
-                         base + 1, base + 3, base, base + 2)
-        else:
-            # traction at pair a, then pair b
-            fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, remaining)
-            out[base, 0] = fx
-            out[base, 1] = fy
-            out[base + 2, 0] = -fx
-            out[base + 2, 1] = -fy
-            fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, remaining)
-            out[base + 1, 0] = fx
-            out[base + 1, 1] = fy
-            out[base + 3, 0] = -fx
-            out[base + 3, 1] = -fy
-        failed += failed_now
+        fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, 1.0)
+        out_x[0, k] = fx
+        out_y[0, k] = fy
+        out_x[2, k] = -fx
+        out_y[2, k] = -fy
+        fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, 1.0)
+        out_x[1, k] = fx
+        out_y[1, k] = fy
+        out_x[3, k] = -fx
+        out_y[3, k] = -fy
+    failed = 0
+    rows = out.T
+    nodes = x.T
+    for k in range(start, stop):
+        if active[k] != 0 or measure[k] >= 1.0:
+            failed += _update_element(k, nodes, side_a, side_b, weights, law, state, rows,
+                                      row + k, n)
+            if state[k, ONSET] != 0.0:
+                active[k] = 1
     return failed
 
 

@@ -21,11 +21,12 @@ does with it, so the balance with the leapfrog kinetic energy closes to round-of
 linear system (signed: the affine reference field may also feed energy).
 
 Every element writes the forces acting on its nodes into its own rows of one buffer
-(triangles: rows ``3 t + a``; cohesive elements: rows ``R_c + 4 k + j``; platen
-contacts: ``R_p + j``); each node then sums its rows from a fixed-width int32 table
-(``slot_table``, padded with the buffer's last row, which stays zero). No two threads
-write the same row, so the parallel assembly is race-free and the sums are in a fixed
-order: results do not depend on the number of threads.
+(2, rows), component-major: corner ``a`` of triangle ``t`` (of ``m``) in row ``a m + t``,
+node ``r`` of cohesive element ``k`` (of ``n_k``) in row ``R_c + r n_k + k``, platen
+contact ``j`` in row ``R_p + j``; each node then sums its rows from a fixed-width int32
+table (:attr:`fdem.Scene.force_table`, padded with the buffer's last row, which stays
+zero). No two threads write the same row, so the parallel assembly is race-free and the
+sums are in a fixed order: results do not depend on the number of threads.
 """
 
 from __future__ import annotations
@@ -42,14 +43,15 @@ from .cohesive_kernels import (
     FAILED,
     G_I,
     G_II,
-    cohesive_elements,
+    ONSET,
+    cohesive_block,
     cohesive_energy,
     failed_face_gaps,
 )
 from .config import driver, kernel, outlined
 from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
 from .fragment_contact_kernels import fragment_contact, fragment_energy, moved_beyond
-from .triangle_kernels import triangle_forces, triangle_jacobian
+from .triangle_kernels import corner_major, triangle_block, triangle_forces, triangle_jacobian
 
 __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
 
@@ -76,26 +78,29 @@ OK, FAILURE_EVENT, NOT_FINITE, REBUILD = 0, 1, 2, 3
 
 
 @outlined
-def _kick_drift(start, stop, dt, x, v, a):
-    """``v += dt/2 a``, ``x += dt v`` for nodes ``start <= i < stop``."""
-    for i in range(start, stop):
-        for d in range(2):
-            v[i, d] += 0.5 * dt * a[i, d]
-            x[i, d] += dt * v[i, d]
+def _drift(start, stop, dt, x, v, a):
+    """``v += dt/2 a``, ``x += dt v`` for nodes ``start <= i < stop`` ((2, n) arrays)."""
+    for d in range(2):
+        for i in range(np.uint64(start), np.uint64(stop)):
+            v[d, i] += 0.5 * dt * a[d, i]
+            x[d, i] += dt * v[d, i]
 
 
 @outlined
 def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
                   reference, damping_force, damping_work, speed, y_bottom, height, last,
-                  contact_force, fragments):
+                  contact_force, fragments, force, own):
     """Sum each node's force rows, add damping, and finish the step for nodes in the block.
 
-    On entry ``v`` holds ``v_{n+1/2}``; the new acceleration gives ``v_{n+1}``, and unless
-    ``last`` the next half kick and drift follow at once (leapfrog), so a step makes one
-    pass over the nodes. With ``fragments`` the fragment-contact forces
-    ``contact_force`` are added.
+    The arrays are (2, n) (component-major), ``buffer`` (2, rows) and ``force`` (2, n)
+    scratch; ``contact_force`` is (n, 2). On entry ``v`` holds ``v_{n+1/2}``; the new
+    acceleration gives ``v_{n+1}``, and unless ``last`` the next half kick and drift
+    follow at once (leapfrog), so a step makes one pass over the nodes. With
+    ``fragments`` the fragment-contact forces ``contact_force`` are added. The indexed
+    sum comes first, on its own: the loops after it read consecutive entries only and
+    run on SIMD lanes. With ``own`` node i's first row is buffer row i (its triangle's,
+    in a corner-major mesh), which ``slot_table`` then leaves out.
     """
-    relax = dt / tau if tau > 0.0 else 0.0
     for i in range(start, stop):
         if fragments:
             fx = contact_force[i, 0]
@@ -103,41 +108,75 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
         else:
             fx = 0.0
             fy = 0.0
+        if own:
+            fx += buffer[0, i]
+            fy += buffer[1, i]
         # fixed width (padding reads a zero row): no mispredicted loop exits
         for s in range(slot_table.shape[1]):
             r = slot_table[i, s]
-            fx += buffer[r, 0]
-            fy += buffer[r, 1]
-        if alpha > 0.0:
-            c = alpha * mass[i]
-            if tau > 0.0:
-                dx = -c * (v[i, 0] - reference[i, 0])
-                dy = -c * (v[i, 1] - reference[i, 1])
-                reference[i, 0] += (v[i, 0] - reference[i, 0]) * relax
-                reference[i, 1] += (v[i, 1] - reference[i, 1]) * relax
-            else:
-                dx = -c * v[i, 0]
-                dy = -c * (v[i, 1] + speed * (x[i, 1] - y_bottom) / height)
-            fx += dx
-            fy += dy
-            # trapezoid over the drift just made: the work the leapfrog does with it
-            damping_work[i] -= 0.5 * dt * ((damping_force[i, 0] + dx) * v[i, 0]
-                                           + (damping_force[i, 1] + dy) * v[i, 1])
-            damping_force[i, 0] = dx
-            damping_force[i, 1] = dy
-        # free[i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
-        # velocity starts at 0 and so stays 0)
-        a[i, 0] = free[i, 0] * fx
-        a[i, 1] = free[i, 1] * fy
+            fx += buffer[0, r]
+            fy += buffer[1, r]
+        force[0, i] = fx
+        force[1, i] = fy
+    # unsigned indices: no negative-index wraparound, which would keep the loops scalar
+    first = np.uint64(start)
+    end = np.uint64(stop)
+    if alpha > 0.0:
+        if tau > 0.0:
+            relax = dt / tau
+            for i in range(first, end):
+                c = alpha * mass[i]
+                dx = -c * (v[0, i] - reference[0, i])
+                dy = -c * (v[1, i] - reference[1, i])
+                reference[0, i] += (v[0, i] - reference[0, i]) * relax
+                reference[1, i] += (v[1, i] - reference[1, i]) * relax
+                force[0, i] += dx
+                force[1, i] += dy
+                # trapezoid over the drift just made: the work the leapfrog does with it
+                damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
+                                               + (damping_force[1, i] + dy) * v[1, i])
+                damping_force[0, i] = dx
+                damping_force[1, i] = dy
+        else:
+            for i in range(first, end):
+                c = alpha * mass[i]
+                dx = -c * v[0, i]
+                dy = -c * (v[1, i] + speed * (x[1, i] - y_bottom) / height)
+                force[0, i] += dx
+                force[1, i] += dy
+                damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
+                                               + (damping_force[1, i] + dy) * v[1, i])
+                damping_force[0, i] = dx
+                damping_force[1, i] = dy
+    # free[d, i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
+    # velocity starts at 0 and so stays 0)
+    for d in range(2):
         if last:
-            v[i, 0] += 0.5 * dt * a[i, 0]
-            v[i, 1] += 0.5 * dt * a[i, 1]
+            for i in range(first, end):
+                a[d, i] = free[d, i] * force[d, i]
+                v[d, i] += 0.5 * dt * a[d, i]
         else:
             # v_{n+3/2} = v_{n+1/2} + dt a_{n+1}, then the drift of the next step
-            v[i, 0] += dt * a[i, 0]
-            v[i, 1] += dt * a[i, 1]
-            x[i, 0] += dt * v[i, 0]
-            x[i, 1] += dt * v[i, 1]
+            for i in range(first, end):
+                a[d, i] = free[d, i] * force[d, i]
+                v[d, i] += dt * a[d, i]
+                x[d, i] += dt * v[d, i]
+
+
+@outlined
+def _to_components(source, target):
+    """``target[d, i] = source[i, d]`` ((n, 2) to (2, n))."""
+    for i in range(source.shape[0]):
+        target[0, i] = source[i, 0]
+        target[1, i] = source[i, 1]
+
+
+@outlined
+def _from_components(source, target):
+    """``target[i, d] = source[d, i]`` ((2, n) to (n, 2))."""
+    for i in range(target.shape[0]):
+        target[i, 0] = source[0, i]
+        target[i, 1] = source[1, i]
 
 
 @driver
@@ -160,6 +199,11 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 
     Fragment contact (``fragments``): the forces of the candidate pairs
     (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``.
+
+    The steps run on component-major (2, n) copies of the nodal arrays, made on entry
+    and written back on return, and ``buffer`` is (2, rows) (rows: see
+    :attr:`fdem.Scene.force_table`), so that the element and node loops read
+    consecutive entries.
     """
     n_nodes = len(x)
     n_triangles = len(triangles)
@@ -168,38 +212,70 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     contact_row = n_resisting + 4 * n_cohesive
     triangle_blocks = (n_triangles + BLOCK - 1) // BLOCK
     cohesive_blocks = (n_cohesive + BLOCK - 1) // BLOCK
+    node_blocks = (n_nodes + BLOCK - 1) // BLOCK
     speed = platen[SPEED]
     y_bottom = platen[Y_BOTTOM]
     status = OK
     done = 0
-    node_blocks = (n_nodes + BLOCK - 1) // BLOCK
+    xc = np.empty((2, n_nodes))
+    vc = np.empty((2, n_nodes))
+    ac = np.empty((2, n_nodes))
+    free_c = np.empty((2, n_nodes))
+    reference_c = np.empty((2, n_nodes))
+    damping_c = np.empty((2, n_nodes))
+    force = np.empty((2, n_nodes))
+    _to_components(x, xc)
+    _to_components(v, vc)
+    _to_components(a, ac)
+    _to_components(free, free_c)
+    _to_components(reference, reference_c)
+    _to_components(damping_force, damping_c)
+    g = np.empty((6, n_triangles))
+    for t in range(n_triangles):
+        for c in range(3):
+            g[2 * c, t] = gradients[t, c, 0]
+            g[2 * c + 1, t] = gradients[t, c, 1]
+    # a corner-major mesh (fdem.insert_cohesive) reads its corners in place, and a node's
+    # triangle row is the node's own
+    own = corner_major(triangles) and n_nodes == n_resisting
+    triangle_corners = np.empty((0, 0)) if own else np.empty((6, n_triangles))
+    positions = np.empty((8, n_cohesive))
+    measure = np.empty(n_cohesive)
+    active = np.zeros(n_cohesive, dtype=np.int8)
+    for k in range(n_cohesive):
+        if state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0:
+            active[k] = 1
+    # (n, 2) views of the component-major arrays for the kernels that index by node
+    nodes_x = xc.T
+    nodes_v = vc.T
+    rows = buffer.T
     for b in prange(node_blocks):
-        _kick_drift(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, x, v, a)
+        _drift(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, xc, vc, ac)
     for step in range(n_steps):
         time = clock[TIME] + dt
         y_top = platen[Y_TOP0] - speed * time
         # the element loops stay in this function: prange parallelises only here
         for b in prange(triangle_blocks):
-            triangle_forces(b * BLOCK, min((b + 1) * BLOCK, n_triangles), x, triangles,
-                            gradients, areas, lam, mu, buffer, 0)
+            triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles, g,
+                           areas, lam, mu, triangle_corners, buffer, own)
         failed = 0
         for b in prange(cohesive_blocks):
-            failed += cohesive_elements(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), x,
-                                        side_a, side_b, weights, law, state, buffer,
-                                        n_resisting)
-        force_top, force_bottom = platen_contact(x, v, dt, y_top, contact_nodes,
+            failed += cohesive_block(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), xc,
+                                     side_a, side_b, weights, law, state, active,
+                                     positions, measure, buffer, n_resisting)
+        force_top, force_bottom = platen_contact(nodes_x, nodes_v, dt, y_top, contact_nodes,
                                                  contact_weights, platen, friction_state,
-                                                 friction_work, buffer, contact_row)
+                                                 friction_work, rows, contact_row)
         moved = False
         if fragments:
             for j in range(len(fragment_nodes)):
                 i = fragment_nodes[j]
                 contact_force[i, 0] = 0.0
                 contact_force[i, 1] = 0.0
-            depth = fragment_contact(x, pairs, triangles, corners, contact_stiffness,
+            depth = fragment_contact(nodes_x, pairs, triangles, corners, contact_stiffness,
                                      law[FADE0], law[FADE1], contact_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
-            moved = moved_beyond(x, built_at, fragment_nodes, half_skin)
+            moved = moved_beyond(nodes_x, built_at, fragment_nodes, half_skin)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
         clock[TIME] = time
         clock[FORCE_TOP] = force_top
@@ -210,16 +286,21 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         # the last step ends on full-step velocities; the others go on to the next drift
         last = stop or moved or step == n_steps - 1
         for b in prange(node_blocks):
-            _update_nodes(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, x, v, a, mass, free,
-                          buffer, slot_table, alpha, tau, reference, damping_force,
+            _update_nodes(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, xc, vc, ac, mass,
+                          free_c, buffer, slot_table, alpha, tau, reference_c, damping_c,
                           damping_work, speed, y_bottom, y_top - y_bottom, last,
-                          contact_force, fragments)
+                          contact_force, fragments, force, own)
         if stop:
             status = FAILURE_EVENT
             break
         if moved:
             status = REBUILD
             break
+    _from_components(xc, x)
+    _from_components(vc, v)
+    _from_components(ac, a)
+    _from_components(reference_c, reference)
+    _from_components(damping_c, damping_force)
     for i in range(n_nodes):
         if not (math.isfinite(x[i, 0]) and math.isfinite(x[i, 1])
                 and math.isfinite(v[i, 0]) and math.isfinite(v[i, 1])):

@@ -28,7 +28,7 @@ from .loading import AdaptiveLoading
 from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
 from .mesh import TriMesh, mesh_contour
 from .timestep import TimeStep, stable_time_step
-from .triangle_kernels import reference_gradients
+from .triangle_kernels import corner_major, reference_gradients
 
 __all__ = ["OUTPUTS", "Scene", "Stop", "compression_scene"]
 
@@ -479,7 +479,9 @@ class Scene:
 
     @cached_property
     def force_slots(self) -> tuple[np.ndarray, np.ndarray]:
-        """CSR (ptr, rows) of the force-buffer rows each node sums (see explicit_kernels)."""
+        """CSR (ptr, rows) of the force rows each node sums, in the row-major numbering
+        (triangle ``t`` rows ``3 t + a``, cohesive element ``k`` rows ``R_c + 4 k + r``,
+        then the platen contacts) of :mod:`studies.numpy_step`."""
         tri = self.triangles.ravel()
         nodes = [tri]
         rows = [np.arange(len(tri))]
@@ -501,14 +503,37 @@ class Scene:
 
     @cached_property
     def force_table(self) -> np.ndarray:
-        """Fixed-width (n, s) int32 rows of :attr:`force_slots`, padded with the zero row."""
+        """Fixed-width (n, s) int32 rows of the solver's force buffer that each node sums,
+        padded with the zero row.
+
+        The buffer is component-major (2, rows) (:mod:`fdem.explicit_kernels`): row
+        ``a m + t`` for corner ``a`` of triangle ``t``, ``R_c + r n_k + k`` for node ``r``
+        of cohesive element ``k``, ``R_p + j`` for platen contact ``j``. A node sums its
+        rows in the order of :attr:`force_slots`. In a corner-major mesh
+        (:func:`fdem.triangle_kernels.corner_major`) node ``i``'s triangle row is row
+        ``i``, which the solver adds first without the table: the table leaves it out.
+        """
         ptr, rows = self.force_slots
+        m, n_k = self.n_triangles, self.n_cohesive
+        if corner_major(self.triangles) and self.n_nodes == 3 * m:
+            # each node's first row is its triangle's, row = node: the solver adds it
+            # without the table
+            ptr = ptr - np.arange(len(ptr))
+            rows = rows[rows >= 3 * m]
         counts = np.diff(ptr)
-        width = int(counts.max())
+        width = max(1, int(counts.max()))
+        r_c = 3 * m
+        r_p = r_c + 4 * n_k
+        triangle = rows < r_c
+        cohesive = ~triangle & (rows < r_p)
+        mapped = rows.copy()
+        mapped[triangle] = (rows[triangle] % 3) * m + rows[triangle] // 3
+        local = rows[cohesive] - r_c
+        mapped[cohesive] = r_c + (local % 4) * n_k + local // 4
         table = np.full((self.n_nodes, width), self.buffer_rows - 1, dtype=np.int32)
         position = np.arange(len(rows)) - np.repeat(ptr[:-1], counts)
         nodes = np.repeat(np.arange(self.n_nodes), counts)
-        table[nodes, position] = rows
+        table[nodes, position] = mapped
         return table
 
     @property

@@ -97,7 +97,7 @@ class _State:
         self.friction_work = np.zeros(nc)
         self.damping_work = np.zeros(scene.n_nodes)
         self.reference = self.v.copy()  # running mean velocity (damping_reference "mean")
-        self.buffer = np.zeros((scene.buffer_rows, 2))
+        self.buffer = np.zeros((2, scene.buffer_rows))
         self.clock = np.zeros(len(CLOCK_COLUMNS))
         self.clock[CLOCK_COLUMNS.index("y_top")] = surface_top
         self.ptr, self.rows = scene.force_slots

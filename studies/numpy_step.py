@@ -429,4 +429,5 @@ def numpy_advance(state, scene, n_steps: int, dt: float, stop_on_failure: bool =
         state.state, state.contact_nodes, state.contact_weights, state.platen,
         state.friction_state, state.friction_work, scene.damping_coefficient,
         scene.damping_time, state.reference, state.damping_force, state.damping_work,
-        state.ptr, state.rows, state.buffer, stop_on_failure, gather=gather)
+        state.ptr, state.rows, np.zeros((scene.buffer_rows, 2)), stop_on_failure,
+        gather=gather)

@@ -51,9 +51,11 @@ def test_node_pairs_coincide_exactly(cohesive):
 
 
 def test_every_triangle_owns_its_three_nodes(mesh, cohesive):
-    assert cohesive.n_nodes == 3 * mesh.n_triangles
-    assert np.array_equal(cohesive.triangles.ravel(), np.arange(cohesive.n_nodes))
-    assert np.array_equal(cohesive.points, mesh.points[mesh.triangles.ravel()])
+    m = mesh.n_triangles
+    assert cohesive.n_nodes == 3 * m
+    # corner-major: corner c of triangle t is node c m + t
+    assert np.array_equal(cohesive.triangles.T.ravel(), np.arange(cohesive.n_nodes))
+    assert np.array_equal(cohesive.points[cohesive.triangles], mesh.points[mesh.triangles])
 
 
 def test_sides_belong_to_their_triangles_with_consistent_orientation(cohesive):
@@ -66,7 +68,8 @@ def test_sides_belong_to_their_triangles_with_consistent_orientation(cohesive):
     assert np.array_equal(tri[t_a, (j_a + 1) % 3], side_a[:, 1])
     assert np.array_equal(tri[t_b, j_b], side_b[:, 1])
     assert np.array_equal(tri[t_b, (j_b + 1) % 3], side_b[:, 0])
-    assert np.all(side_a // 3 == t_a[:, None]) and np.all(side_b // 3 == t_b[:, None])
+    m = cohesive.n_triangles
+    assert np.all(side_a % m == t_a[:, None]) and np.all(side_b % m == t_b[:, None])
     # The normal points from A into B: T_B's centroid is on its positive side.
     centroid = cohesive.points[tri].mean(axis=1)
     midpoint = cohesive.points[side_a].mean(axis=1)
@@ -135,11 +138,14 @@ def test_two_triangles_by_hand():
     mesh = fdem.TriMesh([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]], [[0, 1, 2], [0, 2, 3]])
     cohesive = fdem.insert_cohesive(mesh)
     assert cohesive.n_cohesive == 1
-    # Edge 0 -> 2 runs counter-clockwise in triangle 1 (nodes 3, 4, 5): side A.
+    # Corner c of triangle t is node 2 c + t: triangle 0 owns nodes 0, 2, 4, triangle 1
+    # nodes 1, 3, 5. Edge 0 -> 2 runs counter-clockwise in triangle 1 (its corners 0, 1):
+    # side A; in triangle 0 it is corners 2 -> 0, so side B is ordered (0, 4).
+    assert cohesive.triangles.tolist() == [[0, 2, 4], [1, 3, 5]]
     assert cohesive.cohesive_triangles.tolist() == [[1, 0]]
-    assert cohesive.cohesive_side_a.tolist() == [[3, 4]]
-    assert cohesive.cohesive_side_b.tolist() == [[0, 2]]
-    assert cohesive.cohesive_nodes.tolist() == [[3, 4, 2, 0]]
+    assert cohesive.cohesive_side_a.tolist() == [[1, 3]]
+    assert cohesive.cohesive_side_b.tolist() == [[0, 4]]
+    assert cohesive.cohesive_nodes.tolist() == [[1, 3, 4, 0]]
     assert cohesive.cohesive_lengths == pytest.approx([np.sqrt(2.0)])
     # Tangent (1, 1)/sqrt 2, normal turned clockwise points to triangle 0 (below the diagonal).
     assert cohesive.cohesive_normals[0] == pytest.approx([np.sqrt(0.5), -np.sqrt(0.5)])

@@ -635,8 +635,11 @@ def system(square):
     a = rng.normal(0.0, 1e6, (n, 2)) * free
     platen = s.platen.copy()
     time = 1e-7
-    y_top = x[:, 1].max() - 4e-6
-    platen[PLATEN["y_bottom"]] = x[:, 1].min() + 4e-6
+    # both platens inside the contact nodes (which the rotation moved): four or more
+    # penetrate each
+    heights = np.sort(x[s.contact_nodes, 1])
+    y_top = heights[-4] - 4e-6
+    platen[PLATEN["y_bottom"]] = heights[3] + 4e-6
     platen[PLATEN["y_top0"]] = y_top + platen[PLATEN["speed"]] * time
     clock = np.array([dict(time=time, external_work=1e-4, force_top=2e3, force_bottom=1.9e3,
                            y_top=y_top, fragment_created=0.0, fragment_depth=0.0)[name]
@@ -645,6 +648,9 @@ def system(square):
     depth = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1], x[nodes, 1] - y_top])
     cap = platen[PLATEN["mu"]] * platen[PLATEN["kp"]] * w[:, None] * np.maximum(depth, 2e-7)
     friction_state = rng.uniform(-1.1, 1.1, cap.shape) * cap
+    # the springs of penetrating nodes beyond their caps, so that friction slips
+    inside = depth > 0.0
+    friction_state[inside] = 1.05 * np.copysign(cap, friction_state)[inside]
     state = initial_state(scene.n_cohesive)
     state[0] = [softened(1e-9, 1e-9, 1e-9, 1e-9, G_I=0.9999 * LAW.GIc)[c]
                 if c != "failed" else 0.0 for c in STATE_COLUMNS]
