@@ -333,15 +333,15 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
 
 
 @outlined
-def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, positions,
-                   measure, out, row):
+def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, out, row):
     """:func:`cohesive_elements` for ``start <= k < stop`` in the solver's component-major
     layout: ``x`` is (2, n) and ``out[d, row + r n_k + k]`` receives component d of the
     force on node r of element k (``n_k`` elements). Returns the number that failed.
 
     An element before onset whose QUADS measure stays below 1 is linear, ``t = K d``:
-    after gathering the node coordinates into ``positions`` (8, n_k), one pass computes
-    its forces and the measure (to ``measure``) on consecutive entries only (SIMD lanes);
+    after gathering the node coordinates into a block-sized scratch (which stays in the
+    L1 cache), one pass computes its forces and the measure on consecutive entries only
+    (SIMD lanes);
     the elements past onset or reaching it are then updated one by one by the full law,
     which overwrites their forces. ``active[k]`` (int8) is 1 once element k is past onset
     (it mirrors ``state[k, onset]`` in a compact array, so that the pass that picks the
@@ -353,26 +353,28 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
     ks = law[KS]
     kn_tn0 = law[KN_TN0]
     ks_ts0 = law[KS_TS0]
-    first = np.uint64(start)
-    end = np.uint64(stop)
-    for k in range(first, end):
+    positions = np.empty((8, stop - start))
+    measure = np.empty(stop - start)
+    for k in range(start, stop):
         for j in range(2):
             i = side_a[k, j]
-            positions[2 * j, k] = x[0, i]
-            positions[2 * j + 1, k] = x[1, i]
+            positions[2 * j, k - start] = x[0, i]
+            positions[2 * j + 1, k - start] = x[1, i]
             i = side_b[k, j]
-            positions[4 + 2 * j, k] = x[0, i]
-            positions[5 + 2 * j, k] = x[1, i]
+            positions[4 + 2 * j, k - start] = x[0, i]
+            positions[5 + 2 * j, k - start] = x[1, i]
     # unsigned indices and rows of length n (see fdem.triangle_kernels.triangle_block)
+    first = np.uint64(start)
     out_x = out[0, row:row + 4 * n].reshape((4, n))
     out_y = out[1, row:row + 4 * n].reshape((4, n))
-    for k in range(first, end):
+    for j in range(np.uint64(stop - start)):
+        k = first + j
         tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(
-            positions[0, k], positions[1, k], positions[2, k], positions[3, k],
-            positions[4, k], positions[5, k], positions[6, k], positions[7, k])
+            positions[0, j], positions[1, j], positions[2, j], positions[3, j],
+            positions[4, j], positions[5, j], positions[6, j], positions[7, j])
         dn = 0.5 * (dn_a + dn_b)
         ds = 0.5 * (ds_a + ds_b)
-        measure[k] = (kn_tn0 * max(dn, 0.0)) ** 2 + (ks_ts0 * abs(ds)) ** 2
+        measure[j] = (kn_tn0 * max(dn, 0.0)) ** 2 + (ks_ts0 * abs(ds)) ** 2
         w = weights[k]
         fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, 1.0)
         out_x[0, k] = fx
@@ -388,7 +390,7 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
     rows = out.T
     nodes = x.T
     for k in range(start, stop):
-        if active[k] != 0 or measure[k] >= 1.0:
+        if active[k] != 0 or measure[k - start] >= 1.0:
             failed += _update_element(k, nodes, side_a, side_b, weights, law, state, rows,
                                       row + k, n)
             if state[k, ONSET] != 0.0:

@@ -89,18 +89,21 @@ def _drift(start, stop, dt, x, v, a):
 @outlined
 def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
                   reference, damping_force, damping_work, speed, y_bottom, height, last,
-                  contact_force, fragments, force, own):
+                  contact_force, fragments, own):
     """Sum each node's force rows, add damping, and finish the step for nodes in the block.
 
-    The arrays are (2, n) (component-major), ``buffer`` (2, rows) and ``force`` (2, n)
-    scratch; ``contact_force`` is (n, 2). On entry ``v`` holds ``v_{n+1/2}``; the new
-    acceleration gives ``v_{n+1}``, and unless ``last`` the next half kick and drift
-    follow at once (leapfrog), so a step makes one pass over the nodes. With
-    ``fragments`` the fragment-contact forces ``contact_force`` are added. The indexed
-    sum comes first, on its own: the loops after it read consecutive entries only and
-    run on SIMD lanes. With ``own`` node i's first row is buffer row i (its triangle's,
-    in a corner-major mesh), which ``slot_table`` then leaves out.
+    The arrays are (2, n) (component-major), ``buffer`` (2, rows); ``contact_force`` is
+    (n, 2). On entry ``v`` holds ``v_{n+1/2}``; the new acceleration gives ``v_{n+1}``,
+    and unless ``last`` the next half kick and drift follow at once (leapfrog), so a step
+    makes one pass over the nodes; ``a`` is written only on the ``last`` step (no other
+    step reads it). With ``fragments`` the fragment-contact forces ``contact_force`` are
+    added. With ``own`` node i's first row is buffer row i (its triangle's, in a
+    corner-major mesh), which ``slot_table`` then leaves out.
+
+    The indexed sum comes first, into a block-sized scratch that stays in the L1 cache;
+    the loops after it read consecutive entries only and run on SIMD lanes.
     """
+    force = np.empty((2, stop - start))
     for i in range(start, stop):
         if fragments:
             fx = contact_force[i, 0]
@@ -116,34 +119,36 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
             r = slot_table[i, s]
             fx += buffer[0, r]
             fy += buffer[1, r]
-        force[0, i] = fx
-        force[1, i] = fy
+        force[0, i - start] = fx
+        force[1, i - start] = fy
     # unsigned indices: no negative-index wraparound, which would keep the loops scalar
     first = np.uint64(start)
-    end = np.uint64(stop)
+    count = np.uint64(stop - start)
     if alpha > 0.0:
         if tau > 0.0:
             relax = dt / tau
-            for i in range(first, end):
+            for j in range(count):
+                i = first + j
                 c = alpha * mass[i]
                 dx = -c * (v[0, i] - reference[0, i])
                 dy = -c * (v[1, i] - reference[1, i])
                 reference[0, i] += (v[0, i] - reference[0, i]) * relax
                 reference[1, i] += (v[1, i] - reference[1, i]) * relax
-                force[0, i] += dx
-                force[1, i] += dy
+                force[0, j] += dx
+                force[1, j] += dy
                 # trapezoid over the drift just made: the work the leapfrog does with it
                 damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
                                                + (damping_force[1, i] + dy) * v[1, i])
                 damping_force[0, i] = dx
                 damping_force[1, i] = dy
         else:
-            for i in range(first, end):
+            for j in range(count):
+                i = first + j
                 c = alpha * mass[i]
                 dx = -c * v[0, i]
                 dy = -c * (v[1, i] + speed * (x[1, i] - y_bottom) / height)
-                force[0, i] += dx
-                force[1, i] += dy
+                force[0, j] += dx
+                force[1, j] += dy
                 damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
                                                + (damping_force[1, i] + dy) * v[1, i])
                 damping_force[0, i] = dx
@@ -152,14 +157,15 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
     # velocity starts at 0 and so stays 0)
     for d in range(2):
         if last:
-            for i in range(first, end):
-                a[d, i] = free[d, i] * force[d, i]
+            for j in range(count):
+                i = first + j
+                a[d, i] = free[d, i] * force[d, j]
                 v[d, i] += 0.5 * dt * a[d, i]
         else:
             # v_{n+3/2} = v_{n+1/2} + dt a_{n+1}, then the drift of the next step
-            for i in range(first, end):
-                a[d, i] = free[d, i] * force[d, i]
-                v[d, i] += dt * a[d, i]
+            for j in range(count):
+                i = first + j
+                v[d, i] += dt * (free[d, i] * force[d, j])
                 x[d, i] += dt * v[d, i]
 
 
@@ -212,7 +218,6 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     contact_row = n_resisting + 4 * n_cohesive
     triangle_blocks = (n_triangles + BLOCK - 1) // BLOCK
     cohesive_blocks = (n_cohesive + BLOCK - 1) // BLOCK
-    node_blocks = (n_nodes + BLOCK - 1) // BLOCK
     speed = platen[SPEED]
     y_bottom = platen[Y_BOTTOM]
     status = OK
@@ -223,7 +228,6 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     free_c = np.empty((2, n_nodes))
     reference_c = np.empty((2, n_nodes))
     damping_c = np.empty((2, n_nodes))
-    force = np.empty((2, n_nodes))
     _to_components(x, xc)
     _to_components(v, vc)
     _to_components(a, ac)
@@ -238,9 +242,12 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     # a corner-major mesh (fdem.insert_cohesive) reads its corners in place, and a node's
     # triangle row is the node's own
     own = corner_major(triangles) and n_nodes == n_resisting
-    triangle_corners = np.empty((0, 0)) if own else np.empty((6, n_triangles))
-    positions = np.empty((8, n_cohesive))
-    measure = np.empty(n_cohesive)
+    # node blocks: in a corner-major mesh block b holds the corners of triangle block b
+    # (three runs of nodes), so that a thread updates the nodes whose triangle forces it
+    # computed and reads them from its own cache
+    segments = 3 if own else 1
+    span = n_triangles if own else n_nodes
+    node_blocks = (span + BLOCK - 1) // BLOCK
     active = np.zeros(n_cohesive, dtype=np.int8)
     for k in range(n_cohesive):
         if state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0:
@@ -250,19 +257,21 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     nodes_v = vc.T
     rows = buffer.T
     for b in prange(node_blocks):
-        _drift(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, xc, vc, ac)
+        for c in range(segments):
+            _drift(c * span + b * BLOCK, c * span + min((b + 1) * BLOCK, span), dt, xc, vc,
+                   ac)
     for step in range(n_steps):
         time = clock[TIME] + dt
         y_top = platen[Y_TOP0] - speed * time
         # the element loops stay in this function: prange parallelises only here
         for b in prange(triangle_blocks):
             triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles, g,
-                           areas, lam, mu, triangle_corners, buffer, own)
+                           areas, lam, mu, buffer, own)
         failed = 0
         for b in prange(cohesive_blocks):
             failed += cohesive_block(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), xc,
                                      side_a, side_b, weights, law, state, active,
-                                     positions, measure, buffer, n_resisting)
+                                     buffer, n_resisting)
         force_top, force_bottom = platen_contact(nodes_x, nodes_v, dt, y_top, contact_nodes,
                                                  contact_weights, platen, friction_state,
                                                  friction_work, rows, contact_row)
@@ -286,10 +295,11 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         # the last step ends on full-step velocities; the others go on to the next drift
         last = stop or moved or step == n_steps - 1
         for b in prange(node_blocks):
-            _update_nodes(b * BLOCK, min((b + 1) * BLOCK, n_nodes), dt, xc, vc, ac, mass,
-                          free_c, buffer, slot_table, alpha, tau, reference_c, damping_c,
-                          damping_work, speed, y_bottom, y_top - y_bottom, last,
-                          contact_force, fragments, force, own)
+            for c in range(segments):
+                _update_nodes(c * span + b * BLOCK, c * span + min((b + 1) * BLOCK, span), dt,
+                              xc, vc, ac, mass, free_c, buffer, slot_table, alpha, tau,
+                              reference_c, damping_c, damping_work, speed, y_bottom,
+                              y_top - y_bottom, last, contact_force, fragments, own)
         if stop:
             status = FAILURE_EVENT
             break

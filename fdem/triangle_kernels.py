@@ -122,13 +122,13 @@ def corner_major(triangles):
 
 
 @outlined
-def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, corners, out, direct):
+def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, out, direct):
     """Internal forces of triangles ``start <= t < stop`` in the solver's component-major
     layout: ``x`` is (2, n), ``gradients`` (6, m) (``g_a`` of corner a in rows 2a, 2a + 1),
     ``out[d, a m + t]`` receives component d of the force on corner a.
 
     With ``direct`` the mesh is :func:`corner_major` and the corner coordinates are read
-    from ``x`` as they lie; otherwise they are first gathered into ``corners`` (6, m).
+    from ``x`` as they lie; otherwise they are first gathered into a block-sized scratch.
     Either way the element loop reads and writes only consecutive entries, which lets the
     compiler run it on SIMD lanes (an indexed load in the loop would keep it scalar).
     """
@@ -154,15 +154,17 @@ def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, corners
             out_x[2, t] = fx2
             out_y[2, t] = fy2
         return
-    for t in range(first, end):
+    corners = np.empty((6, stop - start))
+    for t in range(start, stop):
         for a in range(3):
             i = triangles[t, a]
-            corners[2 * a, t] = x[0, i]
-            corners[2 * a + 1, t] = x[1, i]
-    for t in range(first, end):
+            corners[2 * a, t - start] = x[0, i]
+            corners[2 * a + 1, t - start] = x[1, i]
+    for j in range(np.uint64(stop - start)):
+        t = first + j
         fx0, fy0, fx1, fy1, fx2, fy2, e = _corotational(
-            corners[0, t], corners[1, t], corners[2, t], corners[3, t], corners[4, t],
-            corners[5, t], gradients[0, t], gradients[1, t], gradients[2, t],
+            corners[0, j], corners[1, j], corners[2, j], corners[3, j], corners[4, j],
+            corners[5, j], gradients[0, t], gradients[1, t], gradients[2, t],
             gradients[3, t], gradients[4, t], gradients[5, t], areas[t], lam, mu)
         out_x[0, t] = fx0
         out_y[0, t] = fy0

@@ -750,6 +750,38 @@ def test_advance_matches_naive_steps(system, n_steps, tau):
     assert clock["force_top"] > 0.0 and clock["force_bottom"] > 0.0
 
 
+def renumbered(mesh: fdem.CohesiveMesh, order: np.ndarray) -> fdem.CohesiveMesh:
+    """``mesh`` with node ``i`` renamed ``order[i]``."""
+    points = np.empty_like(mesh.points)
+    points[order] = mesh.points
+    original = np.empty_like(mesh.original_node)
+    original[order] = mesh.original_node
+    return replace(mesh, points=points, triangles=order[mesh.triangles],
+                   original_node=original, cohesive_side_a=order[mesh.cohesive_side_a],
+                   cohesive_side_b=order[mesh.cohesive_side_b],
+                   boundary_nodes=order[mesh.boundary_nodes])
+
+
+def test_advance_does_not_depend_on_the_node_numbering(square):
+    """The corner-major mesh of insert_cohesive runs through the in-place path; the same
+    mesh numbered triangle by triangle (3 t + a) runs through the gathered one."""
+    m = square.n_triangles
+    corner, triangle = np.divmod(np.arange(square.n_nodes), m)
+    order = 3 * triangle + corner
+    states = []
+    for mesh in (square, renumbered(square, order)):
+        scene = fdem.compression_scene(mesh, mesh_size=SIZE, platen_speed=0.1, friction=0.3)
+        state = _State(scene)
+        status, done = state.advance(scene, 50_000, scene.time_step.dt, True)
+        assert status == 1  # ran to its first failed element
+        states.append(state)
+    corner_major, by_triangle = states
+    assert done > 100
+    assert_matches("x", by_triangle.x[order], corner_major.x)
+    assert_matches("v", by_triangle.v[order], corner_major.v)
+    assert np.array_equal(by_triangle.state, corner_major.state)
+
+
 def test_advance_stops_after_the_failing_step_like_naive(system):
     status, done, got = run_kernel(system, 5, stop_on_failure=True)
     done_naive, failed, expected = run_naive(system, 5, stop_on_failure=True)
