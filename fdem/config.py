@@ -19,8 +19,9 @@ import numba
 
 #: Scenes with fewer elements (triangles + cohesive) than this run their parallel loops on
 #: one thread: below it the barriers of the parallel regions cost more than they save
-#: (measured on 2 cores: 0.91 x at 780 elements, 1.1 x at 2900, 1.3 x at 11500).
-PARALLEL_MIN_ELEMENTS = 2000
+#: (measured on 2 cores, 50 mm disc, 2 threads against 1: 0.74 x at 2918 elements,
+#: 0.91 x at 5150, 0.97 x at 7382, 1.22 x at 11541, 1.16 x at 45755).
+PARALLEL_MIN_ELEMENTS = 10_000
 
 #: Options of every compiled function.
 COMMON = {"cache": True, "fastmath": {"contract", "arcp"}, "error_model": "numpy",

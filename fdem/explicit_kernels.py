@@ -260,13 +260,18 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         for c in range(segments):
             _drift(c * span + b * BLOCK, c * span + min((b + 1) * BLOCK, span), dt, xc, vc,
                    ac)
+        if own:
+            triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles, g,
+                           areas, lam, mu, buffer, own)
     for step in range(n_steps):
         time = clock[TIME] + dt
         y_top = platen[Y_TOP0] - speed * time
-        # the element loops stay in this function: prange parallelises only here
-        for b in prange(triangle_blocks):
-            triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles, g,
-                           areas, lam, mu, buffer, own)
+        # the element loops stay in this function: prange parallelises only here. The
+        # triangles of a corner-major mesh are done with their nodes (below)
+        if not own:
+            for b in prange(triangle_blocks):
+                triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles,
+                               g, areas, lam, mu, buffer, own)
         failed = 0
         for b in prange(cohesive_blocks):
             failed += cohesive_block(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), xc,
@@ -300,6 +305,12 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                               xc, vc, ac, mass, free_c, buffer, slot_table, alpha, tau,
                               reference_c, damping_c, damping_work, speed, y_bottom,
                               y_top - y_bottom, last, contact_force, fragments, own)
+            if own and not last:
+                # the next step's forces of the triangles whose corners were just moved
+                # (their rows are read by these nodes only): one parallel region less
+                # per step, and the corners are still in this thread's cache
+                triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles,
+                               g, areas, lam, mu, buffer, own)
         if stop:
             status = FAILURE_EVENT
             break

@@ -240,10 +240,10 @@ def test_results_are_bitwise_identical_with_one_and_two_numba_threads(tmp_path):
     files = {}
     for threads in (1, 2):
         files[threads] = tmp_path / f"threads{threads}.npz"
-        # particle 1 on a 3 mm mesh: 2400 elements, above PARALLEL_MIN_ELEMENTS, so the
+        # particle 1 on a 1.1 mm mesh: about 12700 elements, above PARALLEL_MIN_ELEMENTS, so the
         # parallel loops run on both threads; faces fail from 0.2 % strain on
         command = [sys.executable, "-m", "studies", "crush", "--library", str(library),
-                   "--index", "1", "--mesh-size", "3e-3", "--friction", "0.5",
+                   "--index", "1", "--mesh-size", "1.1e-3", "--friction", "0.5",
                    "--strain", "0.005", "--out", str(files[threads])]
         run = subprocess.run(command, capture_output=True, text=True, timeout=300,
                              env={**os.environ, "NUMBA_NUM_THREADS": str(threads)})
