@@ -333,15 +333,16 @@ def cohesive_elements(start, stop, x, side_a, side_b, weights, law, state, out, 
 
 
 @outlined
-def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, out, row):
+def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, out, row,
+                   work):
     """:func:`cohesive_elements` for ``start <= k < stop`` in the solver's component-major
     layout: ``x`` is (2, n) and ``out[d, row + r n_k + k]`` receives component d of the
     force on node r of element k (``n_k`` elements). Returns the number that failed.
 
     An element before onset whose QUADS measure stays below 1 is linear, ``t = K d``:
-    after gathering the node coordinates into a block-sized scratch (which stays in the
-    L1 cache), one pass computes its forces and the measure on consecutive entries only
-    (SIMD lanes);
+    after gathering the node coordinates into rows 0-7 of the block-sized scratch
+    ``work`` (9, >= stop - start; it stays in the L1 cache), one pass computes its forces
+    and the measure (row 8) on consecutive entries only (SIMD lanes);
     the elements past onset or reaching it are then updated one by one by the full law,
     which overwrites their forces. ``active[k]`` (int8) is 1 once element k is past onset
     (it mirrors ``state[k, onset]`` in a compact array, so that the pass that picks the
@@ -353,8 +354,8 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
     ks = law[KS]
     kn_tn0 = law[KN_TN0]
     ks_ts0 = law[KS_TS0]
-    positions = np.empty((8, stop - start))
-    measure = np.empty(stop - start)
+    positions = work[:8]
+    measure = work[8]
     for k in range(start, stop):
         for j in range(2):
             i = side_a[k, j]

@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import prange
+from numba import get_thread_id, prange
 
 from .cohesive_kernels import (
     DAMAGE,
@@ -89,7 +89,7 @@ def _drift(start, stop, dt, x, v, a):
 @outlined
 def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
                   reference, damping_force, damping_work, speed, y_bottom, height, last,
-                  contact_force, fragments, own):
+                  contact_force, fragments, own, work):
     """Sum each node's force rows, add damping, and finish the step for nodes in the block.
 
     The arrays are (2, n) (component-major), ``buffer`` (2, rows); ``contact_force`` is
@@ -100,10 +100,11 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
     added. With ``own`` node i's first row is buffer row i (its triangle's, in a
     corner-major mesh), which ``slot_table`` then leaves out.
 
-    The indexed sum comes first, into a block-sized scratch that stays in the L1 cache;
-    the loops after it read consecutive entries only and run on SIMD lanes.
+    The indexed sum comes first, into rows 0-1 of the block-sized scratch ``work`` (which
+    stays in the L1 cache); the loops after it read consecutive entries only and run on
+    SIMD lanes.
     """
-    force = np.empty((2, stop - start))
+    force = work[:2]
     for i in range(start, stop):
         if fragments:
             fx = contact_force[i, 0]
@@ -169,6 +170,21 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
                 x[d, i] += dt * v[d, i]
 
 
+#: Rows of the per-thread block scratch (the most a block kernel uses: the cohesive
+#: elements' 8 coordinates and their QUADS measure).
+SCRATCH_ROWS = 9
+
+
+@kernel
+def _work(scratch):
+    """This thread's block scratch (a fresh one should the thread id exceed the rows
+    allocated, so that two threads never share one)."""
+    thread = get_thread_id()
+    if thread < scratch.shape[0]:
+        return scratch[thread]
+    return np.empty((scratch.shape[1], scratch.shape[2]))
+
+
 @outlined
 def _to_components(source, target):
     """``target[d, i] = source[i, d]`` ((n, 2) to (2, n))."""
@@ -190,7 +206,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
             slot_table, buffer, stop_on_failure, fragments, pairs, corners, contact_stiffness,
-            contact_force, fragment_nodes, built_at, half_skin):
+            contact_force, fragment_nodes, built_at, half_skin, threads=1):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -205,6 +221,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 
     Fragment contact (``fragments``): the forces of the candidate pairs
     (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``.
+    ``threads`` is the number of threads the parallel loops run on
+    (``numba.get_num_threads()``), which sizes their per-thread scratch.
 
     The steps run on component-major (2, n) copies of the nodal arrays, made on entry
     and written back on return, and ``buffer`` is (2, rows) (rows: see
@@ -248,6 +266,9 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     segments = 3 if own else 1
     span = n_triangles if own else n_nodes
     node_blocks = (span + BLOCK - 1) // BLOCK
+    # block-sized scratch, one per thread (allocated here: an allocation inside the step
+    # loop costs tens of ns, and hundreds under tracemalloc, which takes the GIL)
+    scratch = np.empty((max(threads, 1), SCRATCH_ROWS, BLOCK))
     active = np.zeros(n_cohesive, dtype=np.int8)
     for k in range(n_cohesive):
         if state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0:
@@ -262,7 +283,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                    ac)
         if own:
             triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles, g,
-                           areas, lam, mu, buffer, own)
+                           areas, lam, mu, buffer, own, _work(scratch))
     for step in range(n_steps):
         time = clock[TIME] + dt
         y_top = platen[Y_TOP0] - speed * time
@@ -271,12 +292,12 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         if not own:
             for b in prange(triangle_blocks):
                 triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles,
-                               g, areas, lam, mu, buffer, own)
+                               g, areas, lam, mu, buffer, own, _work(scratch))
         failed = 0
         for b in prange(cohesive_blocks):
             failed += cohesive_block(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), xc,
                                      side_a, side_b, weights, law, state, active,
-                                     buffer, n_resisting)
+                                     buffer, n_resisting, _work(scratch))
         force_top, force_bottom = platen_contact(nodes_x, nodes_v, dt, y_top, contact_nodes,
                                                  contact_weights, platen, friction_state,
                                                  friction_work, rows, contact_row)
@@ -300,17 +321,18 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         # the last step ends on full-step velocities; the others go on to the next drift
         last = stop or moved or step == n_steps - 1
         for b in prange(node_blocks):
+            work = _work(scratch)
             for c in range(segments):
                 _update_nodes(c * span + b * BLOCK, c * span + min((b + 1) * BLOCK, span), dt,
                               xc, vc, ac, mass, free_c, buffer, slot_table, alpha, tau,
                               reference_c, damping_c, damping_work, speed, y_bottom,
-                              y_top - y_bottom, last, contact_force, fragments, own)
+                              y_top - y_bottom, last, contact_force, fragments, own, work)
             if own and not last:
                 # the next step's forces of the triangles whose corners were just moved
                 # (their rows are read by these nodes only): one parallel region less
                 # per step, and the corners are still in this thread's cache
                 triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles,
-                               g, areas, lam, mu, buffer, own)
+                               g, areas, lam, mu, buffer, own, work)
         if stop:
             status = FAILURE_EVENT
             break

@@ -200,7 +200,8 @@ class _State:
             self.table, self.buffer,
             stop_on_failure, self.fragments, self.pairs, scene.triangle_corners,
             self.contact_stiffness,
-            self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin)
+            self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin,
+            numba.get_num_threads())
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(

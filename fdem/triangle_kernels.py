@@ -122,13 +122,14 @@ def corner_major(triangles):
 
 
 @outlined
-def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, out, direct):
+def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, out, direct, work):
     """Internal forces of triangles ``start <= t < stop`` in the solver's component-major
     layout: ``x`` is (2, n), ``gradients`` (6, m) (``g_a`` of corner a in rows 2a, 2a + 1),
     ``out[d, a m + t]`` receives component d of the force on corner a.
 
     With ``direct`` the mesh is :func:`corner_major` and the corner coordinates are read
-    from ``x`` as they lie; otherwise they are first gathered into a block-sized scratch.
+    from ``x`` as they lie; otherwise they are first gathered into rows 0-5 of the
+    block-sized scratch ``work`` (>= 6, >= stop - start).
     Either way the element loop reads and writes only consecutive entries, which lets the
     compiler run it on SIMD lanes (an indexed load in the loop would keep it scalar).
     """
@@ -154,7 +155,7 @@ def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, out, di
             out_x[2, t] = fx2
             out_y[2, t] = fy2
         return
-    corners = np.empty((6, stop - start))
+    corners = work[:6]
     for t in range(start, stop):
         for a in range(3):
             i = triangles[t, a]
