@@ -10,10 +10,11 @@ operations (the co-rotational CST of :mod:`fdem.triangle_kernels`, the seed 003 
 law of :mod:`fdem.cohesive_kernels` with its branches as ``np.where`` / boolean masks,
 the penalty platens with Coulomb friction of :mod:`fdem.contact_kernels`, and the
 damping, the damping-work and external-work trapezoids of
-:mod:`fdem.explicit_kernels`). The element forces go into the same row buffer; each node
-sums its rows in the CSR order of ``scene.force_slots`` (through a padded CSR table, or
-``np.add.at``), and the platen force totals are running sums, so every sum is taken in
-the numba order. The co-rotation needs no trigonometry (the kernel normalises
+:mod:`fdem.explicit_kernels`). The element forces go into a row buffer of its own,
+row-major (triangle ``t`` rows ``3 t + a``, not the kernel's component-major layout);
+each node sums its rows in the CSR order of ``scene.force_slots`` (through a padded CSR
+table, or ``np.add.at``), and the platen force totals are running sums, so every sum is
+taken in the numba order. The co-rotation needs no trigonometry (the kernel normalises
 ``(F_00 + F_11, F_10 - F_01)``), ``sqrt`` is correctly rounded in both, and the rare onsets
 of the "effective" mixed-mode law are evaluated with Python floats (libm's ``pow``, as in
 numba). They agreed bitwise until the kernels were compiled with fused multiply-add
