@@ -86,6 +86,18 @@ def _drift(start, stop, dt, x, v, a):
             x[d, i] += dt * v[d, i]
 
 
+@kernel
+def _add_damping(i, j, dx, dy, dt, v, force, damping_force, damping_work):
+    """Add the damping force ``(dx, dy)`` of node ``i`` to ``force[:, j]`` and its work
+    (the trapezoid over the drift just made: the work the leapfrog does with it)."""
+    force[0, j] += dx
+    force[1, j] += dy
+    damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
+                                   + (damping_force[1, i] + dy) * v[1, i])
+    damping_force[0, i] = dx
+    damping_force[1, i] = dy
+
+
 @outlined
 def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
                   reference, damping_force, damping_work, speed, y_bottom, height, last,
@@ -135,25 +147,14 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
                 dy = -c * (v[1, i] - reference[1, i])
                 reference[0, i] += (v[0, i] - reference[0, i]) * relax
                 reference[1, i] += (v[1, i] - reference[1, i]) * relax
-                force[0, j] += dx
-                force[1, j] += dy
-                # trapezoid over the drift just made: the work the leapfrog does with it
-                damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
-                                               + (damping_force[1, i] + dy) * v[1, i])
-                damping_force[0, i] = dx
-                damping_force[1, i] = dy
+                _add_damping(i, j, dx, dy, dt, v, force, damping_force, damping_work)
         else:
             for j in range(count):
                 i = first + j
                 c = alpha * mass[i]
                 dx = -c * v[0, i]
                 dy = -c * (v[1, i] + speed * (x[1, i] - y_bottom) / height)
-                force[0, j] += dx
-                force[1, j] += dy
-                damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
-                                               + (damping_force[1, i] + dy) * v[1, i])
-                damping_force[0, i] = dx
-                damping_force[1, i] = dy
+                _add_damping(i, j, dx, dy, dt, v, force, damping_force, damping_work)
     # free[d, i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
     # velocity starts at 0 and so stays 0)
     for d in range(2):
@@ -259,7 +260,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             g[2 * c + 1, t] = gradients[t, c, 1]
     # a corner-major mesh (fdem.insert_cohesive) reads its corners in place, and a node's
     # triangle row is the node's own
-    own = corner_major(triangles) and n_nodes == n_resisting
+    own = corner_major(triangles, n_nodes)
     # node blocks: in a corner-major mesh block b holds the corners of triangle block b
     # (three runs of nodes), so that a thread updates the nodes whose triangle forces it
     # computed and reads them from its own cache

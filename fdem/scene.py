@@ -515,7 +515,7 @@ class Scene:
         """
         ptr, rows = self.force_slots
         m, n_k = self.n_triangles, self.n_cohesive
-        if corner_major(self.triangles) and self.n_nodes == 3 * m:
+        if corner_major(self.triangles, self.n_nodes):
             # each node's first row is its triangle's, row = node: the solver adds it
             # without the table
             ptr = ptr - np.arange(len(ptr))

@@ -109,16 +109,29 @@ def triangle_forces(start, stop, x, triangles, gradients, areas, lam, mu, out, r
 
 
 @outlined
-def corner_major(triangles):
-    """True if corner ``a`` of triangle ``t`` is node ``a m + t`` for every triangle (of
-    ``m``): the numbering of :func:`fdem.insert_cohesive`, in which every node belongs
-    to one triangle."""
+def corner_major(triangles, n_nodes):
+    """True if the ``n_nodes`` nodes are the triangles' corners, corner ``a`` of triangle
+    ``t`` (of ``m``) being node ``a m + t``: the numbering of :func:`fdem.insert_cohesive`,
+    in which every node belongs to one triangle and a node's triangle row is its own."""
     m = triangles.shape[0]
+    if n_nodes != 3 * m:
+        return False
     for t in range(m):
         for a in range(3):
             if triangles[t, a] != a * m + t:
                 return False
     return True
+
+
+@kernel
+def _store_corner_forces(out_x, out_y, t, fx0, fy0, fx1, fy1, fx2, fy2):
+    """Forces on the three corners of triangle ``t`` to the (3, m) component rows."""
+    out_x[0, t] = fx0
+    out_y[0, t] = fy0
+    out_x[1, t] = fx1
+    out_y[1, t] = fy1
+    out_x[2, t] = fx2
+    out_y[2, t] = fy2
 
 
 @outlined
@@ -148,12 +161,7 @@ def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, out, di
                 x_x[0, t], x_y[0, t], x_x[1, t], x_y[1, t], x_x[2, t], x_y[2, t],
                 gradients[0, t], gradients[1, t], gradients[2, t], gradients[3, t],
                 gradients[4, t], gradients[5, t], areas[t], lam, mu)
-            out_x[0, t] = fx0
-            out_y[0, t] = fy0
-            out_x[1, t] = fx1
-            out_y[1, t] = fy1
-            out_x[2, t] = fx2
-            out_y[2, t] = fy2
+            _store_corner_forces(out_x, out_y, t, fx0, fy0, fx1, fy1, fx2, fy2)
         return
     corners = work[:6]
     for t in range(start, stop):
@@ -167,12 +175,7 @@ def triangle_block(start, stop, x, triangles, gradients, areas, lam, mu, out, di
             corners[0, j], corners[1, j], corners[2, j], corners[3, j], corners[4, j],
             corners[5, j], gradients[0, t], gradients[1, t], gradients[2, t],
             gradients[3, t], gradients[4, t], gradients[5, t], areas[t], lam, mu)
-        out_x[0, t] = fx0
-        out_y[0, t] = fy0
-        out_x[1, t] = fx1
-        out_y[1, t] = fy1
-        out_x[2, t] = fx2
-        out_y[2, t] = fy2
+        _store_corner_forces(out_x, out_y, t, fx0, fy0, fx1, fy1, fx2, fy2)
 
 
 @kernel
