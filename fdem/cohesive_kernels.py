@@ -60,7 +60,18 @@ Law (seed 003):
   is continuous when the face frees. With fragment contact the penalty of a pair fades
   out as the pair's separation ``|d|`` grows through the handover window ``(s0, s1)``
   while fragment contact between the two triangles fades in with the same weight
-  (:func:`fdem.fragment_contact_kernels.handover`): the energy stays continuous.
+  (:func:`fdem.fragment_contact_kernels.handover`): the energy stays continuous;
+- friction between fragments (law column ``friction``, ``mu > 0``): each node pair of a
+  failed element also stores ``w ks (ds - p)^2 / 2`` (faded by the same ``1 - W``), with
+  ``p`` the pair's slip (set to ``ds`` at failure, so the tangential force starts from
+  zero). After each update ``p`` is returned onto the Coulomb cone
+  ``ks |ds - p| <= mu kn <-dn>`` (an open pair slides freely), and the plastic work
+  ``(1 - W) w mu kn <-dn> |dp|`` is the friction dissipation (column ``W_f``, per
+  element). It is the work of the capped force over the slip: with the stored energy it
+  balances the work the explicit update does with the pair's forces to second order in
+  the step (the energy the return would take out of the trial spring,
+  ``ks (ds - p)^2 / 2`` minus its capped value, exceeds it by ``ks dp^2 / 2`` a step,
+  which the update never did as work).
 """
 
 from __future__ import annotations
@@ -77,25 +88,30 @@ __all__ = ["STATE_COLUMNS", "cohesive_block", "cohesive_element", "cohesive_elem
 
 #: Columns of the per-element state array.
 STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
-                 "Y_I", "Y_II", "failed")
-ONSET, DN0, DS0, DN_MAX, DS_MAX, DAMAGE, G_I, G_II, Y_I, Y_II, FAILED = range(11)
-N_STATE = 11
+                 "Y_I", "Y_II", "failed", "slip_a", "slip_b", "W_f")
+(ONSET, DN0, DS0, DN_MAX, DS_MAX, DAMAGE, G_I, G_II, Y_I, Y_II, FAILED, SLIP_A, SLIP_B,
+ W_F) = range(14)
+N_STATE = 14
 
 # Onset component, relative to the pure-mode onset separation, below which a mode counts
 # as absent from the onset (pure-mode loading up to round-off).
 ABSENT = 1e-9
 
 # Columns of the law array.
-KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, FADE0, FADE1 = range(14)
+(KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, FADE0, FADE1,
+ FRICTION) = range(15)
+N_LAW = 15
 
 
-def law_array(law, handover: tuple[float, float] = (math.inf, math.inf)) -> np.ndarray:
-    """The law's constants in the order the kernels read them, and the separations
+def law_array(law, handover: tuple[float, float] = (math.inf, math.inf),
+              friction: float = 0.0) -> np.ndarray:
+    """The law's constants in the order the kernels read them, the separations
     ``(s0, s1)`` over which a failed pair's compression penalty hands over to fragment
-    contact (infinite without fragment contact: the penalty stays)."""
+    contact (infinite without fragment contact: the penalty stays), and the Coulomb
+    coefficient between fragments."""
     return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
                      law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective"),
-                     law.kn / law.tn0, law.ks / law.ts0, *handover],
+                     law.kn / law.tn0, law.ks / law.ts0, *handover, friction],
                     dtype=np.float64)
 
 
@@ -170,38 +186,76 @@ def _pair_force(dn, ds, nx, ny, tx, ty, w, kn, ks, remaining):
 
 
 @kernel
-def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, twice_length, law, out, own_a, own_b,
-                 other_a, other_b):
-    """Add the forces of one node pair of a failed element to ``out`` rows.
+def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, law, out,
+                 own_a, own_b, other_a, other_b):
+    """Add the forces of one node pair of a failed element to ``out`` rows; return the
+    pair's slip and the friction energy it dissipated in this update.
 
-    The pair stores ``E = (1 - W(|d|)) E_0``, ``E_0 = w kn <-dn>^2 / 2``, with ``W`` the
-    handover weight of its separation (:func:`fdem.fragment_contact_kernels.handover`).
-    The forces are ``-dE/dx`` exactly: ``dn = d . n`` with ``n`` turning with the element's
-    midline ``m``, so ``d dn / dm = -ds n / |m|``, which puts ``+- ds / (2 |m|)`` of the
-    normal force on all four nodes (``sign`` is +1 for pair a, -1 for pair b, whose
-    nodes move ``m`` the other way); the fade adds ``-W' E_0`` along ``d`` on the pair.
+    The pair stores ``E = (1 - W(|d|)) E_0``, ``E_0 = w kn <-dn>^2 / 2`` (plus
+    ``w ks (ds - p)^2 / 2`` with friction, ``p`` the slip after the Coulomb return), with
+    ``W`` the handover weight of its separation
+    (:func:`fdem.fragment_contact_kernels.handover`). The forces are ``-dE/dx`` exactly:
+    ``dn = d . n`` and ``ds = d . t`` with the frame turning with the element's midline
+    ``m``, so ``d dn / dm = -ds n / |m|`` and ``d ds / dm = dn n / |m|``, which puts
+    ``+- ds / (2 |m|)`` of the normal force (``-+ dn / (2 |m|)`` of the tangential one,
+    along ``n``) on all four nodes (``sign`` is +1 for pair a, -1 for pair b, whose nodes
+    move ``m`` the other way); the fade adds ``-W' E_0`` along ``d`` on the pair.
     """
-    if dn >= 0.0:
-        return
+    mu = law[FRICTION]
+    if dn >= 0.0 and mu == 0.0:
+        return slip, 0.0
     distance = math.sqrt(dn * dn + ds * ds)
     weight, slope = handover(distance, law[FADE0], law[FADE1])
-    c = -(1.0 - weight) * w * kn * dn
-    r = sign * ds / twice_length
-    out[own_a, 0] += c * (r - 1.0) * nx
-    out[own_a, 1] += c * (r - 1.0) * ny
-    out[own_b, 0] += c * (r + 1.0) * nx
-    out[own_b, 1] += c * (r + 1.0) * ny
-    out[other_a, 0] -= c * r * nx
-    out[other_a, 1] -= c * r * ny
-    out[other_b, 0] -= c * r * nx
-    out[other_b, 1] -= c * r * ny
+    if dn < 0.0:
+        c = -(1.0 - weight) * w * kn * dn
+        r = sign * ds / twice_length
+        out[own_a, 0] += c * (r - 1.0) * nx
+        out[own_a, 1] += c * (r - 1.0) * ny
+        out[own_b, 0] += c * (r + 1.0) * nx
+        out[own_b, 1] += c * (r + 1.0) * ny
+        out[other_a, 0] -= c * r * nx
+        out[other_a, 1] -= c * r * ny
+        out[other_b, 0] -= c * r * nx
+        out[other_b, 1] -= c * r * ny
+        if slope != 0.0:
+            # d|d| / dx_A = -d / |d| (d = x_B - x_A): the fade pushes the pair apart
+            push = slope * 0.5 * w * kn * dn * dn / distance
+            out[own_a, 0] -= push * (dn * nx + ds * tx)
+            out[own_a, 1] -= push * (dn * ny + ds * ty)
+            out[own_b, 0] += push * (dn * nx + ds * tx)
+            out[own_b, 1] += push * (dn * ny + ds * ty)
+    if mu == 0.0:
+        return slip, 0.0
+    # Coulomb return: the trial traction ks (ds - p) back onto the cone of radius
+    # mu kn <-dn>
+    trial = ks * (ds - slip)
+    cap = mu * kn * max(-dn, 0.0)
+    dissipated = 0.0
+    if abs(trial) > cap:
+        limited = math.copysign(cap, trial)
+        # plastic work: the cap times the slip increment (1 - W of it, as E)
+        dissipated = (1.0 - weight) * w * cap * (abs(trial) - cap) / ks
+        slip = ds - limited / ks
+        trial = limited
+    if trial == 0.0:
+        return slip, dissipated
+    c = -(1.0 - weight) * w * trial
+    q = sign * dn / twice_length
+    out[own_a, 0] -= c * (tx + q * nx)
+    out[own_a, 1] -= c * (ty + q * ny)
+    out[own_b, 0] += c * (tx - q * nx)
+    out[own_b, 1] += c * (ty - q * ny)
+    out[other_a, 0] += c * q * nx
+    out[other_a, 1] += c * q * ny
+    out[other_b, 0] += c * q * nx
+    out[other_b, 1] += c * q * ny
     if slope != 0.0:
-        # d|d| / dx_A = -d / |d| (d = x_B - x_A): the fade pushes the pair apart
-        push = slope * 0.5 * w * kn * dn * dn / distance
+        push = slope * 0.5 * w * trial * trial / (ks * distance)
         out[own_a, 0] -= push * (dn * nx + ds * tx)
         out[own_a, 1] -= push * (dn * ny + ds * ty)
         out[own_b, 0] += push * (dn * nx + ds * tx)
         out[own_b, 1] += push * (dn * ny + ds * ty)
+    return slip, dissipated
 
 
 @kernel
@@ -285,6 +339,9 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
                 state[k, G_II] += (1.0 - state[k, DAMAGE]) * y_ii
                 state[k, FAILED] = 1.0
                 state[k, DAMAGE] = 1.0
+                # friction between the faces starts from the separation at failure
+                state[k, SLIP_A] = ds_a
+                state[k, SLIP_B] = ds_b
                 failed_now = 1
         if state[k, ONSET] != 0.0:
             state[k, Y_I] = y_i
@@ -299,10 +356,14 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
         for r in range(4):
             out[base + r * stride, 0] = 0.0
             out[base + r * stride, 1] = 0.0
-        _failed_pair(dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
-                     base, base + 2 * stride, base + stride, base + 3 * stride)
-        _failed_pair(dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, twice_length, law, out,
-                     base + stride, base + 3 * stride, base, base + 2 * stride)
+        state[k, SLIP_A], lost_a = _failed_pair(
+            dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_A], twice_length, law,
+            out, base, base + 2 * stride, base + stride, base + 3 * stride)
+        state[k, SLIP_B], lost_b = _failed_pair(
+            dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_B], twice_length, law,
+            out, base + stride, base + 3 * stride, base, base + 2 * stride)
+        if law[FRICTION] != 0.0:
+            state[k, W_F] += lost_a + lost_b
     else:
         # traction at pair a, then pair b
         fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, remaining)
@@ -414,12 +475,17 @@ def cohesive_energy(k, x, side_a, side_b, weights, law, state):
     remaining = 1.0 - state[k, DAMAGE]
     broken = state[k, FAILED] != 0.0
     energy = 0.0
-    for dn, ds in ((dn_a, ds_a), (dn_b, ds_b)):
-        if dn >= 0.0:
+    for dn, ds, slip in ((dn_a, ds_a, state[k, SLIP_A]), (dn_b, ds_b, state[k, SLIP_B])):
+        if broken:
+            if dn < 0.0 or law[FRICTION] != 0.0:
+                weight = handover(math.sqrt(dn * dn + ds * ds), law[FADE0], law[FADE1])[0]
+                if dn < 0.0:
+                    energy += (1.0 - weight) * 0.5 * kn * dn * dn
+                if law[FRICTION] != 0.0:
+                    # the tangential spring of friction
+                    energy += (1.0 - weight) * 0.5 * ks * (ds - slip) * (ds - slip)
+        elif dn >= 0.0:
             energy += remaining * (0.5 * kn * dn * dn + 0.5 * ks * ds * ds)
-        elif broken:
-            weight = handover(math.sqrt(dn * dn + ds * ds), law[FADE0], law[FADE1])[0]
-            energy += (1.0 - weight) * 0.5 * kn * dn * dn
         else:
             energy += 0.5 * kn * dn * dn + remaining * 0.5 * ks * ds * ds
     return weights[k] * energy

@@ -41,9 +41,11 @@ from .cohesive_kernels import (
     FADE0,
     FADE1,
     FAILED,
+    FRICTION,
     G_I,
     G_II,
     ONSET,
+    W_F,
     cohesive_block,
     cohesive_energy,
     failed_face_gaps,
@@ -57,8 +59,9 @@ __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
 
 #: Entries of the clock array carried between chunks.
 CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top",
-                 "fragment_created", "fragment_depth")
-TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_CREATED, FRAGMENT_DEPTH = range(7)
+                 "fragment_created", "fragment_depth", "fragment_sliding")
+(TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_CREATED, FRAGMENT_DEPTH,
+ FRAGMENT_SLIDING) = range(8)
 
 #: Entries returned by :func:`energies`.
 ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
@@ -66,7 +69,7 @@ ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fr
                   "damping", "contact", "friction", "min_jacobian", "max_penetration",
                   "n_failed", "max_damage", "contact_half_width_top",
                   "contact_half_width_bottom", "fragment_contact", "failed_overlap",
-                  "failed_slip")
+                  "failed_slip", "fragment_friction")
 
 #: Elements per block of the parallel loops (one kernel call per block).
 BLOCK = 256
@@ -207,7 +210,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
             slot_table, buffer, stop_on_failure, fragments, pairs, corners, contact_stiffness,
-            contact_force, fragment_nodes, built_at, half_skin, threads=1):
+            contact_force, fragment_nodes, built_at, half_skin, friction_force,
+            friction_before, threads=1):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -221,7 +225,12 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     state is not finite.
 
     Fragment contact (``fragments``): the forces of the candidate pairs
-    (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``.
+    (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``;
+    with friction between fragments (``law[friction] > 0``) their Coulomb forces go to
+    ``friction_force`` too, ``friction_before`` keeps those of the step before, and the
+    energy they dissipate, the trapezoid ``-(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` per
+    node (the work the leapfrog does with them), is added to the clock's
+    ``fragment_sliding``.
     ``threads`` is the number of threads the parallel loops run on
     (``numba.get_num_threads()``), which sizes their per-thread scratch.
 
@@ -304,13 +313,30 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                                                  friction_work, rows, contact_row)
         moved = False
         if fragments:
+            coulomb = law[FRICTION]
             for j in range(len(fragment_nodes)):
                 i = fragment_nodes[j]
                 contact_force[i, 0] = 0.0
                 contact_force[i, 1] = 0.0
+                friction_force[i, 0] = 0.0
+                friction_force[i, 1] = 0.0
             depth = fragment_contact(nodes_x, pairs, triangles, corners, contact_stiffness,
-                                     law[FADE0], law[FADE1], contact_force)
+                                     law[FADE0], law[FADE1], contact_force, nodes_v, mass,
+                                     dt, coulomb, friction_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
+            if coulomb > 0.0:
+                lost = 0.0
+                for j in range(len(fragment_nodes)):
+                    i = fragment_nodes[j]
+                    fx = friction_force[i, 0]
+                    fy = friction_force[i, 1]
+                    lost -= 0.5 * dt * ((friction_before[i, 0] + fx) * vc[0, i]
+                                        + (friction_before[i, 1] + fy) * vc[1, i])
+                    friction_before[i, 0] = fx
+                    friction_before[i, 1] = fy
+                    contact_force[i, 0] += fx
+                    contact_force[i, 1] += fy
+                clock[FRAGMENT_SLIDING] += lost
             moved = moved_beyond(nodes_x, built_at, fragment_nodes, half_skin)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
         clock[TIME] = time
@@ -356,7 +382,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 @kernel
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
              state, contact_nodes, contact_weights, platen, friction_state, friction_work,
-             damping_work, y_top, pairs, corners, contact_stiffness):
+             damping_work, y_top, pairs, corners, contact_stiffness, sliding=0.0):
     """The energy account of the current state (J per unit thickness), in a fixed order.
 
     Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
@@ -370,7 +396,9 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     fragment-contact ``pairs`` (:func:`fdem.fragment_contact_kernels.fragment_energy`),
     ``failed_overlap`` the deepest overlap
     of the faces of a failed cohesive element (its compression penalty), ``failed_slip``
-    their largest tangential slip over the reference face length.
+    their largest tangential slip over the reference face length, ``fragment_friction``
+    the energy friction between fragments dissipated: on the faces of failed elements
+    (state column ``W_f``) and, ``sliding``, between contact pairs.
     """
     result = np.zeros(len(ENERGY_COLUMNS))
     scratch = np.empty((3, 2))
@@ -388,12 +416,14 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     cohesive = 0.0
     fracture_i = 0.0
     fracture_ii = 0.0
+    sliding_faces = 0.0
     n_failed = 0
     max_damage = 0.0
     for k in range(len(side_a)):
         cohesive += cohesive_energy(k, x, side_a, side_b, weights, law, state)
         fracture_i += 2.0 * weights[k] * state[k, G_I]
         fracture_ii += 2.0 * weights[k] * state[k, G_II]
+        sliding_faces += state[k, W_F]
         if state[k, FAILED] != 0.0:
             n_failed += 1
         max_damage = max(max_damage, state[k, DAMAGE])
@@ -423,4 +453,5 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[15] = fragment_energy(x, pairs, triangles, corners, contact_stiffness, law[FADE0],
                                  law[FADE1])
     result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state)
+    result[18] = sliding_faces + sliding
     return result

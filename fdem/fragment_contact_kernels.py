@@ -36,6 +36,24 @@ two copies of a shared corner and ``W`` the smooth step of :func:`handover` (0 b
 Neither the potential nor the forces jump when a face frees or a corner opens; the
 fade's own force ``-W'(s) U_ct ds/dx`` acts on the two copies.
 
+Friction (``mu > 0``): each contactor face in a target carries the normal force
+``F_n = k_t L (I_1 + I_2)``, applied at the points of the face inside ``t``, which the
+contactor's nodes carry with the weights ``w_a = I_a / (I_1 + I_2)`` and the target's
+with ``w_j = J_j / (I_1 + I_2)`` (``sum_j J_j = I_1 + I_2``: the same points in the
+target's barycentric frame). Their relative velocity along the face
+``v_t = (sum_a w_a v_a - sum_j w_j v_j) . e`` (``e`` the face's direction; half-step
+velocities) meets the Coulomb force ``F_t = -min(mu F_n, |v_t| / (dt S)) sign(v_t) e``,
+``S = sum_a w_a^2 / m_a + sum_j w_j^2 / m_j``, on the contactor (its negative on the
+target, with the same weights): the cap is the force that stops the sliding of those
+points in one step, so the friction never reverses the motion it resists (no chatter, no
+extra time-step limit). The pair of forces acts at one point, so momentum and angular
+momentum are kept, and its power ``F_t v_t`` is never positive. This is kinetic friction
+(velocity-based, as in Munjiza's potential contact): it acts one step behind the forces
+that drive the sliding, so a pair below the cap is not held but creeps at about
+``dt F_t / m`` (for mm fragments under MPa contact stresses, comparable with the platen
+speed). The closed faces of failed cohesive elements, where crushing slides most, carry
+static friction exactly (:mod:`fdem.cohesive_kernels`).
+
 Two bodies interpenetrating by ``d`` along a straight face meet each other's potential
 from both sides: the normal force per unit length is ``(k_t / h_t + k_c / h_c) d`` with
 ``h = 2 A / (3 L_e)`` the distance from the face to the centroid. ``k_t = kn hbar_t / 2``
@@ -262,14 +280,58 @@ def _corners(x, triangles, t, out):
         out[a, 1] = x[triangles[t, a], 1]
 
 
+@kernel
+def _face_friction(v, mass, dt, mu, k, ax, ay, bx, by, na, nb, t0, t1, t2, i1, i2, j1, j2, j3,
+                   friction):
+    """Add the Coulomb force of one contactor face ``a -> b`` sliding in its target (nodes
+    ``t0, t1, t2``) to ``friction`` (module notes)."""
+    total = i1 + i2
+    if total <= 0.0:
+        return
+    length = math.hypot(bx - ax, by - ay)
+    ex = (bx - ax) / length
+    ey = (by - ay) / length
+    normal = k * length * total
+    wa = i1 / total
+    wb = i2 / total
+    w0 = j1 / total
+    w1 = j2 / total
+    w2 = j3 / total
+    slide = ((wa * v[na, 0] + wb * v[nb, 0] - w0 * v[t0, 0] - w1 * v[t1, 0] - w2 * v[t2, 0])
+             * ex
+             + (wa * v[na, 1] + wb * v[nb, 1] - w0 * v[t0, 1] - w1 * v[t1, 1] - w2 * v[t2, 1])
+             * ey)
+    if slide == 0.0:
+        return
+    compliance = (wa * wa / mass[na] + wb * wb / mass[nb] + w0 * w0 / mass[t0]
+                  + w1 * w1 / mass[t1] + w2 * w2 / mass[t2])
+    size = min(mu * normal, abs(slide) / (dt * compliance))
+    fx = -math.copysign(size, slide) * ex
+    fy = -math.copysign(size, slide) * ey
+    friction[na, 0] += wa * fx
+    friction[na, 1] += wa * fy
+    friction[nb, 0] += wb * fx
+    friction[nb, 1] += wb * fy
+    friction[t0, 0] -= w0 * fx
+    friction[t0, 1] -= w0 * fy
+    friction[t1, 0] -= w1 * fx
+    friction[t1, 1] -= w1 * fy
+    friction[t2, 0] -= w2 * fx
+    friction[t2, 1] -= w2 * fy
+
+
 @outlined
-def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force):
+def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, mass, dt,
+                     mu, friction):
     """Add the forces of the contact ``pairs`` (contactor, target) to ``force`` (n, 2).
 
     ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``(s0, s1)`` the
-    handover window (module notes). Returns the deepest penetration of a contactor edge
-    into its target (distance from the target's nearest edge) among pairs in contact.
-    Pairs are visited in their stored order, so the sums do not depend on threads.
+    handover window (module notes). With ``mu > 0`` the Coulomb forces of the sliding
+    faces (module notes; ``v`` the half-step velocities, ``mass`` the nodal masses,
+    ``dt`` the step) are added to ``friction`` (n, 2). Returns the deepest penetration of a
+    contactor edge into its target (distance from the target's nearest edge) among pairs
+    in contact. Pairs are visited in their stored order, so the sums do not depend on
+    threads.
     """
     deepest = 0.0
     tc = np.empty((3, 2))
@@ -315,6 +377,10 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force):
             fy1 += ky * j2
             fx2 += kx * j3
             fy2 += ky * j3
+            if mu > 0.0:
+                _face_friction(v, mass, dt, mu, k, cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], na,
+                               nb, triangles[t, 0], triangles[t, 1], triangles[t, 2], i1, i2,
+                               j1, j2, j3, friction)
         if not touched:
             continue
         # the area term of the target's derivative: -(U / A) dA / dx_j

@@ -70,12 +70,15 @@ class Result:
         (:mod:`fdem.loading`, part of the external work), compressive forces of the top
         and bottom platens, external work of the platens, kinetic and strain energy,
         cohesive elastic energy, fracture dissipation by mode, damping work, contact energy
-        (normal and tangential springs), friction dissipation, relative energy balance
+        (normal and tangential springs), friction dissipation at the platens and between
+        fragments (``fragment_friction``), relative energy balance
         error, failed elements, largest damage, deepest platen penetration.
     energy_balance_error : float
         Largest relative energy balance error over the history,
-        ``|W_ext - (K' - K_0 + U + U_coh + G_I + G_II + W_damp + U_c + W_fric)| / max(W_ext, sum
-        of the terms' magnitudes, E_floor)`` with ``E_floor`` the strain energy of the
+        ``|W_ext - (K' - K_0 + U + U_coh + G_I + G_II + W_damp + U_c + W_fric + U_f + W_ff)|
+        / max(W_ext, sum of the terms' magnitudes, E_floor)`` (``U_f`` the fragment-contact
+        energy, ``W_ff`` the friction between fragments; the energy of contact pairs a
+        rebuilt candidate list took in counts as error) with ``E_floor`` the strain energy of the
         particle at a uniform strain of 1e-6 (so that round-off at the start is not
         divided by zero). ``K'`` is the leapfrog kinetic energy
         ``m v_{n-1/2} . v_{n+1/2} / 2``, which the central-difference scheme conserves
@@ -371,6 +374,7 @@ def load_result(path) -> Result:
                 law=None if p["law"] is None else CohesiveLaw(**p["law"]),
                 platen_speed=p["platen_speed"], platen_penalty=p["platen_penalty"],
                 stop=Stop(**p["stop"]), damping=p["damping"], friction=p["friction"],
+                fragment_friction=p.get("fragment_friction", 0.0),
                 safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],

@@ -137,6 +137,12 @@ class Scene:
         quasi-static motion follows, so only vibration is damped.
     friction : float
         Coulomb coefficient between particle and platens.
+    fragment_friction : float
+        Coulomb coefficient between fragments: on the closed faces of failed cohesive
+        elements (a tangential spring ``ks`` with Coulomb slip,
+        :mod:`fdem.cohesive_kernels`) and between fragment-contact pairs (velocity
+        capped, :mod:`fdem.fragment_contact_kernels`); its dissipation is the history's
+        ``fragment_friction``. 0 (the default, as in seed 003): frictionless.
     platen_penalty : float
         Normal (and, with friction, tangential) contact stiffness per unit length, Pa/m.
     stop : Stop
@@ -182,6 +188,7 @@ class Scene:
     stop: Stop = DEFAULT_STOP
     damping: float = 0.0
     friction: float = 0.0
+    fragment_friction: float = 0.0
     safety: float = 0.8
     dt: float | None = None
     force_dt: bool = False
@@ -211,6 +218,8 @@ class Scene:
         set_(self, "platen_penalty", _finite("platen_penalty", self.platen_penalty, positive=True))
         set_(self, "damping", _finite("damping", self.damping, nonnegative=True))
         set_(self, "friction", _finite("friction", self.friction, nonnegative=True))
+        set_(self, "fragment_friction",
+             _finite("fragment_friction", self.fragment_friction, nonnegative=True))
         safety = _finite("safety", self.safety, positive=True)
         if safety > 1:
             raise InvalidInputError(f"safety must lie in (0, 1], got {safety}")
@@ -551,6 +560,7 @@ class Scene:
             "platen_penalty": self.platen_penalty,
             "damping": self.damping,
             "friction": self.friction,
+            "fragment_friction": self.fragment_friction,
             "stop": asdict(self.stop),
             "safety": self.safety,
             "dt": self.dt,
@@ -578,6 +588,7 @@ def compression_scene(
     platen_speed: float = 0.03,
     damping: float = 0.1,
     friction: float = 0.0,
+    fragment_friction: float = 0.0,
     stop: Stop = DEFAULT_STOP,
     outputs: tuple[str, ...] = (),
     cohesive: bool = True,
@@ -640,7 +651,8 @@ def compression_scene(
     return Scene(
         mesh=mesh, solid=material.solid, law=law if isinstance(mesh, CohesiveMesh) else None,
         platen_speed=platen_speed, platen_penalty=platen_penalty, stop=stop, damping=damping,
-        friction=friction, safety=safety, dt=dt, force_dt=force_dt,
+        friction=friction, fragment_friction=fragment_friction, safety=safety, dt=dt,
+        force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
         snapshot_strain=snapshot_strain, fragment_contact=fragment_contact, loading=loading,

@@ -21,7 +21,15 @@ import time
 import numba
 import numpy as np
 
-from .cohesive_kernels import DAMAGE, FAILED, initial_state, law_array, onset_measure
+from .cohesive_kernels import (
+    DAMAGE,
+    FAILED,
+    FRICTION,
+    N_LAW,
+    initial_state,
+    law_array,
+    onset_measure,
+)
 from .config import PARALLEL_MIN_ELEMENTS
 from .contact_kernels import PLATEN_COLUMNS
 from .errors import InstabilityError, InvalidInputError
@@ -46,7 +54,7 @@ logger = logging.getLogger(__name__)
 
 # Energy terms on the right-hand side of the balance W_ext = (K' - K_0) + sum of these.
 _BALANCE_TERMS = ("strain", "cohesive_elastic", "fracture_I", "fracture_II", "damping",
-                  "contact", "friction", "fragment_contact")
+                  "contact", "friction", "fragment_contact", "fragment_friction")
 
 
 class _State:
@@ -76,12 +84,13 @@ class _State:
             self.side_b = np.ascontiguousarray(mesh.cohesive_side_b)
             self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
             self.law = law_array(scene.law, scene.handover if scene.has_fragment_contact
-                                 else (math.inf, math.inf))
+                                 else (math.inf, math.inf), scene.fragment_friction)
         else:
             self.side_a = np.zeros((0, 2), dtype=np.int64)
             self.side_b = np.zeros((0, 2), dtype=np.int64)
             self.weights = np.zeros(0)
-            self.law = np.ones(14)
+            self.law = np.ones(N_LAW)
+            self.law[FRICTION] = 0.0
         self.state = initial_state(k)
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
@@ -107,6 +116,8 @@ class _State:
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)
         self.triangles = np.ascontiguousarray(scene.triangles)
         self.contact_force = np.zeros((scene.n_nodes, 2))
+        self.friction_force = np.zeros((scene.n_nodes, 2))
+        self.friction_before = np.zeros((scene.n_nodes, 2))
         self.pairs = np.zeros((0, 2), dtype=np.int64)
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
@@ -201,7 +212,7 @@ class _State:
             stop_on_failure, self.fragments, self.pairs, scene.triangle_corners,
             self.contact_stiffness,
             self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin,
-            numba.get_num_threads())
+            self.friction_force, self.friction_before, numba.get_num_threads())
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(
@@ -211,7 +222,7 @@ class _State:
             self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
             self.platen, self.friction_state, self.friction_work, self.damping_work,
             self.clock[CLOCK_COLUMNS.index("y_top")], self.pairs, scene.triangle_corners,
-            self.contact_stiffness)
+            self.contact_stiffness, self.clock[CLOCK_COLUMNS.index("fragment_sliding")])
         terms = dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
         # deepest fragment-contact penetration since the last sample
         depth = CLOCK_COLUMNS.index("fragment_depth")

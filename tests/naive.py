@@ -22,6 +22,7 @@ import numpy as np
 from fdem.cohesive_kernels import (
     FADE0,
     FADE1,
+    FRICTION,
     GIC,
     GIIC,
     KN,
@@ -238,11 +239,16 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
                 s["G_II"] += (1.0 - s["damage"]) * y_ii
                 s["failed"] = 1.0
                 s["damage"] = 1.0
+                # friction starts from the separation at failure
+                s["slip_a"], s["slip_b"] = pairs[0][1], pairs[1][1]
                 failed_now[k] = 1
         intact = 0.0 if s["failed"] != 0.0 else 1.0 - s["damage"]
         w = float(weights[k])
         if s["failed"] != 0.0:
-            forces[k] = _failed_element_forces(x, side_a[k], side_b[k], w, law)
+            forces[k], (s["slip_a"], s["slip_b"]), lost = _failed_element_forces(
+                x, side_a[k], side_b[k], w, law, (s["slip_a"], s["slip_b"]))
+            if float(law[FRICTION]) != 0.0:
+                s["W_f"] += lost
         else:
             for p, (dn_p, ds_p) in enumerate(pairs):
                 normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0)
@@ -265,13 +271,18 @@ def cohesive_energy(x, side_a, side_b, weights, law, state):
         _, _, pairs = cohesive_frame(x, side_a, side_b, k)
         psi = []
         failed = state[k][columns["failed"]] != 0.0
-        for dn, ds in pairs:
+        slips = (float(state[k][columns["slip_a"]]), float(state[k][columns["slip_b"]]))
+        for (dn, ds), slip in zip(pairs, slips, strict=True):
             free_energy = intact * (0.5 * kn * max(dn, 0.0) ** 2 + 0.5 * ks * ds * ds)
             weight = 0.0
-            if failed and dn < 0.0:
+            spring = 0.0
+            if failed:
                 weight = handover(float(np.hypot(dn, ds)), float(law[FADE0]),
                                   float(law[FADE1]))[0]
-            psi.append(free_energy + (1.0 - weight) * 0.5 * kn * max(-dn, 0.0) ** 2)
+                if float(law[FRICTION]) != 0.0:
+                    spring = 0.5 * ks * (ds - slip) ** 2  # friction's tangential spring
+            psi.append(free_energy
+                       + (1.0 - weight) * (0.5 * kn * max(-dn, 0.0) ** 2 + spring))
         length = 2.0 * float(weights[k])
         result[k] = length * 0.5 * (psi[0] + psi[1])
     return result
@@ -363,7 +374,8 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
 
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b,
              weights, law, state, contact_nodes, contact_weights, platen, friction_state,
-             friction_work, damping_work, y_top, pairs=(), corners=None, contact_stiffness=()):
+             friction_work, damping_work, y_top, pairs=(), corners=None, contact_stiffness=(),
+             sliding=0.0):
     """The energy account as an array in the order of ``ENERGY_COLUMNS``.
 
     ``kinetic_shadow = -dt^2 / 8 sum m |a|^2`` (with ``kinetic``, the leapfrog kinetic
@@ -393,6 +405,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
      account["contact_half_width_bottom"]) = platen_energy(
         x, y_top, contact_nodes, contact_weights, platen, friction_state)
     account["friction"] = float(sum(float(value) for value in friction_work))
+    account["fragment_friction"] = sliding + sum(
+        float(state[k][columns["W_f"]]) for k in range(len(side_a)))
     account["fragment_contact"] = sum(
         pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]))
         * float(contact_stiffness[t]) * overlap_energy(x[triangles[c]], x[triangles[t]])
@@ -576,11 +590,15 @@ def pair_weight(x, triangles, corners, c, t, s0, s1):
     return handover(max(distances), s0, s1)[0] if distances else 1.0
 
 
-def _failed_element_forces(x, side_a, side_b, w, law):
-    """(4, 2) forces on (a_A, b_A, a_B, b_B) of a failed element: minus the gradient of
-    sum_p (1 - W(|d_p|)) w kn <-dn_p>^2 / 2, by the chain rule in matrix form
-    (n = R t, t = m / |m|, dt/dm = (I - t t^T) / |m|, m the midline)."""
-    kn = float(law[KN])
+def _failed_element_forces(x, side_a, side_b, w, law, slips):
+    """Forces (4, 2) on (a_A, b_A, a_B, b_B) of a failed element, its pairs' slips after
+    the Coulomb return, and the plastic work of the return (cap times slip increment).
+
+    The forces are minus the gradient of sum_p (1 - W(|d_p|)) w (kn <-dn_p>^2 / 2
+    + ks (ds_p - p_p)^2 / 2) (the second term with friction only, p_p returned first onto
+    ks |ds - p| <= mu kn <-dn>), by the chain rule in matrix form (n = R t,
+    t = m / |m|, dt/dm = (I - t t^T) / |m|, m the midline)."""
+    kn, ks, friction = float(law[KN]), float(law[KS]), float(law[FRICTION])
     nodes = [int(side_a[0]), int(side_a[1]), int(side_b[0]), int(side_b[1])]
     p = np.array([np.asarray(x[i], dtype=float) for i in nodes])
     m = 0.5 * ((p[1] + p[3]) - (p[0] + p[2]))
@@ -588,29 +606,51 @@ def _failed_element_forces(x, side_a, side_b, w, law):
     t = m / length
     rotate = np.array([[0.0, 1.0], [-1.0, 0.0]])  # n = (t_y, -t_x)
     n = rotate @ t
-    dn_dm = ((np.eye(2) - np.outer(t, t)) / length).T @ rotate.T  # d(n . d)/dm for unit d
+    dt_dm = (np.eye(2) - np.outer(t, t)) / length
+    dn_dm = dt_dm.T @ rotate.T  # d(n . d)/dm for unit d
     dm_dx = np.array([-0.5, 0.5, -0.5, 0.5])  # m's derivative by each node (times I)
     forces = np.zeros((4, 2))
-    for a_node, b_node in ((0, 2), (1, 3)):
+    new_slips = list(slips)
+    lost = 0.0
+    for pair, (a_node, b_node) in enumerate(((0, 2), (1, 3))):
         d = p[b_node] - p[a_node]
         dn, ds = float(d @ n), float(d @ t)
-        if dn >= 0.0:
-            continue
         distance = float(np.hypot(dn, ds))
         weight, slope = handover(distance, float(law[FADE0]), float(law[FADE1]))
-        e0 = 0.5 * w * kn * dn * dn
-        grad_dn = np.zeros((4, 2))
-        grad_dn[a_node] -= n
-        grad_dn[b_node] += n
-        frame = dn_dm @ d
-        for j in range(4):
-            grad_dn[j] += dm_dx[j] * frame
-        grad = (1.0 - weight) * w * kn * dn * grad_dn
+        e0 = 0.0
+        grad = np.zeros((4, 2))
+        if dn < 0.0:
+            e0 = 0.5 * w * kn * dn * dn
+            grad_dn = np.zeros((4, 2))
+            grad_dn[a_node] -= n
+            grad_dn[b_node] += n
+            frame = dn_dm @ d
+            for j in range(4):
+                grad_dn[j] += dm_dx[j] * frame
+            grad += (1.0 - weight) * w * kn * dn * grad_dn
+        if friction != 0.0:
+            slip = float(slips[pair])
+            cap = friction * kn * max(-dn, 0.0)
+            if abs(ks * (ds - slip)) > cap:
+                returned = ds - math.copysign(cap / ks, ds - slip)
+                lost += (1.0 - weight) * w * cap * abs(returned - slip)  # plastic work
+                slip = returned
+            new_slips[pair] = slip
+            e0 += 0.5 * w * ks * (ds - slip) ** 2
+            grad_ds = np.zeros((4, 2))
+            grad_ds[a_node] -= t
+            grad_ds[b_node] += t
+            frame = dt_dm @ d
+            for j in range(4):
+                grad_ds[j] += dm_dx[j] * frame
+            grad += (1.0 - weight) * w * ks * (ds - slip) * grad_ds
+        if e0 == 0.0:
+            continue
         # E = (1 - W) E_0: dE/dx gets -W' E_0 d|d|/dx, d|d|/dx_A = -d / |d|
         grad[a_node] += slope * e0 * d / distance
         grad[b_node] -= slope * e0 * d / distance
         forces -= grad
-    return forces
+    return forces, tuple(new_slips), lost
 
 
 # --- fragments -------------------------------------------------------------------------------
@@ -645,3 +685,34 @@ def same_partition(a, b):
     """True if two labellings split the triangles into the same parts (names aside)."""
     pairs = set(zip(a.tolist(), b.tolist(), strict=True))
     return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
+
+
+def pair_friction(x, v, mass, dt, mu, k, contactor, target, face_integrals):
+    """Coulomb forces (n, 2) of contactor triangle ``contactor`` sliding in ``target``
+    (node triples), face by face, from the integrals ``face_integrals(p1, p2, corners)``
+    -> ``(I_1, I_2, J_1, J_2, J_3, depth)``: normal force ``F_n = k L (I_1 + I_2)`` at
+    points carried with weights ``I_a / sum I`` by the face's nodes and ``J_j / sum I`` by
+    the target's, and ``F_t = -min(mu F_n, |v_t| / (dt S)) sign(v_t)`` along the face,
+    ``S = sum w^2 / m``, on the contactor (minus it on the target)."""
+    force = np.zeros((len(x), 2))
+    corners = np.array([x[i] for i in target], dtype=float)
+    for e in range(3):
+        a, b = int(contactor[e]), int(contactor[(e + 1) % 3])
+        p1, p2 = np.asarray(x[a], dtype=float), np.asarray(x[b], dtype=float)
+        *integrals, depth = face_integrals(p1, p2, corners)
+        total = integrals[0] + integrals[1]
+        if depth <= 0.0 or total <= 0.0:
+            continue
+        length = float(np.linalg.norm(p2 - p1))
+        direction = (p2 - p1) / length
+        carriers = [(a, integrals[0] / total), (b, integrals[1] / total)]
+        carriers += [(int(target[j]), -integrals[2 + j] / total) for j in range(3)]
+        relative = sum(w * np.asarray(v[i], dtype=float) for i, w in carriers)
+        sliding = float(relative @ direction)
+        if sliding == 0.0:
+            continue
+        compliance = sum(w * w / float(mass[i]) for i, w in carriers)
+        size = min(mu * k * length * total, abs(sliding) / (dt * compliance))
+        for i, w in carriers:
+            force[i] -= w * size * math.copysign(1.0, sliding) * direction
+    return force

@@ -64,6 +64,20 @@ def test_broken_disc_energy_and_interpenetration(broken_small_disc):
     assert _deepest_overlaps(result) < 0.05 * H
 
 
+def test_friction_between_fragments_dissipates_within_the_energy_balance():
+    """The broken disc again with friction 0.5 between its fragments: the faces of its
+    failed elements slide under compression, and that dissipation is a positive,
+    growing term of an energy balance still closed within 2 %."""
+    result = fdem.crush(_disc(5e-3, 400), mesh_size=H, platen_speed=0.1, friction=0.5,
+                        fragment_friction=0.5, stop=fdem.Stop(strain=0.03))
+    h = result.history
+    assert result.energy_balance_error < 0.02
+    assert np.all(np.diff(h["fragment_friction"]) >= 0)
+    assert h["fragment_friction"][-1] > 0.01 * h["external_work"][-1]
+    assert (result.fragments.mass_fractions >= 0.1).sum() >= 2
+    assert _deepest_overlaps(result) < 0.05 * H
+
+
 @pytest.fixture(scope="module")
 def jaws():
     disc = _disc(RADIUS)

@@ -65,12 +65,18 @@ APART = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)   # no shared corner
 WINDOW = (0.1e-3, 0.4e-3)
 
 
-def _pair_forces(contactor, target, k, corners=APART):
-    """Forces of the pair (contactor 0, target 1) on the six nodes."""
+def _pair_forces(contactor, target, k, corners=APART, v=None, mass=None, dt=1e-8, mu=0.0):
+    """Forces of the pair (contactor 0, target 1) on the six nodes (and with ``mu > 0``
+    their friction forces)."""
     x = np.vstack([contactor, target])
     force = np.zeros_like(x)
+    friction = np.zeros_like(x)
+    v = np.zeros_like(x) if v is None else v
+    mass = np.ones(len(x)) if mass is None else mass
     depth = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
-                             np.array([k, k]), *WINDOW, force)
+                             np.array([k, k]), *WINDOW, force, v, mass, dt, mu, friction)
+    if mu > 0.0:
+        return force, depth, friction
     return force, depth
 
 
@@ -197,6 +203,26 @@ def test_two_bodies_in_contact_carry_the_platen_load():
     assert loose.history["force_bottom"][-1] < 0.05 * bottom
 
 
+def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
+    """The two blocks of different widths spread apart differently under the load, so
+    their faces slide: with friction 0.5 between them that sliding dissipates, the balance
+    stays closed, and the friction stiffens the pair. (The trapezoid of the velocity-capped
+    force over the drift may dip between samples; the account grows overall.)"""
+    size = 0.5e-3
+    mesh = _two_blocks(size)
+    stop = fdem.Stop(strain=2e-3)
+    runs = [fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
+                       fragment_friction=mu) for mu in (0.0, 0.5)]
+    free, held = (run.history for run in runs)
+    assert free["fragment_friction"][-1] == 0.0
+    dissipated = held["fragment_friction"]
+    assert dissipated[-1] > 1e-3 * held["external_work"][-1]
+    assert np.diff(dissipated).min() > -0.1 * dissipated[-1]
+    assert runs[1].energy_balance_error < 1e-3
+    assert held["force_top"][-1] > free["force_top"][-1]
+    assert held["fragment_penetration"].max() < 0.05 * size
+
+
 def _energy(x, k, corners):
     return k * naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW) * naive.overlap_energy(
         x[:3], x[3:])
@@ -258,3 +284,125 @@ def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
     assert energy > 0
     assert_forces_are_minus_gradient(
         got, lambda y: cohesive_energy(0, y, side_a, side_b, weights, faded, state), x, 1e-12)
+
+
+# --- friction between fragments -----------------------------------------------------------
+
+
+def _face_integrals(p1, p2, corners):
+    return edge_in_triangle(*p1, *p2, *corners.ravel())
+
+
+@pytest.mark.parametrize("speed", [1e-9, 1e-3, 1.0])
+def test_pair_friction_matches_naive_and_never_does_positive_work(speed):
+    """Random velocities from slow (the stopping cap acts) to fast (mu F_n): the kernel
+    equals the face-by-face reference; momentum and angular momentum are kept; the power
+    of the friction forces is negative; and the contact's normal forces are unchanged."""
+    rng = np.random.default_rng(int(-np.log10(speed) + 3))
+    k, mu, dt = 1e9, 0.6, 2e-8
+    x = np.vstack([CONTACTOR, TRIANGLE])
+    v = rng.normal(0.0, speed, x.shape)
+    mass = rng.uniform(0.5, 2.0, len(x)) * 1e-6
+    force, depth, friction = _pair_forces(CONTACTOR, TRIANGLE, k, v=v, mass=mass, dt=dt,
+                                          mu=mu)
+    assert depth > 0
+    expected = naive.pair_friction(x, v, mass, dt, mu, k, [0, 1, 2], [3, 4, 5],
+                                   _face_integrals)
+    assert abs(expected).max() > 0
+    np.testing.assert_allclose(friction, expected, rtol=0, atol=1e-12 * abs(expected).max())
+    np.testing.assert_array_equal(force, _pair_forces(CONTACTOR, TRIANGLE, k)[0])
+    assert abs(friction.sum(axis=0)).max() < 1e-12 * abs(friction).max()
+    torque = (x[:, 0] * friction[:, 1] - x[:, 1] * friction[:, 0]).sum()
+    assert abs(torque) < 1e-12 * abs(friction).max() * 1e-3
+    assert np.sum(friction * v) < 0
+
+
+def test_pair_friction_is_coulomb_when_fast_and_stops_the_sliding_when_slow():
+    """A contactor whose one face crosses a resting target slides along that face. Fast,
+    the friction force is mu times the contact's normal force and opposes the sliding;
+    slow, it is the force that stops the relative sliding of the contact points in one
+    step: after the velocity update they move together along the face."""
+    k, mu, dt = 1e9, 0.6, 2e-8
+    # counter-clockwise; only the face 2 -> 0 (along -x, at y = 0.3 mm) meets the target
+    contactor = np.array([[-0.5e-3, 0.3e-3], [0.5e-3, -1.0e-3], [1.5e-3, 0.3e-3]])
+    x = np.vstack([contactor, TRIANGLE])
+    mass = np.ones(len(x))
+    fast = np.zeros_like(x)
+    fast[:3, 0] = 1.0
+    force, _, friction = _pair_forces(contactor, TRIANGLE, k, v=fast, mass=mass, dt=dt, mu=mu)
+    normal = force[:3].sum(axis=0)
+    assert abs(normal[0]) < 1e-12 * abs(normal[1])  # the face is horizontal
+    assert friction[:3].sum(axis=0) == pytest.approx([-mu * abs(normal[1]), 0.0], rel=1e-12,
+                                                     abs=1e-12 * abs(normal[1]))
+    slow = fast * 1e-9
+    _, _, friction = _pair_forces(contactor, TRIANGLE, k, v=slow, mass=mass, dt=dt, mu=mu)
+    assert 0 < np.linalg.norm(friction[:3].sum(axis=0)) < mu * abs(normal[1])
+    after = slow + dt * friction / mass[:, None]
+    *integrals, depth = _face_integrals(contactor[2], contactor[0], TRIANGLE)
+    total = integrals[0] + integrals[1]
+
+    def relative(velocity):
+        points = (integrals[0] * velocity[2] + integrals[1] * velocity[0]) / total
+        carried = sum(integrals[2 + j] * velocity[3 + j] for j in range(3)) / total
+        return (points - carried)[0]
+
+    assert depth > 0
+    assert abs(relative(after)) < 1e-9 * abs(relative(slow))
+
+
+def test_a_closed_crack_sliding_under_load_dissipates_mu_n_times_the_slip():
+    """A failed element held shut by a normal force N and slid along its faces: the shear
+    force rises along ks to mu N and stays there, the work done on it equals the energy it
+    stores plus its friction dissipation, and past the elastic part the dissipation grows
+    by mu N per unit slip."""
+    from fdem.cohesive_kernels import (
+        DAMAGE,
+        FAILED,
+        W_F,
+        cohesive_element,
+        cohesive_energy,
+        initial_state,
+        law_array,
+    )
+
+    mu = 0.5
+    law = law_array(fdem.SANDSTONE.cohesive, friction=mu)
+    kn, ks = fdem.SANDSTONE.cohesive.kn, fdem.SANDSTONE.cohesive.ks
+    length = 1e-3
+    weights = np.array([0.5 * length])
+    side_a, side_b = np.array([[0, 1]]), np.array([[2, 3]])
+    state = initial_state(1)
+    state[0, DAMAGE] = 1.0
+    state[0, FAILED] = 1.0
+    closure = 2e-7  # side B pushed into side A: dn = -closure at both pairs
+    normal_force = kn * closure * length
+    stick = mu * kn * closure / ks  # the elastic slip before Coulomb sliding
+    slips = np.linspace(0.0, 20 * stick, 4001)
+
+    def positions(s):
+        return np.array([[0.0, 0.0], [length, 0.0], [s, closure], [length + s, closure]])
+
+    def forces(s):
+        out = np.zeros((5, 2))
+        cohesive_element(0, positions(s), side_a, side_b, weights, law, state, out, 0)
+        return out[:4]
+
+    work = 0.0
+    previous = forces(0.0)
+    shear = []
+    for s0, s1 in zip(slips[:-1], slips[1:], strict=True):
+        current = forces(s1)
+        # the work done on the element by whoever moves side B: minus the element's forces
+        work -= 0.5 * (previous[2:, 0] + current[2:, 0]).sum() * (s1 - s0)
+        previous = current
+        shear.append(-current[2:, 0].sum())
+    shear = np.array(shear)
+    stored = cohesive_energy(0, positions(slips[-1]), side_a, side_b, weights, law, state)
+    normal_energy = 0.5 * kn * closure ** 2 * length
+    assert shear.max() == pytest.approx(mu * normal_force, rel=1e-12)
+    assert shear[np.searchsorted(slips[1:], 0.5 * stick)] == pytest.approx(
+        0.5 * mu * normal_force, rel=1e-2)
+    dissipated = state[0, W_F]
+    assert dissipated > 0
+    assert work == pytest.approx(stored - normal_energy + dissipated, rel=1e-4)
+    assert dissipated == pytest.approx(mu * normal_force * (slips[-1] - stick), rel=1e-3)

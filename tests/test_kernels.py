@@ -252,15 +252,17 @@ def softened(dn0, ds0, dn_max, ds_max, **extra):
     damage = damage_of(dn_max, ds_max, dn0, ds0)
     state = {"onset": 1.0, "dn0": dn0, "ds0": ds0, "dn_max": dn_max, "ds_max": ds_max,
              "damage": damage, "G_I": 0.3 * LAW.GIc * damage, "G_II": 0.2 * LAW.GIIc * damage,
-             "Y_I": 0.5 * KN * dn_max ** 2, "Y_II": 0.5 * KS * ds_max ** 2}
+             "Y_I": 0.5 * KN * dn_max ** 2, "Y_II": 0.5 * KS * ds_max ** 2,
+             "slip_a": 0.0, "slip_b": 0.0, "W_f": 0.0}
     state.update(extra)
     return state
 
 
-def failed_state():
+def failed_state(slip=0.0):
     return {"onset": 1.0, "dn0": 0.4 * DN0, "ds0": 0.7 * DS0, "dn_max": 30 * DN0,
             "ds_max": 2 * DS0, "damage": 1.0, "G_I": 0.9 * LAW.GIc, "G_II": 0.4 * LAW.GIIc,
-            "Y_I": 1.0, "Y_II": 2.0, "failed": 1.0}
+            "Y_I": 1.0, "Y_II": 2.0, "failed": 1.0, "slip_a": slip, "slip_b": slip,
+            "W_f": 1e-9}
 
 
 MIX = on_ellipse(0.6)  # a mixed-mode onset point (dn0, ds0)
@@ -323,6 +325,11 @@ CASES = {
                                "failing"),
     "failed_open": (5.0 * DN0, 3.0 * DS0, False, failed_state(), "failed"),
     "failed_closed": (-2.0 * DN0, -3.0 * DS0, False, failed_state(), "failed"),
+    # with friction: within the Coulomb cone (no slip), beyond it, and open with a slip
+    "failed_closed_sticking": (-2.0 * DN0, 0.05 * DS0, False, failed_state(0.1 * DS0),
+                               "failed"),
+    "failed_open_after_slip": (3.0 * DN0, 1.0 * DS0, False, failed_state(0.5 * DS0),
+                               "failed"),
 }
 
 
@@ -377,6 +384,51 @@ def test_cohesive_element_matches_naive_in_every_branch(power):
                     weights[e] * KN * max(-dn_p, 0.0), rel=2 * slip, abs=1e-300), name
         if name.startswith("compression"):
             assert dn < 0.0
+
+
+def test_failed_elements_with_friction_match_naive():
+    """Friction between the faces of failed elements (mu = 0.5): a closed pair inside the
+    Coulomb cone keeps its slip and carries ks (ds - p) along the face; one beyond it slips
+    back onto the cone, its tangential force mu times its normal force, and dissipates the
+    cap times its slip increment; an open pair slides freely."""
+    mu = 0.5
+    law = law_array(LAW, friction=mu)
+    names = ("failed_closed", "failed_closed_sticking", "failed_open_after_slip")
+    specs = [CASES[name][:4] for name in names]
+    x, side_a, side_b, weights, state = synthetic_elements(specs, np.random.default_rng(5))
+    forces, new, failed = compare_cohesive("cohesive.friction", x, side_a, side_b, weights,
+                                           law, state)
+    assert not failed.any()
+    for e, name in enumerate(names):
+        old = dict(zip(STATE_COLUMNS, state[e], strict=True))
+        now = dict(zip(STATE_COLUMNS, new[e], strict=True))
+        tangent, normal, pairs = naive.cohesive_frame(x, side_a, side_b, e)
+        slip_fraction = max(abs(p[1]) for p in pairs) / (2.0 * weights[e])
+        for p, (dn_p, ds_p) in enumerate(pairs):
+            f = forces[e, p]
+            along = abs(f @ tangent)
+            across = abs(f @ normal)
+            slip = now[("slip_a", "slip_b")[p]]
+            if name == "failed_closed_sticking":
+                assert slip == old[("slip_a", "slip_b")[p]]
+                assert along == pytest.approx(weights[e] * KS * abs(ds_p - slip),
+                                              rel=2 * slip_fraction)
+                assert along < mu * across
+            elif name == "failed_closed":
+                # the frame's rotation moves a fraction ~ slip / L between the pairs
+                assert along == pytest.approx(mu * weights[e] * KN * -dn_p,
+                                              rel=2 * slip_fraction)
+                assert KS * abs(ds_p - slip) == pytest.approx(mu * KN * -dn_p, rel=1e-12)
+            else:
+                assert dn_p > 0 and slip == ds_p and not f.any()
+        # the plastic work of sliding on the cone; none while stuck or open
+        if name == "failed_closed":
+            work = sum(mu * KN * -dn_p * abs(new[e, COLUMN[c]] - state[e, COLUMN[c]])
+                       for (dn_p, _), c in zip(pairs, ("slip_a", "slip_b"), strict=True))
+            assert now["W_f"] - old["W_f"] == pytest.approx(weights[e] * work, rel=1e-12)
+            assert work > 0
+        else:
+            assert now["W_f"] == old["W_f"]
 
 
 @pytest.mark.parametrize("seed, relative", [(21, 1e-5), (22, 1e-4), (23, 1e-3), (24, 1e-2)])
@@ -623,7 +675,7 @@ def system(square):
     """
     rng = np.random.default_rng(71)
     scene = fdem.compression_scene(square, mesh_size=SIZE, platen_speed=0.1, damping=0.05,
-                                   friction=0.3)
+                                   friction=0.3, fragment_friction=0.4)
     s = _State(scene)
     n = scene.n_nodes
     centre = s.x.mean(axis=0)
@@ -642,7 +694,8 @@ def system(square):
     platen[PLATEN["y_bottom"]] = heights[3] + 4e-6
     platen[PLATEN["y_top0"]] = y_top + platen[PLATEN["speed"]] * time
     clock = np.array([dict(time=time, external_work=1e-4, force_top=2e3, force_bottom=1.9e3,
-                           y_top=y_top, fragment_created=0.0, fragment_depth=0.0)[name]
+                           y_top=y_top, fragment_created=0.0, fragment_depth=0.0,
+                           fragment_sliding=0.0)[name]
                       for name in CLOCK_COLUMNS])
     nodes, w = s.contact_nodes, s.contact_weights
     depth = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1], x[nodes, 1] - y_top])
@@ -657,6 +710,11 @@ def system(square):
     state[1] = [softened(MIX[0], MIX[1], 2 * MIX[0], 2 * MIX[1]).get(c, 0.0)
                 for c in STATE_COLUMNS]
     state[2] = [failed_state()[c] for c in STATE_COLUMNS]
+    # more failed elements, with slips that leave some of their pairs inside the Coulomb
+    # cone (friction between fragments) and push others beyond it
+    for k in range(3, 15):
+        state[k] = [failed_state(rng.uniform(-2.0, 2.0) * 1e-3 * 2 * RADIUS)[c]
+                    for c in STATE_COLUMNS]
     return {
         "dt": scene.time_step.dt, "clock": clock, "x": x, "v": v, "a": a,
         "mass": writeable(scene.masses), "free": free, "triangles": s.triangles,
@@ -676,7 +734,8 @@ def system(square):
 def NO_FRAGMENT_CONTACT(n):
     """The fragment-contact arguments of ``advance`` for a scene without free faces."""
     return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
-            np.zeros(0), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0)
+            np.zeros(0), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0,
+            np.zeros((n, 2)), np.zeros((n, 2)))
 
 
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
@@ -804,9 +863,9 @@ def test_energies_match_naive_in_every_column(system):
     stiffness = np.full(len(args["triangles"]), 1e9)
     # corners as if no two triangles shared one (the handover weight is tested elsewhere)
     corners = np.arange(3 * len(args["triangles"])).reshape(-1, 3)
-    got = energies(*(args[name] for name in names), y_top, pairs, corners, stiffness)
+    got = energies(*(args[name] for name in names), y_top, pairs, corners, stiffness, 2e-9)
     expected = naive.energies(*(args[name] for name in names), y_top, pairs, corners,
-                              stiffness)
+                              stiffness, 2e-9)
     assert len(got) == len(ENERGY_COLUMNS)
     for i, column in enumerate(ENERGY_COLUMNS):
         assert expected[i] != 0.0, f"{column} is zero: the case does not exercise it"
