@@ -210,7 +210,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
             slot_table, buffer, stop_on_failure, fragments, pairs, corners, contact_stiffness,
-            contact_force, fragment_nodes, built_at, half_skin, friction_force,
+            contact_force, fragment_nodes, built_at, half_skin, pair_springs, friction_force,
             friction_before, threads=1):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
@@ -226,11 +226,12 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 
     Fragment contact (``fragments``): the forces of the candidate pairs
     (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``;
-    with friction between fragments (``law[friction] > 0``) their Coulomb forces go to
+    with friction between fragments (``law[friction] > 0``) the tangential springs of the
+    pairs' faces (``pair_springs``, (pairs, 3)) are updated, their forces go to
     ``friction_force`` too, ``friction_before`` keeps those of the step before, and the
-    energy they dissipate, the trapezoid ``-(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` per
-    node (the work the leapfrog does with them), is added to the clock's
-    ``fragment_sliding``.
+    work done against them, the trapezoid ``-(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` per
+    node (the work the leapfrog does with them: dissipated, or held in the springs), is
+    added to the clock's ``fragment_sliding``.
     ``threads`` is the number of threads the parallel loops run on
     (``numba.get_num_threads()``), which sizes their per-thread scratch.
 
@@ -321,8 +322,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                 friction_force[i, 0] = 0.0
                 friction_force[i, 1] = 0.0
             depth = fragment_contact(nodes_x, pairs, triangles, corners, contact_stiffness,
-                                     law[FADE0], law[FADE1], contact_force, nodes_v, mass,
-                                     dt, coulomb, friction_force)
+                                     law[FADE0], law[FADE1], contact_force, nodes_v, dt,
+                                     coulomb, pair_springs, friction_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
             if coulomb > 0.0:
                 lost = 0.0

@@ -40,19 +40,16 @@ Friction (``mu > 0``): each contactor face in a target carries the normal force
 ``F_n = k_t L (I_1 + I_2)``, applied at the points of the face inside ``t``, which the
 contactor's nodes carry with the weights ``w_a = I_a / (I_1 + I_2)`` and the target's
 with ``w_j = J_j / (I_1 + I_2)`` (``sum_j J_j = I_1 + I_2``: the same points in the
-target's barycentric frame). Their relative velocity along the face
-``v_t = (sum_a w_a v_a - sum_j w_j v_j) . e`` (``e`` the face's direction; half-step
-velocities) meets the Coulomb force ``F_t = -min(mu F_n, |v_t| / (dt S)) sign(v_t) e``,
-``S = sum_a w_a^2 / m_a + sum_j w_j^2 / m_j``, on the contactor (its negative on the
-target, with the same weights): the cap is the force that stops the sliding of those
-points in one step, so the friction never reverses the motion it resists (no chatter, no
-extra time-step limit). The pair of forces acts at one point, so momentum and angular
-momentum are kept, and its power ``F_t v_t`` is never positive. This is kinetic friction
-(velocity-based, as in Munjiza's potential contact): it acts one step behind the forces
-that drive the sliding, so a pair below the cap is not held but creeps at about
-``dt F_t / m`` (for mm fragments under MPa contact stresses, comparable with the platen
-speed). The closed faces of failed cohesive elements, where crushing slides most, carry
-static friction exactly (:mod:`fdem.cohesive_kernels`).
+target's barycentric frame). Their relative sliding along the face, ``v_t dt`` with
+``v_t = (sum_a w_a v_a - sum_j w_j v_j) . e`` (``e`` the face's direction, half-step
+velocities), loads a tangential spring of the face, ``T <- T + k_s v_t dt`` with ``k_s =
+F_n / depth`` (the face's secant normal stiffness, so the time step that holds the normal
+penalty holds it too), returned onto ``|T| <= mu F_n``; the contactor feels ``-T e`` and
+the target ``T e``, with the same weights. ``T`` is kept per pair and face (``springs``,
+carried through the rebuilds of the candidate list) and set to 0 when the face leaves
+the target, where ``F_n`` and so the cap have gone to 0. A stuck pair is held (static
+friction), a sliding one carries ``mu F_n``. The pair of forces acts at one point, so
+momentum and angular momentum are kept.
 
 Two bodies interpenetrating by ``d`` along a straight face meet each other's potential
 from both sides: the normal force per unit length is ``(k_t / h_t + k_c / h_c) d`` with
@@ -281,12 +278,14 @@ def _corners(x, triangles, t, out):
 
 
 @kernel
-def _face_friction(v, mass, dt, mu, k, ax, ay, bx, by, na, nb, t0, t1, t2, i1, i2, j1, j2, j3,
-                   friction):
-    """Add the Coulomb force of one contactor face ``a -> b`` sliding in its target (nodes
-    ``t0, t1, t2``) to ``friction`` (module notes)."""
+def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, i2, j1, j2,
+                   j3, springs, p, e, friction):
+    """Load the tangential spring of face ``e`` (``a -> b``) of pair ``p`` by the face's
+    sliding in its target (nodes ``t0, t1, t2``), return it onto the Coulomb cone and add
+    its forces to ``friction`` (module notes)."""
     total = i1 + i2
     if total <= 0.0:
+        springs[p, e] = 0.0
         return
     length = math.hypot(bx - ax, by - ay)
     ex = (bx - ax) / length
@@ -301,13 +300,13 @@ def _face_friction(v, mass, dt, mu, k, ax, ay, bx, by, na, nb, t0, t1, t2, i1, i
              * ex
              + (wa * v[na, 1] + wb * v[nb, 1] - w0 * v[t0, 1] - w1 * v[t1, 1] - w2 * v[t2, 1])
              * ey)
-    if slide == 0.0:
-        return
-    compliance = (wa * wa / mass[na] + wb * wb / mass[nb] + w0 * w0 / mass[t0]
-                  + w1 * w1 / mass[t1] + w2 * w2 / mass[t2])
-    size = min(mu * normal, abs(slide) / (dt * compliance))
-    fx = -math.copysign(size, slide) * ex
-    fy = -math.copysign(size, slide) * ey
+    tension = springs[p, e] + normal / depth * slide * dt
+    cap = mu * normal
+    if abs(tension) > cap:
+        tension = math.copysign(cap, tension)
+    springs[p, e] = tension
+    fx = -tension * ex
+    fy = -tension * ey
     friction[na, 0] += wa * fx
     friction[na, 1] += wa * fy
     friction[nb, 0] += wb * fx
@@ -321,17 +320,17 @@ def _face_friction(v, mass, dt, mu, k, ax, ay, bx, by, na, nb, t0, t1, t2, i1, i
 
 
 @outlined
-def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, mass, dt,
-                     mu, friction):
+def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, dt, mu,
+                     springs, friction):
     """Add the forces of the contact ``pairs`` (contactor, target) to ``force`` (n, 2).
 
     ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``(s0, s1)`` the
-    handover window (module notes). With ``mu > 0`` the Coulomb forces of the sliding
-    faces (module notes; ``v`` the half-step velocities, ``mass`` the nodal masses,
-    ``dt`` the step) are added to ``friction`` (n, 2). Returns the deepest penetration of a
-    contactor edge into its target (distance from the target's nearest edge) among pairs
-    in contact. Pairs are visited in their stored order, so the sums do not depend on
-    threads.
+    handover window (module notes). With ``mu > 0`` the tangential springs ``springs``
+    (pairs, 3) of the contactor faces are updated (module notes; ``v`` the half-step
+    velocities, ``dt`` the step) and their forces added to ``friction`` (n, 2). Returns
+    the deepest penetration of a contactor edge into its target (distance from the
+    target's nearest edge) among pairs in contact. Pairs are visited in their stored
+    order, so the sums do not depend on threads.
     """
     deepest = 0.0
     tc = np.empty((3, 2))
@@ -341,6 +340,9 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, 
         t = pairs[p, 1]
         weight, slope, ni, no, far = _pair_weight(x, triangles, corners, c, t, s0, s1)
         if weight == 0.0:
+            if mu > 0.0:
+                for e in range(3):
+                    springs[p, e] = 0.0
             continue
         _corners(x, triangles, t, tc)
         _corners(x, triangles, c, cc)
@@ -359,6 +361,8 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, 
                 cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], tc[0, 0], tc[0, 1], tc[1, 0],
                 tc[1, 1], tc[2, 0], tc[2, 1])
             if depth <= 0.0:
+                if mu > 0.0:
+                    springs[p, e] = 0.0
                 continue
             touched = True
             deepest = max(deepest, depth)
@@ -378,9 +382,9 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, 
             fx2 += kx * j3
             fy2 += ky * j3
             if mu > 0.0:
-                _face_friction(v, mass, dt, mu, k, cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], na,
-                               nb, triangles[t, 0], triangles[t, 1], triangles[t, 2], i1, i2,
-                               j1, j2, j3, friction)
+                _face_friction(v, dt, mu, k, cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], depth,
+                               na, nb, triangles[t, 0], triangles[t, 1], triangles[t, 2], i1,
+                               i2, j1, j2, j3, springs, p, e, friction)
         if not touched:
             continue
         # the area term of the target's derivative: -(U / A) dA / dx_j

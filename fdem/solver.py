@@ -119,6 +119,7 @@ class _State:
         self.friction_force = np.zeros((scene.n_nodes, 2))
         self.friction_before = np.zeros((scene.n_nodes, 2))
         self.pairs = np.zeros((0, 2), dtype=np.int64)
+        self.pair_springs = np.zeros((0, 3))
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
         self.fragments = scene.has_fragment_contact
@@ -140,7 +141,17 @@ class _State:
         members = np.unique(np.concatenate([mesh.boundary_triangles,
                                             mesh.cohesive_triangles[failed].ravel()]))
         before = self.fragment_energy(scene)
+        old, springs = self.pairs, self.pair_springs
         self.pairs = candidate_pairs(self.x, members, self.triangles, scene.contact_skin)
+        # the friction springs of the pairs kept (both lists are sorted by this key)
+        self.pair_springs = np.zeros((len(self.pairs), 3))
+        if len(old) and len(self.pairs):
+            key = scene.n_triangles
+            old_keys = old[:, 0] * key + old[:, 1]
+            new_keys = self.pairs[:, 0] * key + self.pairs[:, 1]
+            at = np.minimum(np.searchsorted(old_keys, new_keys), len(old) - 1)
+            kept = old_keys[at] == new_keys
+            self.pair_springs[kept] = springs[at[kept]]
         after = self.fragment_energy(scene)
         self.clock[CLOCK_COLUMNS.index("fragment_created")] += after - before
         self.fragment_nodes = np.unique(self.triangles[members].ravel())
@@ -212,7 +223,8 @@ class _State:
             stop_on_failure, self.fragments, self.pairs, scene.triangle_corners,
             self.contact_stiffness,
             self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin,
-            self.friction_force, self.friction_before, numba.get_num_threads())
+            self.pair_springs, self.friction_force, self.friction_before,
+            numba.get_num_threads())
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(

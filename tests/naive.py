@@ -687,14 +687,18 @@ def same_partition(a, b):
     return len(pairs) == len(set(a.tolist())) == len(set(b.tolist()))
 
 
-def pair_friction(x, v, mass, dt, mu, k, contactor, target, face_integrals):
-    """Coulomb forces (n, 2) of contactor triangle ``contactor`` sliding in ``target``
-    (node triples), face by face, from the integrals ``face_integrals(p1, p2, corners)``
-    -> ``(I_1, I_2, J_1, J_2, J_3, depth)``: normal force ``F_n = k L (I_1 + I_2)`` at
-    points carried with weights ``I_a / sum I`` by the face's nodes and ``J_j / sum I`` by
-    the target's, and ``F_t = -min(mu F_n, |v_t| / (dt S)) sign(v_t)`` along the face,
-    ``S = sum w^2 / m``, on the contactor (minus it on the target)."""
+def pair_friction(x, v, dt, mu, k, contactor, target, springs, face_integrals):
+    """Friction of contactor triangle ``contactor`` in ``target`` (node triples), face by
+    face, from the integrals ``face_integrals(p1, p2, corners)`` -> ``(I_1, I_2, J_1, J_2,
+    J_3, depth)``: the face's normal force ``F_n = k L (I_1 + I_2)`` acts at points its
+    nodes carry with weights ``I_a / sum I`` and the target's with ``J_j / sum I``; their
+    sliding ``v_t dt`` along the face loads its spring ``T + (F_n / depth) v_t dt``, kept
+    within ``mu F_n``; ``-T e`` acts on the contactor, ``T e`` on the target.
+
+    Returns the forces (n, 2) and the new springs (3,) (0 for a face out of the target).
+    """
     force = np.zeros((len(x), 2))
+    new = [0.0, 0.0, 0.0]
     corners = np.array([x[i] for i in target], dtype=float)
     for e in range(3):
         a, b = int(contactor[e]), int(contactor[(e + 1) % 3])
@@ -705,14 +709,13 @@ def pair_friction(x, v, mass, dt, mu, k, contactor, target, face_integrals):
             continue
         length = float(np.linalg.norm(p2 - p1))
         direction = (p2 - p1) / length
+        normal = k * length * total
         carriers = [(a, integrals[0] / total), (b, integrals[1] / total)]
         carriers += [(int(target[j]), -integrals[2 + j] / total) for j in range(3)]
         relative = sum(w * np.asarray(v[i], dtype=float) for i, w in carriers)
-        sliding = float(relative @ direction)
-        if sliding == 0.0:
-            continue
-        compliance = sum(w * w / float(mass[i]) for i, w in carriers)
-        size = min(mu * k * length * total, abs(sliding) / (dt * compliance))
+        tension = float(springs[e]) + normal / depth * float(relative @ direction) * dt
+        tension = max(-mu * normal, min(mu * normal, tension))  # the Coulomb cone
+        new[e] = tension
         for i, w in carriers:
-            force[i] -= w * size * math.copysign(1.0, sliding) * direction
-    return force
+            force[i] -= w * tension * direction
+    return force, np.array(new)

@@ -65,18 +65,18 @@ APART = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)   # no shared corner
 WINDOW = (0.1e-3, 0.4e-3)
 
 
-def _pair_forces(contactor, target, k, corners=APART, v=None, mass=None, dt=1e-8, mu=0.0):
+def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, springs=None):
     """Forces of the pair (contactor 0, target 1) on the six nodes (and with ``mu > 0``
-    their friction forces)."""
+    their friction forces, and the pair's updated springs)."""
     x = np.vstack([contactor, target])
     force = np.zeros_like(x)
     friction = np.zeros_like(x)
     v = np.zeros_like(x) if v is None else v
-    mass = np.ones(len(x)) if mass is None else mass
+    springs = np.zeros((1, 3)) if springs is None else np.array(springs, dtype=float)
     depth = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
-                             np.array([k, k]), *WINDOW, force, v, mass, dt, mu, friction)
+                             np.array([k, k]), *WINDOW, force, v, dt, mu, springs, friction)
     if mu > 0.0:
-        return force, depth, friction
+        return force, depth, friction, springs[0]
     return force, depth
 
 
@@ -205,9 +205,10 @@ def test_two_bodies_in_contact_carry_the_platen_load():
 
 def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     """The two blocks of different widths spread apart differently under the load, so
-    their faces slide: with friction 0.5 between them that sliding dissipates, the balance
-    stays closed, and the friction stiffens the pair. (The trapezoid of the velocity-capped
-    force over the drift may dip between samples; the account grows overall.)"""
+    their faces would slide: with friction 0.5 the interface holds (the work done against
+    it is the energy in its springs and the little that slips), the balance stays closed,
+    and the held interface stiffens the pair. (The springs may give back some of their
+    energy between samples; the account grows overall.)"""
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
@@ -216,10 +217,10 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     free, held = (run.history for run in runs)
     assert free["fragment_friction"][-1] == 0.0
     dissipated = held["fragment_friction"]
-    assert dissipated[-1] > 1e-3 * held["external_work"][-1]
+    assert dissipated[-1] > 1e-4 * held["external_work"][-1]
     assert np.diff(dissipated).min() > -0.1 * dissipated[-1]
     assert runs[1].energy_balance_error < 1e-3
-    assert held["force_top"][-1] > free["force_top"][-1]
+    assert held["force_top"][-1] > 1.005 * free["force_top"][-1]
     assert held["fragment_penetration"].max() < 0.05 * size
 
 
@@ -293,61 +294,78 @@ def _face_integrals(p1, p2, corners):
     return edge_in_triangle(*p1, *p2, *corners.ravel())
 
 
-@pytest.mark.parametrize("speed", [1e-9, 1e-3, 1.0])
-def test_pair_friction_matches_naive_and_never_does_positive_work(speed):
-    """Random velocities from slow (the stopping cap acts) to fast (mu F_n): the kernel
-    equals the face-by-face reference; momentum and angular momentum are kept; the power
-    of the friction forces is negative; and the contact's normal forces are unchanged."""
-    rng = np.random.default_rng(int(-np.log10(speed) + 3))
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_pair_friction_matches_naive_and_keeps_momentum(seed):
+    """Random velocities and springs (some beyond the cone): the kernel equals the
+    face-by-face reference in forces and springs; momentum and angular momentum are kept,
+    and the contact's normal forces are unchanged."""
+    rng = np.random.default_rng(seed)
     k, mu, dt = 1e9, 0.6, 2e-8
     x = np.vstack([CONTACTOR, TRIANGLE])
-    v = rng.normal(0.0, speed, x.shape)
-    mass = rng.uniform(0.5, 2.0, len(x)) * 1e-6
-    force, depth, friction = _pair_forces(CONTACTOR, TRIANGLE, k, v=v, mass=mass, dt=dt,
-                                          mu=mu)
+    v = rng.normal(0.0, 10.0 ** rng.uniform(-3, 1), x.shape)
+    springs = rng.normal(0.0, 1e3, (1, 3))
+    force, depth, friction, new = _pair_forces(CONTACTOR, TRIANGLE, k, v=v, dt=dt, mu=mu,
+                                               springs=springs)
     assert depth > 0
-    expected = naive.pair_friction(x, v, mass, dt, mu, k, [0, 1, 2], [3, 4, 5],
-                                   _face_integrals)
+    expected, expected_springs = naive.pair_friction(x, v, dt, mu, k, [0, 1, 2], [3, 4, 5],
+                                                     springs[0], _face_integrals)
     assert abs(expected).max() > 0
     np.testing.assert_allclose(friction, expected, rtol=0, atol=1e-12 * abs(expected).max())
+    np.testing.assert_allclose(new, expected_springs, rtol=1e-12, atol=0)
     np.testing.assert_array_equal(force, _pair_forces(CONTACTOR, TRIANGLE, k)[0])
     assert abs(friction.sum(axis=0)).max() < 1e-12 * abs(friction).max()
     torque = (x[:, 0] * friction[:, 1] - x[:, 1] * friction[:, 0]).sum()
     assert abs(torque) < 1e-12 * abs(friction).max() * 1e-3
-    assert np.sum(friction * v) < 0
 
 
-def test_pair_friction_is_coulomb_when_fast_and_stops_the_sliding_when_slow():
-    """A contactor whose one face crosses a resting target slides along that face. Fast,
-    the friction force is mu times the contact's normal force and opposes the sliding;
-    slow, it is the force that stops the relative sliding of the contact points in one
-    step: after the velocity update they move together along the face."""
-    k, mu, dt = 1e9, 0.6, 2e-8
+def test_pair_friction_holds_below_the_cone_and_slides_at_mu_n():
+    """A contactor whose one face crosses a resting target is moved along that face and
+    back. Within the cone the face's spring returns what it took (zero work round the
+    loop, no force left: static friction); moved further, the force is mu times the normal
+    force at each turn, and the loop's work is what mu F_n does over the path less the
+    elastic part of each leg."""
+    # a small mu keeps the elastic slip mu depth, and so the path, short against the face
+    k, mu, dt = 1e9, 0.05, 1e-9
     # counter-clockwise; only the face 2 -> 0 (along -x, at y = 0.3 mm) meets the target
     contactor = np.array([[-0.5e-3, 0.3e-3], [0.5e-3, -1.0e-3], [1.5e-3, 0.3e-3]])
-    x = np.vstack([contactor, TRIANGLE])
-    mass = np.ones(len(x))
-    fast = np.zeros_like(x)
-    fast[:3, 0] = 1.0
-    force, _, friction = _pair_forces(contactor, TRIANGLE, k, v=fast, mass=mass, dt=dt, mu=mu)
-    normal = force[:3].sum(axis=0)
-    assert abs(normal[0]) < 1e-12 * abs(normal[1])  # the face is horizontal
-    assert friction[:3].sum(axis=0) == pytest.approx([-mu * abs(normal[1]), 0.0], rel=1e-12,
-                                                     abs=1e-12 * abs(normal[1]))
-    slow = fast * 1e-9
-    _, _, friction = _pair_forces(contactor, TRIANGLE, k, v=slow, mass=mass, dt=dt, mu=mu)
-    assert 0 < np.linalg.norm(friction[:3].sum(axis=0)) < mu * abs(normal[1])
-    after = slow + dt * friction / mass[:, None]
-    *integrals, depth = _face_integrals(contactor[2], contactor[0], TRIANGLE)
-    total = integrals[0] + integrals[1]
+    *_, depth = _face_integrals(contactor[2], contactor[0], TRIANGLE)
+    elastic = mu * depth  # the slip the spring F_n / depth takes before sliding
 
-    def relative(velocity):
-        points = (integrals[0] * velocity[2] + integrals[1] * velocity[0]) / total
-        carried = sum(integrals[2 + j] * velocity[3 + j] for j in range(3)) / total
-        return (points - carried)[0]
+    def loop(amplitude, steps=400):
+        """Move the contactor by +amplitude along x and back. Returns the work done
+        against the friction (trapezoid), the largest |friction| / (mu F_n) at the two
+        turns, the integral of mu F_n |dx| and the force left at the end."""
+        springs = np.zeros((1, 3))
+        work = 0.0
+        coulomb = 0.0
+        turns = []
+        previous = np.zeros((6, 2))
+        offset = 0.0
+        speed = amplitude / (steps * dt)
+        for step in range(2 * steps):
+            sign = 1.0 if step < steps else -1.0
+            v = np.zeros((6, 2))
+            v[:3, 0] = sign * speed
+            offset += sign * speed * dt
+            shifted = contactor + [offset, 0.0]
+            force, _, friction, springs[0] = _pair_forces(shifted, TRIANGLE, k, v=v, dt=dt,
+                                                          mu=mu, springs=springs)
+            work -= 0.5 * (previous[:3, 0] + friction[:3, 0]).sum() * sign * speed * dt
+            previous = friction
+            normal = abs(force[:3, 1].sum())
+            coulomb += mu * normal * speed * dt
+            if step in (steps - 1, 2 * steps - 1):
+                turns.append(abs(friction[:3, 0].sum()) / (mu * normal))
+        return work, max(turns), coulomb, abs(previous).max()
 
-    assert depth > 0
-    assert abs(relative(after)) < 1e-9 * abs(relative(slow))
+    work, turn, coulomb, left = loop(0.5 * elastic)
+    assert turn < 0.55
+    assert abs(work) < 1e-3 * coulomb
+    assert left < 1e-6 * coulomb / elastic
+    work, turn, coulomb, left = loop(5.0 * elastic)
+    assert turn == pytest.approx(1.0, rel=1e-12)
+    # each leg slides all but (at most) two elastic lengths of its five
+    assert 0.55 * coulomb < work < coulomb
 
 
 def test_a_closed_crack_sliding_under_load_dissipates_mu_n_times_the_slip():

@@ -735,7 +735,7 @@ def NO_FRAGMENT_CONTACT(n):
     """The fragment-contact arguments of ``advance`` for a scene without free faces."""
     return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
             np.zeros(0), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0,
-            np.zeros((n, 2)), np.zeros((n, 2)))
+            np.zeros((0, 3)), np.zeros((n, 2)), np.zeros((n, 2)))
 
 
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
