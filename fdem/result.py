@@ -200,6 +200,29 @@ class Result:
         return 2.0 * self.peak_force / (np.pi * self.scene.diameter)
 
     @property
+    def contact_half_angle(self) -> float:
+        """Half-angle ``alpha = asin(b / R)`` (rad) of the platen contacts at the peak, from
+        the mean half-width ``b`` of the top and bottom contact nodes, ``R = d / 2``; nan
+        if no peak."""
+        if not self.peak.found:
+            return float("nan")
+        i = self.peak.index
+        half = 0.5 * (self.history["contact_half_width_top"][i]
+                      + self.history["contact_half_width_bottom"][i])
+        return float(np.arcsin(min(1.0, 2.0 * half / self.scene.diameter)))
+
+    @property
+    def splitting_strength(self) -> float:
+        """Brazilian strength corrected for the contact arc (Pa): Hondros's tensile stress
+        at the centre of a disc loaded over the arcs ``2 alpha``,
+        ``2 F' / (pi d) (sin 2 alpha - alpha) / alpha`` (:attr:`contact_half_angle`; the
+        plain formula for a point load as alpha -> 0)."""
+        alpha = self.contact_half_angle
+        if not alpha > 0:
+            return self.brazilian_strength
+        return self.brazilian_strength * (np.sin(2.0 * alpha) - alpha) / alpha
+
+    @property
     def elastic_energy_at_peak(self) -> float:
         """Strain plus cohesive elastic energy at the peak sample (J/m); nan if no peak."""
         if not self.peak.found:
@@ -383,6 +406,7 @@ def load_result(path) -> Result:
                 initial_velocity=p["initial_velocity"],
                 damping_reference=p["damping_reference"],
                 fragment_contact=p["fragment_contact"],
+                elastic_zone=p.get("elastic_zone", 0.0),
                 loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
                 info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

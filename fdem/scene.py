@@ -174,6 +174,13 @@ class Scene:
         failed cohesive elements), active once a face is free: Munjiza's potential with
         exact forces, handed over smoothly from a failed pair's compression penalty
         (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
+    elastic_zone : float
+        Cohesive elements whose reference midpoint lies within this distance (m) of the
+        particle's lowest or highest node (where the platens first touch) neither damage
+        nor fail: the loading zones cannot crack. 0 (the default) leaves every element
+        to the law. A diagnostic, not in seed 003: a Brazilian split is valid only when it
+        starts at the centre, and under rigid jaws the seed 003 law, whose shear strength
+        does not grow with compression, cracks the contact zone first (README).
     loading : AdaptiveLoading, optional
         Adaptive platen speed (:mod:`fdem.loading`): fast on the elastic approach,
         ``platen_speed`` from near the onset of damage through the first major peak, fast
@@ -202,6 +209,7 @@ class Scene:
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
     fragment_contact: bool = True
+    elastic_zone: float = 0.0
     loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
 
@@ -261,6 +269,11 @@ class Scene:
         if self.loading is not None and not isinstance(self.loading, AdaptiveLoading):
             raise InvalidInputError(f"loading must be None (constant platen speed) or an "
                                     f"fdem.AdaptiveLoading, got {self.loading!r}")
+        set_(self, "elastic_zone",
+             _finite("elastic_zone", self.elastic_zone, nonnegative=True))
+        if self.loading is not None and self.elastic_zone > 0:
+            raise InvalidInputError("adaptive loading watches the onset of damage, which an "
+                                    "elastic zone changes: use elastic_zone=0 with it")
         if self.loading is not None and self.initial_velocity != "affine":
             raise InvalidInputError("adaptive loading starts from the affine velocity field: "
                                     "use initial_velocity='affine' with it")
@@ -362,6 +375,21 @@ class Scene:
                     break
                 surfaces[side] -= sign * deepest
         return surfaces[0], surfaces[1]
+
+    @cached_property
+    def unbreakable(self) -> np.ndarray:
+        """(k,) True for the cohesive elements inside ``elastic_zone`` of the particle's
+        lowest or highest node."""
+        if not self.n_cohesive or self.elastic_zone == 0:
+            return np.zeros(self.n_cohesive, dtype=bool)
+        mesh = self.mesh
+        middle = 0.5 * (mesh.points[mesh.cohesive_side_a[:, 0]]
+                        + mesh.points[mesh.cohesive_side_a[:, 1]])
+        y = self.points[:, 1]
+        near = np.zeros(len(middle), dtype=bool)
+        for node in (int(np.argmin(y)), int(np.argmax(y))):
+            near |= np.hypot(*(middle - self.points[node]).T) <= self.elastic_zone
+        return near
 
     @cached_property
     def x_centre(self) -> float:
@@ -575,6 +603,7 @@ class Scene:
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
             "fragment_contact": self.fragment_contact,
+            "elastic_zone": self.elastic_zone,
             "loading": None if self.loading is None else self.loading.describe(),
             "info": self.info,
         }
@@ -604,6 +633,7 @@ def compression_scene(
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
     fragment_contact: bool = True,
+    elastic_zone: float = 0.0,
     loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,
 ) -> Scene:
@@ -655,6 +685,7 @@ def compression_scene(
         force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
-        snapshot_strain=snapshot_strain, fragment_contact=fragment_contact, loading=loading,
+        snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
+        elastic_zone=elastic_zone, loading=loading,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

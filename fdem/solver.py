@@ -23,9 +23,12 @@ import numpy as np
 
 from .cohesive_kernels import (
     DAMAGE,
+    DN0,
+    DS0,
     FAILED,
     FRICTION,
     N_LAW,
+    ONSET,
     initial_state,
     law_array,
     onset_measure,
@@ -92,6 +95,12 @@ class _State:
             self.law = np.ones(N_LAW)
             self.law[FRICTION] = 0.0
         self.state = initial_state(k)
+        # elements of the elastic zone: past "onset" with infinite onset separations, so
+        # that the law keeps them linear (no damage, no failure)
+        locked = scene.unbreakable
+        self.state[locked, ONSET] = 1.0
+        self.state[locked, DN0] = math.inf
+        self.state[locked, DS0] = math.inf
         nc = len(scene.contact_nodes)
         platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
         surface_bottom, surface_top = scene.platen_surfaces

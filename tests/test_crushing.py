@@ -9,7 +9,9 @@ Measured (50 mm disc, SANDSTONE, 1 mm mesh, 0.1 m/s, default stop):
   jaw: the crack starts in the contact wedge, not at the centre, so the Brazilian formula
   is not met (0.8-1.3 tn0 would need a centre-initiated split; the effective mixed-mode
   law and the mesh-objective penalty alpha = 50 give 0.58 and 0.57 tn0). The disc then
-  splits along the axis;
+  splits along the axis. With the cohesive elements within 8 mm of the contact points kept
+  elastic (``elastic_zone``) the first face fails 0.3 mm from the centre at 404 kN/m and
+  the arc-corrected splitting stress is 1.02 tn0;
 - flat platens: peak 150.6 kN/m, crushing strength 2.71 MPa; the first face fails at
   147 kN/m, 1.3 mm inside the disc above the bottom platen, while the disc is one piece,
   and it splits in two (0.61 and 0.39 of its area) at the stop.
@@ -122,6 +124,33 @@ def test_brazilian_disc_first_fails_under_a_jaw(jaws):
     force = 0.5 * (first.history["force_top"][-1] + first.history["force_bottom"][-1])
     assert force < result.peak_force
     assert first.n_fragments == 1
+
+
+def test_brazilian_disc_with_elastic_contact_zones_splits_from_the_centre_at_tn0():
+    """The same disc with the cohesive elements within 8 mm of the contact points kept
+    elastic (``elastic_zone``): the contact zones cannot crack, so the first face fails at
+    the centre, along the loading axis, and the splitting stress (Brazilian formula,
+    corrected for the contact arc) is tn0 within 0.8-1.3. Evidence that the 0.58 tn0 of
+    the plain test comes from the contact zones, not from the solver's stress field."""
+    disc = _disc(RADIUS)
+    options = dict(mesh_size=H, platen_speed=0.1, platens="jaws", elastic_zone=8e-3)
+    first = fdem.crush(disc, stop=fdem.Stop(strain=0.03, first_failure=True), **options)
+    result = fdem.crush(disc, stop=fdem.Stop(strain=0.03, post_peak=0.25), **options)
+    assert 0 < first.scene.unbreakable.sum() < 0.2 * first.scene.n_cohesive
+    mesh = first.scene.mesh
+    failed = np.flatnonzero(first.failed)
+    middle = _failed_positions(first)
+    assert np.all(np.hypot(*middle.T) < 0.15 * 2 * RADIUS)
+    tangent = mesh.cohesive_tangents[failed]
+    assert np.all(np.degrees(np.arccos(np.abs(tangent[:, 1]))) < 15.0)
+    tn0 = fdem.SANDSTONE.cohesive.tn0
+    assert 0.8 * tn0 < result.splitting_strength < 1.3 * tn0
+    assert result.splitting_strength < result.brazilian_strength
+    assert 0 < math.degrees(result.contact_half_angle) < 10
+    assert result.energy_balance_error < 0.02
+    print(f"splitting stress {result.splitting_strength / tn0:.2f} tn0, alpha "
+          f"{math.degrees(result.contact_half_angle):.1f} deg, first failure "
+          f"{1e3 * np.hypot(*middle.T).min():.1f} mm from the centre")
 
 
 def test_disc_between_flat_platens_fails_locally_then_splits():

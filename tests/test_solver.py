@@ -207,6 +207,9 @@ def test_stiffness_loss_of_table1_penalty_is_reported():
     ({"safety": 1.5}, "safety must lie in"),
     ({"outputs": ("movie",)}, "unknown outputs"),
     ({"energy_tolerance": 0.0}, "energy_tolerance must be a positive"),
+    ({"fragment_friction": -0.1}, "fragment_friction must be a non-negative"),
+    ({"elastic_zone": -1e-3}, "elastic_zone must be a non-negative"),
+    ({"elastic_zone": 1e-3, "loading": fdem.AdaptiveLoading()}, "use elastic_zone=0"),
 ])
 def test_bad_scene_options_are_refused(small_disc, options, message):
     with pytest.raises(fdem.InvalidInputError, match=message):
@@ -245,3 +248,27 @@ def test_runs_are_reproducible(small_disc):
     first, second = fdem.run(scene), fdem.run(scene)
     np.testing.assert_array_equal(first.history["force_top"], second.history["force_top"])
     assert math.isfinite(first.wall_time)
+
+
+def test_elastic_zone_keeps_its_elements_undamaged(small_disc):
+    """The cohesive elements within the elastic zone of the contact points never damage,
+    while the disc around them cracks; they still carry the law's elastic springs (the
+    force up to the first damage equals that of the plain run)."""
+    options = dict(mesh_size=0.25e-3, platen_speed=0.5, stop=fdem.Stop(strain=0.02))
+    plain = fdem.crush(small_disc, **options)
+    zoned = fdem.crush(small_disc, elastic_zone=0.3e-3, **options)
+    locked = zoned.scene.unbreakable
+    mesh = zoned.scene.mesh
+    middle = 0.5 * (mesh.points[mesh.cohesive_side_a[:, 0]]
+                    + mesh.points[mesh.cohesive_side_a[:, 1]])
+    lowest, highest = np.argmin(mesh.points[:, 1]), np.argmax(mesh.points[:, 1])
+    near = np.minimum(np.hypot(*(middle - mesh.points[lowest]).T),
+                      np.hypot(*(middle - mesh.points[highest]).T))
+    assert np.array_equal(locked, near <= 0.3e-3) and locked.any()
+    assert not zoned.damage[locked].any() and not zoned.failed[locked].any()
+    assert zoned.failed.any() and plain.damage[locked].max() > 0
+    before = plain.history["max_damage"] == 0
+    n = min(before.sum(), len(zoned.history["force_top"]))
+    np.testing.assert_allclose(zoned.history["force_top"][:n], plain.history["force_top"][:n],
+                               rtol=1e-12, atol=1e-9 * plain.history["force_top"].max())
+    assert zoned.energy_balance_error < 0.02

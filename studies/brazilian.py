@@ -1,0 +1,84 @@
+"""Where the Brazilian disc splits, and why: the contact zones against the centre.
+
+``python -m studies.brazilian`` crushes the 50 mm disc between the ISRM jaws (Table 1
+sandstone, 0.1 m/s) with the cohesive elements within ``r`` of the two contact points
+kept elastic (``elastic_zone=r``; r = 0 is the plain test) and prints, per ``r``: the
+first major peak, the splitting stress (the Brazilian formula corrected for the contact
+arc) over tn0, the contact half-angle, where the first face failed (distance from the
+centre), the separating crack's angle to the loading axis and offset from the centre,
+the energy balance error and the wall time. Each ``r`` is two runs: one to the first
+failed face, one to the post-peak stop at 25 % of the peak (the default 50 % can stop
+before the two halves separate). Figures, no assertions.
+
+The seed 003 law's shear strength ts0 does not grow with compression; under the jaws
+the Hertz shear reaches ts0 far below the splitting load, so with r = 0 the contact zone
+cracks first and the split starts there, at about 0.58 tn0. The splitting stress as the
+zone grows shows how much of the load that costs, and from which ``r`` on the split
+starts at the centre, where the Brazilian formula assumes it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+import fdem
+
+from .bench_crush import disc
+
+
+def measure(radius: float, mesh_size: float, zone: float, speed: float) -> dict:
+    """The figures of one elastic-zone radius (two runs)."""
+    options = dict(mesh_size=mesh_size, platen_speed=speed, platens="jaws", elastic_zone=zone)
+    contour = disc(radius, 1024)
+    start = time.perf_counter()
+    first = fdem.crush(contour, stop=fdem.Stop(strain=0.03, first_failure=True), **options)
+    result = fdem.crush(contour, stop=fdem.Stop(strain=0.03, post_peak=0.25), **options)
+    mesh = first.scene.mesh
+    nodes = mesh.cohesive_side_a[first.failed]
+    middle = 0.5 * (mesh.points[nodes[:, 0]] + mesh.points[nodes[:, 1]])
+    centre = np.array([first.scene.x_centre, 0.5 * (first.scene.y_bottom + first.scene.y_top)])
+    crack = result.separating_crack
+    return {
+        "zone_mm": 1e3 * zone,
+        "locked": int(first.scene.unbreakable.sum()),
+        "peak_kN_per_m": 1e-3 * result.peak_force,
+        "splitting_over_tn0": result.splitting_strength / fdem.SANDSTONE.cohesive.tn0,
+        "alpha_deg": math.degrees(result.contact_half_angle),
+        "first_failure_from_centre_mm": 1e3 * float(np.hypot(*(middle - centre).T).min()),
+        "first_failure_kN_per_m": 1e-3 * 0.5 * (first.history["force_top"][-1]
+                                                + first.history["force_bottom"][-1]),
+        "crack_angle_deg": crack.angle if crack.found else float("nan"),
+        "crack_offset_mm": 1e3 * crack.offset if crack.found else float("nan"),
+        "parts": int((result.fragments.mass_fractions >= 0.1).sum()),
+        "energy_error": result.energy_balance_error,
+        "wall_s": time.perf_counter() - start,
+    }
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(prog="python -m studies.brazilian", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--zones", type=float, nargs="+", default=[0.0, 3e-3, 5e-3, 8e-3],
+                        help="elastic-zone radii, m")
+    parser.add_argument("--mesh-size", type=float, default=1e-3)
+    parser.add_argument("--radius", type=float, default=0.025)
+    parser.add_argument("--speed", type=float, default=0.1)
+    args = parser.parse_args(argv)
+    print(f"50 mm disc between ISRM jaws, mesh {1e3 * args.mesh_size:g} mm, "
+          f"{args.speed:g} m/s, Table 1 sandstone (tn0 5 MPa, ts0 18 MPa)")
+    header = None
+    for zone in args.zones:
+        row = measure(args.radius, args.mesh_size, zone, args.speed)
+        if header is None:
+            header = list(row)
+            print(" | ".join(header))
+        print(" | ".join(f"{value:.3g}" if isinstance(value, float) else str(value)
+                         for value in row.values()), flush=True)
+
+
+if __name__ == "__main__":
+    main()
