@@ -99,19 +99,22 @@ ABSENT = 1e-9
 
 # Columns of the law array.
 (KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, FADE0, FADE1,
- FRICTION) = range(15)
-N_LAW = 15
+ FRICTION, CORNER0, CORNER1) = range(17)
+N_LAW = 17
 
 
-def law_array(law, handover: tuple[float, float] = (math.inf, math.inf),
+def law_array(law, handover: tuple[float, ...] = (math.inf, math.inf),
               friction: float = 0.0) -> np.ndarray:
-    """The law's constants in the order the kernels read them, the separations
+    """The law's constants in the order the kernels read them, the handover windows
     ``(s0, s1)`` over which a failed pair's compression penalty hands over to fragment
-    contact (infinite without fragment contact: the penalty stays), and the Coulomb
-    coefficient between fragments."""
+    contact (infinite without fragment contact: the penalty stays) and ``(c0, c1)`` of
+    the contact between triangles that share one corner only (``(s0, s1)`` if not given),
+    and the Coulomb coefficient between fragments."""
+    window = tuple(handover) if len(handover) == 4 else (*handover, *handover)
     return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
                      law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective"),
-                     law.kn / law.tn0, law.ks / law.ts0, *handover, friction],
+                     law.kn / law.tn0, law.ks / law.ts0, window[0], window[1], friction,
+                     window[2], window[3]],
                     dtype=np.float64)
 
 

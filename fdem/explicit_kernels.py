@@ -37,6 +37,8 @@ import numpy as np
 from numba import get_thread_id, prange
 
 from .cohesive_kernels import (
+    CORNER0,
+    CORNER1,
     DAMAGE,
     FADE0,
     FADE1,
@@ -78,6 +80,12 @@ BLOCK = 256
 #: or fragment contact, whose free faces then change), the state is not finite, a
 #: fragment-contact node moved beyond half the skin of the candidate list.
 OK, FAILURE_EVENT, NOT_FINITE, REBUILD = 0, 1, 2, 3
+
+
+@kernel
+def _window(law):
+    """The handover windows ``(s0, s1, c0, c1)`` of the law array."""
+    return np.array([law[FADE0], law[FADE1], law[CORNER0], law[CORNER1]])
 
 
 @outlined
@@ -284,6 +292,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     for k in range(n_cohesive):
         if state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0:
             active[k] = 1
+    window = _window(law)
     # (n, 2) views of the component-major arrays for the kernels that index by node
     nodes_x = xc.T
     nodes_v = vc.T
@@ -322,8 +331,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                 friction_force[i, 0] = 0.0
                 friction_force[i, 1] = 0.0
             depth = fragment_contact(nodes_x, pairs, triangles, corners, contact_stiffness,
-                                     law[FADE0], law[FADE1], contact_force, nodes_v, dt,
-                                     coulomb, pair_springs, friction_force)
+                                     window, contact_force, nodes_v, dt, coulomb,
+                                     pair_springs, friction_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
             if coulomb > 0.0:
                 lost = 0.0
@@ -451,8 +460,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[12] = max_damage
     result[13] = half_top
     result[14] = half_bottom
-    result[15] = fragment_energy(x, pairs, triangles, corners, contact_stiffness, law[FADE0],
-                                 law[FADE1])
+    result[15] = fragment_energy(x, pairs, triangles, corners, contact_stiffness,
+                                 _window(law))
     result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state)
     result[18] = sliding_faces + sliding
     return result

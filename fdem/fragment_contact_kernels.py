@@ -34,7 +34,11 @@ keeps); their contact energy is ``W(s) U_ct`` with ``s`` the largest distance be
 two copies of a shared corner and ``W`` the smooth step of :func:`handover` (0 below
 ``s0``, 1 above ``s1``), while a failed pair's penalty carries ``1 - W`` of its energy.
 Neither the potential nor the forces jump when a face frees or a corner opens; the
-fade's own force ``-W'(s) U_ct ds/dx`` acts on the two copies.
+fade's own force ``-W'(s) U_ct ds/dx`` acts on the two copies. Triangles that share one
+corner only have no failed pair between them to hand over from: their window
+``(c0, c1)`` only has to open above the elastic separation of the copies under
+compression, and closes early, so that the triangles around an opening corner do not
+overlap while their contact is only partly on.
 
 Friction (``mu > 0``): each contactor face in a target carries the normal force
 ``F_n = k_t L (I_1 + I_2)``, applied at the points of the face inside ``t``, which the
@@ -84,15 +88,19 @@ def handover(s, s0, s1):
 
 
 @kernel
-def _pair_weight(x, triangles, corners, c, t, s0, s1):
+def _pair_weight(x, triangles, corners, c, t, window):
     """Handover weight of the pair, its slope, and the copies (node of ``t``, node of
-    ``c``) of the shared corner farthest apart, with their distance (-1 nodes: none)."""
+    ``c``) of the shared corner farthest apart, with their distance (-1 nodes: none).
+    ``window`` is ``(s0, s1, c0, c1)``: pairs that share an edge fade in over ``(s0, s1)``,
+    those that share one corner only over ``(c0, c1)``."""
     far = -1.0
     ni = -1
     no = -1
+    shared = 0
     for u in range(3):
         for w in range(3):
             if corners[t, u] == corners[c, w]:
+                shared += 1
                 i = triangles[t, u]
                 o = triangles[c, w]
                 d = math.hypot(x[i, 0] - x[o, 0], x[i, 1] - x[o, 1])
@@ -102,7 +110,10 @@ def _pair_weight(x, triangles, corners, c, t, s0, s1):
                     no = o
     if ni < 0:
         return 1.0, 0.0, -1, -1, 0.0
-    weight, slope = handover(far, s0, s1)
+    if shared == 1:
+        weight, slope = handover(far, window[2], window[3])
+    else:
+        weight, slope = handover(far, window[0], window[1])
     return weight, slope, ni, no, far
 
 
@@ -320,17 +331,17 @@ def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, 
 
 
 @outlined
-def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, dt, mu,
+def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, dt, mu,
                      springs, friction):
     """Add the forces of the contact ``pairs`` (contactor, target) to ``force`` (n, 2).
 
-    ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``(s0, s1)`` the
-    handover window (module notes). With ``mu > 0`` the tangential springs ``springs``
-    (pairs, 3) of the contactor faces are updated (module notes; ``v`` the half-step
-    velocities, ``dt`` the step) and their forces added to ``friction`` (n, 2). Returns
-    the deepest penetration of a contactor edge into its target (distance from the
-    target's nearest edge) among pairs in contact. Pairs are visited in their stored
-    order, so the sums do not depend on threads.
+    ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``window`` the
+    handover windows ``(s0, s1, c0, c1)`` (module notes). With ``mu > 0`` the tangential
+    springs ``springs`` (pairs, 3) of the contactor faces are updated (module notes; ``v``
+    the half-step velocities, ``dt`` the step) and their forces added to ``friction``
+    (n, 2). Returns the deepest penetration of a contactor edge into its target (distance
+    from the target's nearest edge) among pairs in contact. Pairs are visited in their
+    stored order, so the sums do not depend on threads.
     """
     deepest = 0.0
     tc = np.empty((3, 2))
@@ -338,7 +349,7 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, 
     for p in range(len(pairs)):
         c = pairs[p, 0]
         t = pairs[p, 1]
-        weight, slope, ni, no, far = _pair_weight(x, triangles, corners, c, t, s0, s1)
+        weight, slope, ni, no, far = _pair_weight(x, triangles, corners, c, t, window)
         if weight == 0.0:
             if mu > 0.0:
                 for e in range(3):
@@ -415,7 +426,7 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, s0, s1, force, v, 
 
 
 @outlined
-def fragment_energy(x, pairs, triangles, corners, stiffness, s0, s1):
+def fragment_energy(x, pairs, triangles, corners, stiffness, window):
     """``sum over pairs of W U_ct`` (J per unit thickness)."""
     total = 0.0
     tc = np.empty((3, 2))
@@ -423,7 +434,7 @@ def fragment_energy(x, pairs, triangles, corners, stiffness, s0, s1):
     for p in range(len(pairs)):
         c = pairs[p, 0]
         t = pairs[p, 1]
-        weight = _pair_weight(x, triangles, corners, c, t, s0, s1)[0]
+        weight = _pair_weight(x, triangles, corners, c, t, window)[0]
         if weight == 0.0:
             continue
         _corners(x, triangles, t, tc)

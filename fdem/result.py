@@ -407,6 +407,10 @@ def load_result(path) -> Result:
                 damping_reference=p["damping_reference"],
                 fragment_contact=p["fragment_contact"],
                 elastic_zone=p.get("elastic_zone", 0.0),
+                handover_window=tuple(p.get("handover_window", (0.2, 0.5))),
+                # files written before the corner window used the edge window for both
+                corner_window=tuple(p.get("corner_window",
+                                          p.get("handover_window", (0.2, 0.5)))),
                 loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
                 info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

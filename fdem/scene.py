@@ -174,6 +174,19 @@ class Scene:
         failed cohesive elements), active once a face is free: Munjiza's potential with
         exact forces, handed over smoothly from a failed pair's compression penalty
         (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
+    handover_window : (float, float)
+        Separations ``(s0, s1)``, in mean edge lengths, of a shared corner's two copies
+        over which contact between two triangles that share an edge fades in and the
+        compression penalty of the failed pair between them fades out (default 0.2, 0.5;
+        :attr:`handover`).
+    corner_window : (float, float)
+        The same for two triangles that share one corner only (no failed pair between
+        them), default (0.2, 0.5), the edge window. With no failed pair to hand over
+        from, it only has to open above the elastic separation of the copies under
+        compression, ``sigma / kn`` (0.01 h at 100 MPa with Table 1's kn at 1 mm): the
+        triangles around an opening corner overlap while their contact is only partly on,
+        and (0.02, 0.1) keeps that overlap smaller on the particles where it is largest
+        (README, "Interpenetration").
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
@@ -209,6 +222,8 @@ class Scene:
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
     fragment_contact: bool = True
+    handover_window: tuple[float, float] = (0.2, 0.5)
+    corner_window: tuple[float, float] = (0.2, 0.5)
     elastic_zone: float = 0.0
     loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
@@ -271,6 +286,13 @@ class Scene:
                                     f"fdem.AdaptiveLoading, got {self.loading!r}")
         set_(self, "elastic_zone",
              _finite("elastic_zone", self.elastic_zone, nonnegative=True))
+        for name in ("handover_window", "corner_window"):
+            window = tuple(getattr(self, name))
+            if (len(window) != 2 or not all(np.isfinite(window))
+                    or not 0 < window[0] < window[1]):
+                raise InvalidInputError(f"{name} must be two separations 0 < s0 < s1 (in "
+                                        f"mean edge lengths), got {getattr(self, name)!r}")
+            set_(self, name, (float(window[0]), float(window[1])))
         if self.loading is not None and self.elastic_zone > 0:
             raise InvalidInputError("adaptive loading watches the onset of damage, which an "
                                     "elastic zone changes: use elastic_zone=0 with it")
@@ -442,10 +464,13 @@ class Scene:
 
     @property
     def handover(self) -> tuple[float, float]:
-        """Separations ``(s0, s1)`` of a shared corner's copies over which contact between
-        the two triangles fades in and a failed pair's penalty fades out: 0.2 and 0.5 of
-        the mean edge length."""
-        return 2.0 * self.contact_skin, 5.0 * self.contact_skin
+        """Separations ``(s0, s1, c0, c1)`` (m) of a shared corner's copies over which
+        contact between the two triangles fades in and a failed pair's penalty fades out:
+        :attr:`handover_window` and :attr:`corner_window` times the mean edge length."""
+        # in tenths of the mean edge length, the skin (the default edge window is 2 and 5
+        # skins, as when it was fixed)
+        return tuple(fraction / 0.1 * self.contact_skin
+                     for fraction in (*self.handover_window, *self.corner_window))
 
     @cached_property
     def edge_lengths(self) -> np.ndarray:
@@ -603,6 +628,8 @@ class Scene:
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
             "fragment_contact": self.fragment_contact,
+            "handover_window": list(self.handover_window),
+            "corner_window": list(self.corner_window),
             "elastic_zone": self.elastic_zone,
             "loading": None if self.loading is None else self.loading.describe(),
             "info": self.info,
@@ -633,6 +660,8 @@ def compression_scene(
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
     fragment_contact: bool = True,
+    handover_window: tuple[float, float] = (0.2, 0.5),
+    corner_window: tuple[float, float] = (0.2, 0.5),
     elastic_zone: float = 0.0,
     loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,
@@ -686,6 +715,7 @@ def compression_scene(
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
         snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
+        handover_window=handover_window, corner_window=corner_window,
         elastic_zone=elastic_zone, loading=loading,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

@@ -87,7 +87,7 @@ class _State:
             self.side_b = np.ascontiguousarray(mesh.cohesive_side_b)
             self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
             self.law = law_array(scene.law, scene.handover if scene.has_fragment_contact
-                                 else (math.inf, math.inf), scene.fragment_friction)
+                                 else (math.inf,) * 4, scene.fragment_friction)
         else:
             self.side_a = np.zeros((0, 2), dtype=np.int64)
             self.side_b = np.zeros((0, 2), dtype=np.int64)
@@ -207,7 +207,7 @@ class _State:
 
     def fragment_energy(self, scene: Scene) -> float:
         return fragment_energy(self.x, self.pairs, self.triangles, scene.triangle_corners,
-                               self.contact_stiffness, *scene.handover)
+                               self.contact_stiffness, np.array(scene.handover))
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         self.dt = dt

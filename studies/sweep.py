@@ -639,6 +639,10 @@ def _exit_with_parent(parent: int) -> None:
 def _init_worker(parent: int) -> None:
     """Worker process: numba on one thread (its child processes too), exit with the parent."""
     os.environ["NUMBA_NUM_THREADS"] = "1"
+    # numba rereads its configuration before every compilation and refuses a thread count
+    # that differs from that of a launched pool: read it now, before the pool starts, or a
+    # worker that must compile a kernel (a cold cache) stops with a RuntimeError
+    numba.config.reload_config()
     numba.set_num_threads(1)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 

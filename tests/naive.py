@@ -582,12 +582,17 @@ def handover(s, s0, s1):
     return u * u * (3 - 2 * u), 6 * u * (1 - u) / (s1 - s0)
 
 
-def pair_weight(x, triangles, corners, c, t, s0, s1):
+def pair_weight(x, triangles, corners, c, t, s0, s1, c0=None, c1=None):
     """Handover weight of a contact pair: by the largest distance between the copies of
-    a corner the two triangles share (1 if they share none)."""
+    a corner the two triangles share (1 if they share none), over ``(s0, s1)`` if they
+    share an edge, over ``(c0, c1)`` (default the same) if one corner only."""
     distances = [float(np.hypot(*(x[triangles[t][u]] - x[triangles[c][w]])))
                  for u in range(3) for w in range(3) if corners[t][u] == corners[c][w]]
-    return handover(max(distances), s0, s1)[0] if distances else 1.0
+    if not distances:
+        return 1.0
+    if len(distances) == 1 and c0 is not None:
+        s0, s1 = c0, c1
+    return handover(max(distances), s0, s1)[0]
 
 
 def _failed_element_forces(x, side_a, side_b, w, law, slips):

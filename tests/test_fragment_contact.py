@@ -62,7 +62,9 @@ CONTACTOR = np.array([[0.2e-3, -0.3e-3], [0.9e-3, 0.25e-3], [0.25e-3, 0.3e-3]])
 
 TWO = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)
 APART = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)   # no shared corner
-WINDOW = (0.1e-3, 0.4e-3)
+WINDOW = (0.1e-3, 0.4e-3)  # triangles sharing an edge
+CORNER = (0.03e-3, 0.15e-3)  # triangles sharing one corner only
+WINDOWS = np.array([*WINDOW, *CORNER])
 
 
 def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, springs=None):
@@ -74,7 +76,7 @@ def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, s
     v = np.zeros_like(x) if v is None else v
     springs = np.zeros((1, 3)) if springs is None else np.array(springs, dtype=float)
     depth = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
-                             np.array([k, k]), *WINDOW, force, v, dt, mu, springs, friction)
+                             np.array([k, k]), WINDOWS, force, v, dt, mu, springs, friction)
     if mu > 0.0:
         return force, depth, friction, springs[0]
     return force, depth
@@ -225,24 +227,30 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
 
 
 def _energy(x, k, corners):
-    return k * naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW) * naive.overlap_energy(
+    return k * naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW, *CORNER) * naive.overlap_energy(
         x[:3], x[3:])
 
 
-@pytest.mark.parametrize("gap", [0.05e-3, 0.2e-3, 0.3e-3, 0.5e-3])
-def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap):
-    """Two triangles sharing a corner (copies ``gap`` apart): the energy is W(gap) U and
-    the forces, fade included, are its exact gradient."""
+@pytest.mark.parametrize("shared", [1, 2])
+@pytest.mark.parametrize("gap", [0.02e-3, 0.05e-3, 0.1e-3, 0.2e-3, 0.3e-3, 0.5e-3])
+def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap, shared):
+    """Two triangles sharing a corner (copies ``gap`` apart), or an edge (a second pair
+    of copies 0.25 mm apart): the energy is W U, with W over the corner window for one
+    shared corner and over the edge window for two, and the forces, fade included, are
+    its exact gradient."""
     k = 1e9
     target = TRIANGLE.copy()
-    # corner 2 of the contactor is the copy of the target's corner 2, moved by gap
-    contactor = np.array([[0.2e-3, 0.2e-3], [0.8e-3, 0.3e-3], target[2] + [gap, 0.0]])
-    corners = np.array([[5, 6, 7], [3, 4, 7]])
+    # corner 2 of the contactor is the copy of the target's corner 2, moved by gap (and
+    # corner 1 that of the target's corner 1, 0.25 mm away)
+    contactor = np.array([[0.2e-3, 0.2e-3], target[1] + [-0.25e-3, 0.0],
+                          target[2] + [gap, 0.0]])
+    corners = np.array([[5, 6 if shared == 1 else 4, 7], [3, 4, 7]])
     x = np.vstack([contactor, target])
     force, _ = _pair_forces(contactor, target, k, corners)
-    weight = naive.handover(gap, *WINDOW)[0]
+    window = CORNER if shared == 1 else WINDOW
+    weight = naive.handover(gap if shared == 1 else max(gap, 0.25e-3), *window)[0]
     energy = fdem.fragment_contact_kernels.fragment_energy(
-        x, np.array([[0, 1]]), TWO, corners, np.array([k, k]), *WINDOW)
+        x, np.array([[0, 1]]), TWO, corners, np.array([k, k]), WINDOWS)
     assert energy == pytest.approx(_energy(x, k, corners), rel=1e-10, abs=1e-30)
     if weight == 0.0:
         assert not force.any()

@@ -343,3 +343,18 @@ def test_docstring_examples():
 
     failures, tried = doctest.testmod(studies.sweep)
     assert tried > 0 and failures == 0
+
+
+def test_a_worker_can_compile_a_kernel():
+    """A sweep worker whose numba cache is cold compiles kernels after its setup; numba
+    rereads its thread count before compiling and used to stop the worker with a
+    RuntimeError (the setup had changed NUMBA_NUM_THREADS under a launched pool)."""
+    code = ("import os, numba\n"
+            "from studies.sweep import _init_worker\n"
+            "_init_worker(os.getppid())\n"
+            "print(numba.njit(lambda x: x + 1)(1), numba.get_num_threads())\n")
+    env = {key: value for key, value in os.environ.items() if key != "NUMBA_NUM_THREADS"}
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=env, timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["2", "1"]
