@@ -511,9 +511,11 @@ def onset_measure(x, side_a, side_b, law, state):
 
 
 @kernel
-def failed_face_gaps(x, side_a, side_b, weights, state):
+def failed_face_gaps(x, side_a, side_b, weights, state, reach):
     """Deepest overlap ``max <-dn>`` of the node pairs of failed elements that still face
-    (``|ds| < L_0 / 2``; the penalty holds them) and their largest slip ``max |ds| / L_0``
+    (``|ds| < L_0 / 2``) and that the penalty holds (``|d| < reach``, the end of the
+    handover window: beyond it the faces are fragment contact's, and ``dn`` in the frame of
+    a far-apart pair measures no overlap), and their largest slip ``max |ds| / L_0``
     (0, 0 if none failed)."""
     overlap = 0.0
     slip = 0.0
@@ -521,10 +523,9 @@ def failed_face_gaps(x, side_a, side_b, weights, state):
         if state[k, FAILED] == 0.0:
             continue
         tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
-        # the overlap of pairs that still face (the ones the penalty holds)
-        if abs(ds_a) < weights[k]:
+        if abs(ds_a) < weights[k] and dn_a * dn_a + ds_a * ds_a < reach * reach:
             overlap = max(overlap, -dn_a)
-        if abs(ds_b) < weights[k]:
+        if abs(ds_b) < weights[k] and dn_b * dn_b + ds_b * ds_b < reach * reach:
             overlap = max(overlap, -dn_b)
         slip = max(slip, max(abs(ds_a), abs(ds_b)) / (2.0 * weights[k]))
     return overlap, slip

@@ -462,6 +462,6 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[14] = half_bottom
     result[15] = fragment_energy(x, pairs, triangles, corners, contact_stiffness,
                                  _window(law))
-    result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state)
+    result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state, law[FADE1])
     result[18] = sliding_faces + sliding
     return result

@@ -181,12 +181,13 @@ class Scene:
         :attr:`handover`).
     corner_window : (float, float)
         The same for two triangles that share one corner only (no failed pair between
-        them), default (0.2, 0.5), the edge window. With no failed pair to hand over
-        from, it only has to open above the elastic separation of the copies under
-        compression, ``sigma / kn`` (0.01 h at 100 MPa with Table 1's kn at 1 mm): the
-        triangles around an opening corner overlap while their contact is only partly on,
-        and (0.02, 0.1) keeps that overlap smaller on the particles where it is largest
-        (README, "Interpenetration").
+        them), default (0.02, 0.1). With no failed pair to hand over from, it only has to
+        open above the elastic separation of the copies under compression, ``sigma / kn``
+        (0.01 h at 100 MPa with Table 1's kn at 1 mm), and it closes early: the triangles
+        around an opening corner overlap while their contact is only partly on. With the
+        edge window (0.2, 0.5) for these pairs too (before this option) 41 of the 180
+        Table 2 runs overlapped by more than 5 % of h, up to 11.4 %; with (0.02, 0.1) none
+        does, up to 4.2 % (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
@@ -223,7 +224,7 @@ class Scene:
     damping_reference: str = "mean"
     fragment_contact: bool = True
     handover_window: tuple[float, float] = (0.2, 0.5)
-    corner_window: tuple[float, float] = (0.2, 0.5)
+    corner_window: tuple[float, float] = (0.02, 0.1)
     elastic_zone: float = 0.0
     loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
@@ -661,7 +662,7 @@ def compression_scene(
     damping_reference: str = "mean",
     fragment_contact: bool = True,
     handover_window: tuple[float, float] = (0.2, 0.5),
-    corner_window: tuple[float, float] = (0.2, 0.5),
+    corner_window: tuple[float, float] = (0.02, 0.1),
     elastic_zone: float = 0.0,
     loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,

@@ -20,6 +20,8 @@ import math
 import numpy as np
 
 from fdem.cohesive_kernels import (
+    CORNER0,
+    CORNER1,
     FADE0,
     FADE1,
     FRICTION,
@@ -408,7 +410,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     account["fragment_friction"] = sliding + sum(
         float(state[k][columns["W_f"]]) for k in range(len(side_a)))
     account["fragment_contact"] = sum(
-        pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]))
+        pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]),
+                    float(law[CORNER0]), float(law[CORNER1]))
         * float(contact_stiffness[t]) * overlap_energy(x[triangles[c]], x[triangles[t]])
         for c, t in pairs)
     for k in range(len(side_a)):
@@ -421,7 +424,9 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
         normal = np.array([tangent[1], -tangent[0]])
         for p in range(2):
             gap = pb[p] - pa[p]
-            if abs(float(gap @ tangent)) < float(weights[k]):
+            # faces that still face each other, held by the penalty (inside the window)
+            if (abs(float(gap @ tangent)) < float(weights[k])
+                    and float(np.hypot(*gap)) < float(law[FADE1])):
                 account["failed_overlap"] = max(account["failed_overlap"], -float(gap @ normal))
             account["failed_slip"] = max(account["failed_slip"],
                                          abs(float(gap @ tangent)) / (2.0 * float(weights[k])))

@@ -82,10 +82,14 @@ def test_friction_between_fragments_dissipates_within_the_energy_balance():
 
 @pytest.fixture(scope="module")
 def jaws():
+    """The Brazilian disc to its first failed face, and on to a quarter of the peak: the
+    default stop (half the peak) comes about 10 um of platen travel before the two halves
+    part."""
     disc = _disc(RADIUS)
     first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws",
                        stop=fdem.Stop(strain=0.02, first_failure=True))
-    return first, fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws")
+    return first, fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws",
+                             stop=fdem.Stop(strain=0.05, post_peak=0.25))
 
 
 def _failed_positions(result):
