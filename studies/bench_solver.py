@@ -18,9 +18,10 @@ for each mesh size ``h`` this prints
 
 then the numba compile time (first call in a fresh process with ``NUMBA_CACHE_DIR`` at an
 empty temporary directory) and the cached load (a fresh process with the normal cache),
-and runs to the first failed cohesive element (``Stop(strain=0.02, first_failure=True)``,
-0.1 m/s; in a fresh process each, for clean memory figures): steps, wall time, tracemalloc
-peaks of the Python-side allocations and the process's peak resident set
+and the package's default test (``fdem.compression_scene(disc, mesh_size=h)``: its
+default platen speed, damping and stop rule; in a fresh process each, for clean memory
+figures): steps and wall time to the first major peak and to the stop, the peak,
+tracemalloc peaks of the Python-side allocations and the process's peak resident set
 (``ru_maxrss``). A numpy / numba agreement check on a small cohesive disc (50 steps, and
 2000 steps beyond its first failure; with ``--full`` also for either damping
 reference, the "effective" mixed-mode law and an undamped start at rest) comes first.
@@ -60,7 +61,7 @@ from .numpy_step import GATHERS, numpy_advance
 DISC_RADIUS = 0.025
 DISC_VERTICES = 4000
 SIZES = (2e-3, 1e-3, 5e-4)
-#: Mesh sizes of the runs to the first failure (and with ``--full`` also 0.5 mm).
+#: Mesh sizes of the default-test runs (and with ``--full`` also 0.5 mm).
 FAILURE_SIZES = (2e-3, 1e-3)
 FULL_FAILURE_SIZES = (2e-3, 1e-3, 5e-4)
 REFERENCE_SIZE = 1e-3
@@ -333,7 +334,7 @@ def bench_compile(from_scratch: bool = True) -> None:
           f"{kind})")
 
 
-# --- runs to the first failure in fresh processes ----------------------------------------
+# --- the default test in fresh processes --------------------------------------------------
 
 _FAILURE_PROBE = r"""
 import json, resource, sys, time, tracemalloc
@@ -348,22 +349,27 @@ fdem.run(fdem.compression_scene(contour, mesh_size=4e-3, stop=fdem.Stop(strain=0
 rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 tracemalloc.start()
 start = time.perf_counter()
-scene = fdem.compression_scene(contour, mesh_size=size, damping=0.1, platen_speed=0.1,
-                               stop=fdem.Stop(strain=0.02, first_failure=True))
+# the package's default test: platen speed, damping and stop rule of compression_scene
+scene = fdem.compression_scene(contour, mesh_size=size)
 scene.time_step
 built = time.perf_counter()
 _, build_peak = tracemalloc.get_traced_memory()
-tracemalloc.reset_peak()
-result = fdem.run(scene)
-total = time.perf_counter() - start
-_, run_peak = tracemalloc.get_traced_memory()
+# not traced while it runs: tracemalloc takes the GIL on every numba allocation (the
+# fragment-contact kernels allocate small arrays), which made the run 1.5 x slower
 tracemalloc.stop()
+run_start = time.perf_counter()
+result = fdem.run(scene)
+total = built - start + time.perf_counter() - run_start
+run_peak = -1
 h = result.history
+peak = result.peak
+to_peak = round(float(h["time"][peak.index]) / result.dt) if peak.found else -1
 print(json.dumps({
     "triangles": scene.n_triangles, "cohesive": scene.n_cohesive, "steps": result.steps,
     "dt": result.dt, "wall": result.wall_time, "build": built - start, "total": total,
     "reason": result.stop_reason, "strain": h["displacement"][-1] / scene.height,
-    "force": float(h["force_top"].max()), "failed": int(result.failed.sum()),
+    "speed": scene.platen_speed, "to_peak": to_peak,
+    "force": float(result.peak_force), "failed": int(result.failed.sum()),
     "energy_error": result.energy_balance_error, "build_peak": build_peak,
     "run_peak": run_peak, "rss_before": rss_before,
     "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
@@ -373,32 +379,34 @@ print(json.dumps({
 def bench_failure(sizes, threads: int | None = None) -> None:
     threads = threads or numba.config.NUMBA_NUM_THREADS
     env = {**os.environ, "NUMBA_NUM_THREADS": str(threads)}
-    print("runs to the first failed cohesive element: Stop(strain=0.02, first_failure=True), "
-          f"0.1 m/s, damping 0.1, {threads} thread(s), a fresh process each (kernels from the "
-          "cache):")
-    print(f"  {'h (mm)':>6} {'tri':>6} {'coh':>6} {'steps':>7} {'wall (s)':>8} {'total':>6}"
-          f" {'us/step':>8}"
-          f" {'ns/el-st':>8} {'strain':>8} {'F max (N/m)':>11} {'failed':>6} {'E err':>8}"
+    print("the default test (fdem.compression_scene's platen speed, damping 0.1 and stop "
+          f"rule) to its stop, {threads} thread(s), a fresh process each (kernels from the "
+          "cache); to the peak: steps to the first major peak, and the wall time in "
+          "proportion:")
+    print(f"  {'h (mm)':>6} {'tri':>6} {'coh':>6} {'m/s':>5} {'to peak':>7} {'wall':>6}"
+          f" {'steps':>7} {'wall (s)':>8} {'total':>6} {'us/step':>8}"
+          f" {'ns/el-st':>8} {'strain':>8} {'F peak N/m':>11} {'failed':>6} {'E err':>8}"
           f" {'build (s)':>9} {'trace build':>11} {'trace run':>9} {'maxrss':>9} {'(+run)':>9}"
           "  stop")
     for size in sizes:
         load = _load()
         p = _probe(_FAILURE_PROBE, [size], env=env)
         elements = p["triangles"] + p["cohesive"]
-        print(f"  {size * 1e3:>6g} {p['triangles']:>6} {p['cohesive']:>6} {p['steps']:>7}"
+        to_peak = p["wall"] * p["to_peak"] / p["steps"]
+        print(f"  {size * 1e3:>6g} {p['triangles']:>6} {p['cohesive']:>6} {p['speed']:>5g}"
+              f" {p['to_peak']:>7} {to_peak:>6.2f} {p['steps']:>7}"
               f" {p['wall']:>8.2f} {p['total']:>6.2f} {1e6 * p['wall'] / p['steps']:>8.1f}"
               f" {1e9 * p['wall'] / (p['steps'] * elements):>8.1f} {p['strain']:>8.2e}"
               f" {p['force']:>11.4g} {p['failed']:>6} {p['energy_error']:>8.1e}"
-              f" {p['build']:>9.2f} {_mb(p['build_peak']):>11} {_mb(p['run_peak']):>9}"
+              f" {p['build']:>9.2f} {_mb(p['build_peak']):>11} {'-':>9}"
               f" {_mb(1024 * p['rss']):>9} {_mb(1024 * (p['rss'] - p['rss_before'])):>9}"
               f"  {p['reason']} ({load})")
     print("  wall: inside fdem.run (steps, history, guards); total: scene build and the whole "
-          "fdem.run call (with the Result and its static stiffness ratio); trace build / run: "
-          "tracemalloc "
-          "peaks of the Python-side allocations while building the scene (mesh, insertion, "
-          "time step) and during the run (with the scene's arrays alive); maxrss: peak "
-          "resident set of the process (ru_maxrss: Python, numba, gmsh and the run), +run: "
-          "its growth over the process warmed up on a 4 mm run")
+          "fdem.run call (with the Result and its static stiffness ratio); trace build: "
+          "tracemalloc peak of the Python-side allocations while building the scene (mesh, "
+          "insertion, time step); the run is not traced (tracemalloc slows numba's "
+          "allocations); maxrss: peak resident set of the process (ru_maxrss: Python, numba, "
+          "gmsh and the run), +run: its growth over the process warmed up on a 4 mm run")
 
 
 def _mb(n_bytes: float) -> str:
@@ -417,10 +425,10 @@ def _parser() -> argparse.ArgumentParser:
                    help="timed numpy steps at 1 mm, scaled likewise (default 50)")
     p.add_argument("--repeats", type=int, default=3, help="best of this many (default 3)")
     p.add_argument("--full", action="store_true",
-                   help="also run to the first failure at 0.5 mm (minutes) and check more "
+                   help="also run the default test at 0.5 mm (minutes) and check more "
                         "variants against numpy")
     p.add_argument("--failure-threads", type=int, default=None,
-                   help="numba threads of the runs to the first failure (default all)")
+                   help="numba threads of the default-test runs (default all)")
     p.add_argument("--quick", action="store_true",
                    help="tiny run for tests: one coarse mesh, few steps, no compile from "
                         "scratch, short agreement check")
