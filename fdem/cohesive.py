@@ -159,6 +159,14 @@ class CohesiveMesh:
         return result
 
     @cached_property
+    def cohesive_midpoints(self) -> np.ndarray:
+        """(k, 2) reference midpoints of the cohesive elements' faces."""
+        side_a = self.cohesive_side_a
+        result = 0.5 * (self.points[side_a[:, 0]] + self.points[side_a[:, 1]])
+        result.flags.writeable = False
+        return result
+
+    @cached_property
     def cohesive_tangents(self) -> np.ndarray:
         """(k, 2) unit reference tangents ``(x_b - x_a) / L``."""
         side_a = self.cohesive_side_a

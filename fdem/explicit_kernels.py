@@ -328,8 +328,9 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                 i = fragment_nodes[j]
                 contact_force[i, 0] = 0.0
                 contact_force[i, 1] = 0.0
-                friction_force[i, 0] = 0.0
-                friction_force[i, 1] = 0.0
+                if coulomb > 0.0:
+                    friction_force[i, 0] = 0.0
+                    friction_force[i, 1] = 0.0
             depth = fragment_contact(nodes_x, pairs, triangles, corners, contact_stiffness,
                                      window, contact_force, nodes_v, dt, coulomb,
                                      pair_springs, friction_force)

@@ -405,9 +405,7 @@ class Scene:
         lowest or highest node."""
         if not self.n_cohesive or self.elastic_zone == 0:
             return np.zeros(self.n_cohesive, dtype=bool)
-        mesh = self.mesh
-        middle = 0.5 * (mesh.points[mesh.cohesive_side_a[:, 0]]
-                        + mesh.points[mesh.cohesive_side_a[:, 1]])
+        middle = self.mesh.cohesive_midpoints
         y = self.points[:, 1]
         near = np.zeros(len(middle), dtype=bool)
         for node in (int(np.argmin(y)), int(np.argmax(y))):

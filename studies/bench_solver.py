@@ -360,7 +360,6 @@ tracemalloc.stop()
 run_start = time.perf_counter()
 result = fdem.run(scene)
 total = built - start + time.perf_counter() - run_start
-run_peak = -1
 h = result.history
 peak = result.peak
 to_peak = round(float(h["time"][peak.index]) / result.dt) if peak.found else -1
@@ -371,7 +370,7 @@ print(json.dumps({
     "speed": scene.platen_speed, "to_peak": to_peak,
     "force": float(result.peak_force), "failed": int(result.failed.sum()),
     "energy_error": result.energy_balance_error, "build_peak": build_peak,
-    "run_peak": run_peak, "rss_before": rss_before,
+    "rss_before": rss_before,
     "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}))
 """
 
@@ -386,7 +385,7 @@ def bench_failure(sizes, threads: int | None = None) -> None:
     print(f"  {'h (mm)':>6} {'tri':>6} {'coh':>6} {'m/s':>5} {'to peak':>7} {'wall':>6}"
           f" {'steps':>7} {'wall (s)':>8} {'total':>6} {'us/step':>8}"
           f" {'ns/el-st':>8} {'strain':>8} {'F peak N/m':>11} {'failed':>6} {'E err':>8}"
-          f" {'build (s)':>9} {'trace build':>11} {'trace run':>9} {'maxrss':>9} {'(+run)':>9}"
+          f" {'build (s)':>9} {'trace build':>11} {'maxrss':>9} {'(+run)':>9}"
           "  stop")
     for size in sizes:
         load = _load()
@@ -398,7 +397,7 @@ def bench_failure(sizes, threads: int | None = None) -> None:
               f" {p['wall']:>8.2f} {p['total']:>6.2f} {1e6 * p['wall'] / p['steps']:>8.1f}"
               f" {1e9 * p['wall'] / (p['steps'] * elements):>8.1f} {p['strain']:>8.2e}"
               f" {p['force']:>11.4g} {p['failed']:>6} {p['energy_error']:>8.1e}"
-              f" {p['build']:>9.2f} {_mb(p['build_peak']):>11} {'-':>9}"
+              f" {p['build']:>9.2f} {_mb(p['build_peak']):>11}"
               f" {_mb(1024 * p['rss']):>9} {_mb(1024 * (p['rss'] - p['rss_before'])):>9}"
               f"  {p['reason']} ({load})")
     print("  wall: inside fdem.run (steps, history, guards); total: scene build and the whole "

@@ -37,9 +37,7 @@ def measure(radius: float, mesh_size: float, zone: float, speed: float) -> dict:
     start = time.perf_counter()
     first = fdem.crush(contour, stop=fdem.Stop(strain=0.03, first_failure=True), **options)
     result = fdem.crush(contour, stop=fdem.Stop(strain=0.03, post_peak=0.25), **options)
-    mesh = first.scene.mesh
-    nodes = mesh.cohesive_side_a[first.failed]
-    middle = 0.5 * (mesh.points[nodes[:, 0]] + mesh.points[nodes[:, 1]])
+    middle = first.scene.mesh.cohesive_midpoints[first.failed]
     centre = np.array([first.scene.x_centre, 0.5 * (first.scene.y_bottom + first.scene.y_top)])
     crack = result.separating_crack
     return {

@@ -600,6 +600,18 @@ def pair_weight(x, triangles, corners, c, t, s0, s1, c0=None, c1=None):
     return handover(max(distances), s0, s1)[0]
 
 
+def _component_gradient(a_node, b_node, axis, frame, dm_dx):
+    """(4, 2) gradient of ``d . axis`` (d = x_b - x_a of one node pair) by the element's
+    four nodes: ``-+ axis`` on the pair, plus ``frame`` (its derivative by the midline m)
+    times m's derivative by each node."""
+    gradient = np.zeros((4, 2))
+    gradient[a_node] -= axis
+    gradient[b_node] += axis
+    for j in range(4):
+        gradient[j] += dm_dx[j] * frame
+    return gradient
+
+
 def _failed_element_forces(x, side_a, side_b, w, law, slips):
     """Forces (4, 2) on (a_A, b_A, a_B, b_B) of a failed element, its pairs' slips after
     the Coulomb return, and the plastic work of the return (cap times slip increment).
@@ -631,13 +643,8 @@ def _failed_element_forces(x, side_a, side_b, w, law, slips):
         grad = np.zeros((4, 2))
         if dn < 0.0:
             e0 = 0.5 * w * kn * dn * dn
-            grad_dn = np.zeros((4, 2))
-            grad_dn[a_node] -= n
-            grad_dn[b_node] += n
-            frame = dn_dm @ d
-            for j in range(4):
-                grad_dn[j] += dm_dx[j] * frame
-            grad += (1.0 - weight) * w * kn * dn * grad_dn
+            grad += (1.0 - weight) * w * kn * dn * _component_gradient(
+                a_node, b_node, n, dn_dm @ d, dm_dx)
         if friction != 0.0:
             slip = float(slips[pair])
             cap = friction * kn * max(-dn, 0.0)
@@ -647,13 +654,8 @@ def _failed_element_forces(x, side_a, side_b, w, law, slips):
                 slip = returned
             new_slips[pair] = slip
             e0 += 0.5 * w * ks * (ds - slip) ** 2
-            grad_ds = np.zeros((4, 2))
-            grad_ds[a_node] -= t
-            grad_ds[b_node] += t
-            frame = dt_dm @ d
-            for j in range(4):
-                grad_ds[j] += dm_dx[j] * frame
-            grad += (1.0 - weight) * w * ks * (ds - slip) * grad_ds
+            grad += (1.0 - weight) * w * ks * (ds - slip) * _component_gradient(
+                a_node, b_node, t, dt_dm @ d, dm_dx)
         if e0 == 0.0:
             continue
         # E = (1 - W) E_0: dE/dx gets -W' E_0 d|d|/dx, d|d|/dx_A = -d / |d|

@@ -94,9 +94,7 @@ def jaws():
 
 def _failed_positions(result):
     """Reference midpoints of the failed faces."""
-    mesh = result.scene.mesh
-    nodes = mesh.cohesive_side_a[result.failed]
-    return 0.5 * (mesh.points[nodes[:, 0]] + mesh.points[nodes[:, 1]])
+    return result.scene.mesh.cohesive_midpoints[result.failed]
 
 
 def test_brazilian_disc_splits_along_the_loading_axis(jaws):

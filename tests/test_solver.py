@@ -259,8 +259,7 @@ def test_elastic_zone_keeps_its_elements_undamaged(small_disc):
     zoned = fdem.crush(small_disc, elastic_zone=0.3e-3, **options)
     locked = zoned.scene.unbreakable
     mesh = zoned.scene.mesh
-    middle = 0.5 * (mesh.points[mesh.cohesive_side_a[:, 0]]
-                    + mesh.points[mesh.cohesive_side_a[:, 1]])
+    middle = mesh.cohesive_midpoints
     lowest, highest = np.argmin(mesh.points[:, 1]), np.argmax(mesh.points[:, 1])
     near = np.minimum(np.hypot(*(middle - mesh.points[lowest]).T),
                       np.hypot(*(middle - mesh.points[highest]).T))
