@@ -402,6 +402,9 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
     """:func:`cohesive_elements` for ``start <= k < stop`` in the solver's component-major
     layout: ``x`` is (2, n) and ``out[d, row + r n_k + k]`` receives component d of the
     force on node r of element k (``n_k`` elements). Returns the number that failed.
+    The forces of an intact element on its side-B nodes are minus those on side A, which
+    the nodes read negated from rows 0-1 (:attr:`fdem.Scene.force_table`): rows 2-3 are
+    written only by the full law (below), and are read once the element has failed.
 
     An element before onset whose QUADS measure stays below 1 is linear, ``t = K d``:
     after gathering the node coordinates into rows 0-7 of the block-sized scratch
@@ -444,13 +447,9 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
         fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, 1.0)
         out_x[0, k] = fx
         out_y[0, k] = fy
-        out_x[2, k] = -fx
-        out_y[2, k] = -fy
         fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, 1.0)
         out_x[1, k] = fx
         out_y[1, k] = fy
-        out_x[3, k] = -fx
-        out_y[3, k] = -fy
     failed = 0
     rows = out.T
     nodes = x.T

@@ -15,18 +15,30 @@ mean velocity ``v_ref += (v_{n+1/2} - v_ref) dt / tau`` (kept in ``reference``),
 steady quasi-static velocity field follows, so that damping resists vibration, not the
 compression, even where the particle does not deform affinely. Its work (positive when
 it dissipates) is accumulated per node as
-the trapezoid ``(f_damp,n + f_damp,n+1) . (x_{n+1} - x_n) / 2`` (``damping_force`` keeps
-the last force acting on each node, ``-f_damp``), which is the work the leapfrog update
-does with it, so the balance with the leapfrog kinetic energy closes to round-off for a
-linear system (signed: the affine reference field may also feed energy).
+the trapezoid ``(f_damp,n + f_damp,n+1) . (x_{n+1} - x_n) / 2``, which is the work the
+leapfrog update does with it, so the balance with the leapfrog kinetic energy closes to
+round-off for a linear system (signed: the affine reference field may also feed energy).
+It is summed by force, not by drift: the force of step n+1 does
+``f_damp,n+1 . (v_{n+1/2} + v_{n+3/2}) dt / 2`` over the drifts on either side of it, and
+only the force of a call's last step is stored (``damping_force``, ``-f_damp``, for the
+first drift of the next call), which keeps one (2, n) array out of every step.
 
 Every element writes the forces acting on its nodes into its own rows of one buffer
 (2, rows), component-major: corner ``a`` of triangle ``t`` (of ``m``) in row ``a m + t``,
 node ``r`` of cohesive element ``k`` (of ``n_k``) in row ``R_c + r n_k + k``, platen
 contact ``j`` in row ``R_p + j``; each node then sums its rows from a fixed-width int32
 table (:attr:`fdem.Scene.force_table`, padded with the buffer's last row, which stays
-zero). No two threads write the same row, so the parallel assembly is race-free and the
-sums are in a fixed order: results do not depend on the number of threads.
+zero). An intact cohesive element writes only its rows r = 0, 1 (side A): its side-B
+nodes read them negated, which is exact. No two threads write the same row, so the
+parallel assembly is race-free and the sums are in a fixed order: results do not depend
+on the number of threads.
+
+The arrays a step streams are kept few and small, because the step is bound by memory
+traffic: the cost per element rises by half from a 2 mm to a 0.5 mm disc, and the 1 mm
+disc streams about 2.0 MB (2.7 MB before these choices) against the 2 MB L2 cache of a
+core here. The damping force is not stored each step, the side-B cohesive rows are not
+written, the inverse mass is one row when no degree of freedom is fixed, and the cohesive
+node indices are int32.
 """
 
 from __future__ import annotations
@@ -89,24 +101,14 @@ def _window(law):
 
 
 @outlined
-def _drift(start, stop, dt, x, v, a):
-    """``v += dt/2 a``, ``x += dt v`` for nodes ``start <= i < stop`` ((2, n) arrays)."""
+def _drift(start, stop, dt, x, v, a, damping_force, damping_work):
+    """``v += dt/2 a``, ``x += dt v`` for nodes ``start <= i < stop`` ((2, n) arrays), and
+    the work of the damping force of the step before over this drift."""
     for d in range(2):
         for i in range(np.uint64(start), np.uint64(stop)):
             v[d, i] += 0.5 * dt * a[d, i]
             x[d, i] += dt * v[d, i]
-
-
-@kernel
-def _add_damping(i, j, dx, dy, dt, v, force, damping_force, damping_work):
-    """Add the damping force ``(dx, dy)`` of node ``i`` to ``force[:, j]`` and its work
-    (the trapezoid over the drift just made: the work the leapfrog does with it)."""
-    force[0, j] += dx
-    force[1, j] += dy
-    damping_work[i] -= 0.5 * dt * ((damping_force[0, i] + dx) * v[0, i]
-                                   + (damping_force[1, i] + dy) * v[1, i])
-    damping_force[0, i] = dx
-    damping_force[1, i] = dy
+            damping_work[i] -= 0.5 * dt * damping_force[d, i] * v[d, i]
 
 
 @outlined
@@ -128,6 +130,7 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
     SIMD lanes.
     """
     force = work[:2]
+    damping = work[2:4]
     for i in range(start, stop):
         if fragments:
             fx = contact_force[i, 0]
@@ -138,11 +141,16 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
         if own:
             fx += buffer[0, i]
             fy += buffer[1, i]
-        # fixed width (padding reads a zero row): no mispredicted loop exits
+        # fixed width (padding reads a zero row): no mispredicted loop exits. A negative
+        # entry ~r is row r negated (exact): a side-B node of an intact cohesive element
         for s in range(slot_table.shape[1]):
             r = slot_table[i, s]
-            fx += buffer[0, r]
-            fy += buffer[1, r]
+            # branch-free (the signs follow no pattern): negative is -1 or 0
+            negative = r >> 31
+            row = r ^ negative
+            sign = float(negative | 1)
+            fx += sign * buffer[0, row]
+            fy += sign * buffer[1, row]
         force[0, i - start] = fx
         force[1, i - start] = fy
     # unsigned indices: no negative-index wraparound, which would keep the loops scalar
@@ -154,32 +162,43 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
             for j in range(count):
                 i = first + j
                 c = alpha * mass[i]
-                dx = -c * (v[0, i] - reference[0, i])
-                dy = -c * (v[1, i] - reference[1, i])
+                damping[0, j] = -c * (v[0, i] - reference[0, i])
+                damping[1, j] = -c * (v[1, i] - reference[1, i])
                 reference[0, i] += (v[0, i] - reference[0, i]) * relax
                 reference[1, i] += (v[1, i] - reference[1, i]) * relax
-                _add_damping(i, j, dx, dy, dt, v, force, damping_force, damping_work)
         else:
             for j in range(count):
                 i = first + j
                 c = alpha * mass[i]
-                dx = -c * v[0, i]
-                dy = -c * (v[1, i] + speed * (x[1, i] - y_bottom) / height)
-                _add_damping(i, j, dx, dy, dt, v, force, damping_force, damping_work)
+                damping[0, j] = -c * v[0, i]
+                damping[1, j] = -c * (v[1, i] + speed * (x[1, i] - y_bottom) / height)
+    else:
+        for d in range(2):
+            for j in range(count):
+                damping[d, j] = 0.0
     # free[d, i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
-    # velocity starts at 0 and so stays 0)
+    # velocity starts at 0 and so stays 0). The damping force's work is the trapezoid over
+    # the drifts on either side of the step, (dt/2) f . (v_{n+1/2} + v_{n+3/2}): the
+    # second half is added here when the next drift follows at once, else by the next
+    # call's first drift from the force kept in damping_force
     for d in range(2):
+        # one row when both degrees of freedom of every node are free (1 / m_i)
+        inverse = free[min(d, free.shape[0] - 1)]
         if last:
             for j in range(count):
                 i = first + j
-                a[d, i] = free[d, i] * force[d, j]
+                damping_work[i] -= 0.5 * dt * damping[d, j] * v[d, i]
+                a[d, i] = inverse[i] * (force[d, j] + damping[d, j])
                 v[d, i] += 0.5 * dt * a[d, i]
+                damping_force[d, i] = damping[d, j]
         else:
             # v_{n+3/2} = v_{n+1/2} + dt a_{n+1}, then the drift of the next step
             for j in range(count):
                 i = first + j
-                v[d, i] += dt * (free[d, i] * force[d, j])
+                half = v[d, i]
+                v[d, i] += dt * (inverse[i] * (force[d, j] + damping[d, j]))
                 x[d, i] += dt * v[d, i]
+                damping_work[i] -= 0.5 * dt * damping[d, j] * (half + v[d, i])
 
 
 #: Rows of the per-thread block scratch (the most a block kernel uses: the cohesive
@@ -213,6 +232,23 @@ def _from_components(source, target):
         target[i, 1] = source[1, i]
 
 
+@outlined
+def _point_cohesive_rows(side_b, state, slot_table, row):
+    """Point the side-B entries of ``slot_table`` of each cohesive element at the rows its
+    state needs: ``~(row + j n_k + k)`` (side A's force, negated) while intact, its own
+    ``row + (j + 2) n_k + k`` once failed (:attr:`fdem.Scene.force_table`)."""
+    n_k = side_b.shape[0]
+    for k in range(n_k):
+        broken = state[k, FAILED] != 0.0
+        for j in range(2):
+            node = side_b[k, j]
+            shared = ~(row + j * n_k + k)
+            own = row + (j + 2) * n_k + k
+            for s in range(slot_table.shape[1]):
+                if slot_table[node, s] == shared or slot_table[node, s] == own:
+                    slot_table[node, s] = own if broken else shared
+
+
 @driver
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
             side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
@@ -240,6 +276,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     work done against them, the trapezoid ``-(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` per
     node (the work the leapfrog does with them: dissipated, or held in the springs), is
     added to the clock's ``fragment_sliding``.
+    ``slot_table`` (:attr:`fdem.Scene.force_table`) is updated in place: the entries of the
+    side-B nodes of failed cohesive elements are pointed at their own rows.
     ``threads`` is the number of threads the parallel loops run on
     (``numba.get_num_threads()``), which sizes their per-thread scratch.
 
@@ -262,13 +300,21 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     xc = np.empty((2, n_nodes))
     vc = np.empty((2, n_nodes))
     ac = np.empty((2, n_nodes))
-    free_c = np.empty((2, n_nodes))
+    uniform = True
+    for i in range(n_nodes):
+        if free[i, 0] != free[i, 1]:
+            uniform = False
+            break
+    free_c = np.empty((2 if not uniform else 1, n_nodes))
     reference_c = np.empty((2, n_nodes))
     damping_c = np.empty((2, n_nodes))
     _to_components(x, xc)
     _to_components(v, vc)
     _to_components(a, ac)
-    _to_components(free, free_c)
+    if uniform:
+        free_c[0] = free[:, 0]
+    else:
+        _to_components(free, free_c)
     _to_components(reference, reference_c)
     _to_components(damping_force, damping_c)
     g = np.empty((6, n_triangles))
@@ -293,6 +339,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
         if state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0:
             active[k] = 1
     window = _window(law)
+    _point_cohesive_rows(side_b, state, slot_table, n_resisting)
     # (n, 2) views of the component-major arrays for the kernels that index by node
     nodes_x = xc.T
     nodes_v = vc.T
@@ -300,7 +347,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     for b in prange(node_blocks):
         for c in range(segments):
             _drift(c * span + b * BLOCK, c * span + min((b + 1) * BLOCK, span), dt, xc, vc,
-                   ac)
+                   ac, damping_c, damping_work)
         if own:
             triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles, g,
                            areas, lam, mu, buffer, own, _work(scratch))
@@ -349,6 +396,9 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                     contact_force[i, 1] += fy
                 clock[FRAGMENT_SLIDING] += lost
             moved = moved_beyond(nodes_x, built_at, fragment_nodes, half_skin)
+        if failed > 0:
+            # the side-B nodes of the elements that failed now read their own rows
+            _point_cohesive_rows(side_b, state, slot_table, n_resisting)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
         clock[TIME] = time
         clock[FORCE_TOP] = force_top

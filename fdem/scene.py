@@ -573,6 +573,12 @@ class Scene:
         rows in the order of :attr:`force_slots`. In a corner-major mesh
         (:func:`fdem.triangle_kernels.corner_major`) node ``i``'s triangle row is row
         ``i``, which the solver adds first without the table: the table leaves it out.
+
+        An intact cohesive element writes only the forces on its side-A nodes (rows
+        ``r = 0, 1``), and side B's are their negatives: a side-B node's entry is
+        ``~(R_c + r n_k + k)`` (negative), the row read negated. The solver points it to
+        the node's own row ``R_c + (r + 2) n_k + k`` once the element has failed
+        (:func:`fdem.explicit_kernels.advance`), so it changes a copy of this table.
         """
         ptr, rows = self.force_slots
         m, n_k = self.n_triangles, self.n_cohesive
@@ -591,6 +597,9 @@ class Scene:
         mapped[triangle] = (rows[triangle] % 3) * m + rows[triangle] // 3
         local = rows[cohesive] - r_c
         mapped[cohesive] = r_c + (local % 4) * n_k + local // 4
+        side_b = np.zeros(len(rows), dtype=bool)
+        side_b[cohesive] = local % 4 >= 2
+        mapped[side_b] = ~(mapped[side_b] - 2 * n_k)
         table = np.full((self.n_nodes, width), self.buffer_rows - 1, dtype=np.int32)
         position = np.arange(len(rows)) - np.repeat(ptr[:-1], counts)
         nodes = np.repeat(np.arange(self.n_nodes), counts)

@@ -83,14 +83,14 @@ class _State:
         k = scene.n_cohesive
         mesh = scene.mesh
         if k:
-            self.side_a = np.ascontiguousarray(mesh.cohesive_side_a)
-            self.side_b = np.ascontiguousarray(mesh.cohesive_side_b)
+            self.side_a = np.ascontiguousarray(mesh.cohesive_side_a, dtype=np.int32)
+            self.side_b = np.ascontiguousarray(mesh.cohesive_side_b, dtype=np.int32)
             self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
             self.law = law_array(scene.law, scene.handover if scene.has_fragment_contact
                                  else (math.inf,) * 4, scene.fragment_friction)
         else:
-            self.side_a = np.zeros((0, 2), dtype=np.int64)
-            self.side_b = np.zeros((0, 2), dtype=np.int64)
+            self.side_a = np.zeros((0, 2), dtype=np.int32)
+            self.side_b = np.zeros((0, 2), dtype=np.int32)
             self.weights = np.zeros(0)
             self.law = np.ones(N_LAW)
             self.law[FRICTION] = 0.0
@@ -119,7 +119,8 @@ class _State:
         self.clock = np.zeros(len(CLOCK_COLUMNS))
         self.clock[CLOCK_COLUMNS.index("y_top")] = surface_top
         self.ptr, self.rows = scene.force_slots
-        self.table = scene.force_table
+        # the solver points the table's rows of failed elements (see Scene.force_table)
+        self.table = scene.force_table.copy()
         self.inverse_mass = scene.free / scene.masses[:, None]
         self.contact_nodes = np.ascontiguousarray(scene.contact_nodes, dtype=np.int64)
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)

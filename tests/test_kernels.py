@@ -750,6 +750,8 @@ MUTATED = ("clock", "x", "v", "a", "state", "friction_state", "friction_work", "
 def run_kernel(system, n_steps, stop_on_failure=False):
     arrays = {name: writeable(value) if isinstance(value, np.ndarray)
               and value.dtype == np.float64 else value for name, value in system.items()}
+    # advance points the table's rows of the elements that fail
+    arrays["slot_table"] = np.copy(system["slot_table"])
     status, done = advance(
         n_steps, arrays["dt"], arrays["clock"], arrays["x"], arrays["v"], arrays["a"],
         arrays["mass"], arrays["free"] / arrays["mass"][:, None], arrays["triangles"],
