@@ -14,7 +14,13 @@ penetrates by ``g > 0`` receives the normal force
 coefficient ``mu > 0`` a tangential spring ``kt w_i`` follows the node's slip along the
 platen (elastic predictor) and is capped at ``mu`` times the normal force (Coulomb
 return mapping); the capped part of the trial force times the slip it cancels is the
-friction dissipation. Platens do not move sideways.
+friction dissipation. Platens do not move sideways: on a flat platen the slip is
+``v_x dt``; on a jaw it is ``(v - v_jaw) . t dt`` along the arc's tangent
+``t = (-u_y, u_x)`` at the node (``u`` the normal force's direction, ``v_jaw`` is
+``(0, -speed)`` for the top jaw and 0 for the bottom one), and the spring's force acts
+along ``t``. The platen forces are the vertical components of the normal and the friction
+forces together, so that the external work ``F_top speed dt`` is what the top platen
+does.
 """
 
 from __future__ import annotations
@@ -94,14 +100,25 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
                 fn = kp * w * gap
                 fx += fn * ux
                 fy += fn * uy
-                if side == 0:
-                    force_bottom += fn * uy
-                else:
-                    force_top -= fn * uy
+                vertical = fn * uy
                 if mu > 0.0:
-                    # flat platens only (friction on jaws is refused by the scene)
-                    fx += _friction(j, side, v_half[i, 0] * dt, fn, kt * w, mu,
-                                    friction_state, friction_work)
+                    if platen[JAW_RADIUS] <= 0.0:
+                        fx += _friction(j, side, v_half[i, 0] * dt, fn, kt * w, mu,
+                                        friction_state, friction_work)
+                    else:
+                        # along the jaw's tangent, relative to the jaw (top: (0, -speed))
+                        tx = -uy
+                        ty = ux
+                        relative_y = v_half[i, 1] + (platen[SPEED] if side == 1 else 0.0)
+                        ft = _friction(j, side, (v_half[i, 0] * tx + relative_y * ty) * dt,
+                                       fn, kt * w, mu, friction_state, friction_work)
+                        fx += ft * tx
+                        fy += ft * ty
+                        vertical += ft * ty
+                if side == 0:
+                    force_bottom += vertical
+                else:
+                    force_top -= vertical
             elif mu > 0.0:
                 friction_state[j, side] = 0.0
         out[row + j, 0] = fx

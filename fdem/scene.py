@@ -136,12 +136,15 @@ class Scene:
         running mean velocity over the fundamental period ``2 H / c_p``, which the
         quasi-static motion follows, so only vibration is damped.
     friction : float
-        Coulomb coefficient between particle and platens.
+        Coulomb coefficient between particle and platens (flat ones or jaws: a
+        tangential spring per contact node, :mod:`fdem.contact_kernels`); its dissipation
+        is the history's ``friction``.
     fragment_friction : float
         Coulomb coefficient between fragments: on the closed faces of failed cohesive
         elements (a tangential spring ``ks`` with Coulomb slip,
-        :mod:`fdem.cohesive_kernels`) and between fragment-contact pairs (velocity
-        capped, :mod:`fdem.fragment_contact_kernels`); its dissipation is the history's
+        :mod:`fdem.cohesive_kernels`) and between fragment-contact pairs (a tangential
+        spring per pair and face, :mod:`fdem.fragment_contact_kernels`); its dissipation
+        is the history's
         ``fragment_friction``. 0 (the default, as in seed 003): frictionless.
     platen_penalty : float
         Normal (and, with friction, tangential) contact stiffness per unit length, Pa/m.
@@ -149,7 +152,7 @@ class Scene:
     platens : "flat" or "jaws"
         Flat rigid platens (seed 003), or curved rigid jaws of radius 1.5 times the
         particle's half-height (the disc radius for a disc: the ISRM Brazilian test) centred
-        on its area centroid's x, frictionless.
+        on its area centroid's x.
     safety : float
         Time step over the stable limit, in (0, 1].
     dt : float, optional
@@ -273,9 +276,6 @@ class Scene:
              _finite("snapshot_strain", self.snapshot_strain, positive=True))
         if self.platens not in ("flat", "jaws"):
             raise InvalidInputError(f"platens must be 'flat' or 'jaws', got {self.platens!r}")
-        if self.platens == "jaws" and self.friction > 0:
-            raise InvalidInputError("friction is implemented for flat platens only; use "
-                                    "friction=0 with platens='jaws'")
         if self.initial_velocity not in ("affine", "rest"):
             raise InvalidInputError(f"initial_velocity must be 'affine' or 'rest', got "
                                     f"{self.initial_velocity!r}")

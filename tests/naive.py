@@ -312,10 +312,12 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
     """Platen contact forces on every contact node.
 
     Returns ``(forces (nc, 2), force_top, force_bottom, friction_state, friction_work)``
-    with new copies of the two friction arrays.
+    with new copies of the two friction arrays. The platen forces are the vertical
+    components of what each platen exerts (normal and friction), positive in compression.
     """
     kp, kt, mu = float(platen[KP]), float(platen[KT]), float(platen[MU])
     y_bottom = float(platen[Y_BOTTOM])
+    jaws = float(platen[JAW_RADIUS]) > 0.0
     nc = len(contact_nodes)
     forces = np.zeros((nc, 2))
     springs = np.array(friction_state, dtype=np.float64, copy=True)
@@ -325,7 +327,6 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
         node = int(contact_nodes[j])
         w = float(contact_weights[j])
         point = (float(x[node][0]), float(x[node][1]))
-        slip = float(v_half[node][0]) * dt  # the platens do not move sideways
         for side, name, surface in ((0, "bottom", y_bottom), (1, "top", y_top)):
             penetration, direction = _platen_gap(point, side, surface, platen)
             if penetration <= 0.0:
@@ -333,10 +334,15 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
                     springs[j, side] = 0.0  # out of contact: the spring is released
                 continue
             normal = kp * w * penetration
-            forces[j, 0] += direction[0] * normal
-            forces[j, 1] += direction[1] * normal
-            totals[name] += normal * abs(direction[1])
+            on_node = [direction[0] * normal, direction[1] * normal]
             if mu > 0.0:
+                # the platen's velocity: the top one moves down, neither moves sideways
+                platen_velocity = (0.0, -float(platen[SPEED]) if side == 1 else 0.0)
+                relative = [float(v_half[node][d]) - platen_velocity[d] for d in range(2)]
+                # the direction the spring acts along: x on a flat platen, the arc's
+                # tangent (normal turned by +90 degrees) on a jaw
+                tangent = (-direction[1], direction[0]) if jaws else (1.0, 0.0)
+                slip = (relative[0] * tangent[0] + relative[1] * tangent[1]) * dt
                 stiffness = kt * w
                 trial = float(springs[j, side]) - stiffness * slip
                 cap = mu * normal
@@ -345,7 +351,12 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
                     work[j] += cap * plastic_slip
                     trial = math.copysign(cap, trial)
                 springs[j, side] = trial
-                forces[j, 0] += trial
+                on_node[0] += trial * tangent[0]
+                on_node[1] += trial * tangent[1]
+            forces[j, 0] += on_node[0]
+            forces[j, 1] += on_node[1]
+            # the force the platen exerts on the particle, along its push (+y bottom)
+            totals[name] += on_node[1] if side == 0 else -on_node[1]
     return forces, totals["top"], totals["bottom"], springs, work
 
 

@@ -128,6 +128,20 @@ def test_brazilian_disc_first_fails_under_a_jaw(jaws):
     assert first.n_fragments == 1
 
 
+def test_brazilian_disc_with_jaw_friction_breaks_within_the_energy_balance():
+    """A 10 mm disc between jaws of friction 0.3, broken to 3 % strain: the friction on the
+    arcs dissipates, the platen forces carry its vertical part, and the energy balance
+    (the top jaw's work against everything stored and dissipated) closes within 2 %."""
+    result = fdem.crush(_disc(5e-3, 400), mesh_size=5e-4, platen_speed=0.1, platens="jaws",
+                        friction=0.3, stop=fdem.Stop(strain=0.03))
+    h = result.history
+    assert result.failed.sum() > 0 and result.peak.found
+    assert h["friction"][-1] > 1e-3 * h["external_work"][-1]
+    assert np.all(np.diff(h["friction"]) >= 0)
+    assert result.energy_balance_error < 0.02
+    assert (result.fragments.mass_fractions >= 0.1).sum() >= 2
+
+
 def test_brazilian_disc_with_elastic_contact_zones_splits_from_the_centre_at_tn0():
     """The same disc with the cohesive elements within 8 mm of the contact points kept
     elastic (``elastic_zone``): the contact zones cannot crack, so the first face fails at

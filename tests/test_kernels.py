@@ -610,17 +610,26 @@ def test_platen_energy_matches_naive(mu):
         assert_matches(f"platen_energy(mu={mu:g}).{name}", got[i], expected[i])
 
 
-@pytest.mark.parametrize("seed", [81, 82])
-def test_jaw_contact_matches_naive_and_geometry(seed):
-    """Curved jaws of radius 1.5 R on a disc of radius R whose rim nodes are moved radially
-    by +-2 um: kernel and naive reference agree; an outward node feels a radial force."""
-    rng = np.random.default_rng(seed)
-    radius, nc = 1e-3, 60
+def _jaw_platen(radius, mu, speed=0.1):
+    """Jaws of radius 1.5 ``radius`` around a disc of that radius centred at (0, radius)."""
     platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
     kp = SANDSTONE.solid.plane_strain_modulus / SIZE
-    platen.update(y_bottom=0.0, y_top0=2 * radius, speed=0.1, kp=kp, jaw_radius=1.5 * radius,
-                  x_centre=0.0)
-    platen = np.array([platen[c] for c in PLATEN_COLUMNS])
+    platen.update(y_bottom=0.0, y_top0=2 * radius, speed=speed, kp=kp,
+                  kt=kp if mu > 0 else 0.0, mu=mu, jaw_radius=1.5 * radius, x_centre=0.0)
+    return np.array([platen[c] for c in PLATEN_COLUMNS])
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+@pytest.mark.parametrize("seed", [81, 82])
+def test_jaw_contact_matches_naive_and_geometry(seed, mu):
+    """Curved jaws of radius 1.5 R on a disc of radius R whose rim nodes are moved radially
+    by +-2 um: kernel and naive reference agree (with friction: random velocities and
+    springs, some sticking, some slipping); without friction an outward node feels a
+    radial force."""
+    rng = np.random.default_rng(seed)
+    radius, nc = 1e-3, 60
+    platen = _jaw_platen(radius, mu)
+    kp = platen[PLATEN["kp"]]
     angle = np.sort(rng.uniform(-np.pi, np.pi, nc))
     angle[:6] = [-0.5 * np.pi, -0.5 * np.pi + 0.01, -0.5 * np.pi - 0.02,
                  0.5 * np.pi, 0.5 * np.pi + 0.01, 0.5 * np.pi - 0.02]
@@ -630,20 +639,27 @@ def test_jaw_contact_matches_naive_and_geometry(seed):
     nodes = np.arange(nc, dtype=np.int64)
     weights = rng.uniform(0.5, 3.0, nc) * 1e-5
     y_top = 2 * radius - 1e-6
-    springs = np.zeros((nc, 2))
-    work = np.zeros(nc)
+    v = rng.normal(0.0, 0.05, (nc, 2)) if mu > 0 else np.zeros_like(x)
+    # springs at 40 %-120 % of a cap of about the largest penetration, either sign
+    springs = (mu * kp * weights[:, None] * 3e-6 * rng.uniform(0.4, 1.2, (nc, 2))
+               * rng.choice([-1.0, 1.0], (nc, 2)))
+    work = rng.uniform(0.0, 1e-9, nc)
+    expected = naive.platen_contact(x, v, 5e-8, y_top, nodes, weights, platen, springs, work)
     out = np.zeros((nc, 2))
-    top, bottom = platen_contact(x, np.zeros_like(x), 5e-8, y_top, nodes, weights, platen,
-                                 springs, work, out, 0)
-    expected = naive.platen_contact(x, np.zeros_like(x), 5e-8, y_top, nodes, weights, platen,
-                                    springs, work)
-    assert_matches("jaws.forces", out, expected[0])
-    assert_matches("jaws.force_top", top, expected[1])
-    assert_matches("jaws.force_bottom", bottom, expected[2])
+    top, bottom = platen_contact(x, v, 5e-8, y_top, nodes, weights, platen, springs, work,
+                                 out, 0)
+    assert_matches(f"jaws(mu={mu:g}).forces", out, expected[0])
+    assert_matches(f"jaws(mu={mu:g}).force_top", top, expected[1])
+    assert_matches(f"jaws(mu={mu:g}).force_bottom", bottom, expected[2])
+    assert_matches(f"jaws(mu={mu:g}).springs", springs, expected[3])
+    assert_matches(f"jaws(mu={mu:g}).work", work, expected[4])
     assert top > 0 and bottom > 0
     touching = np.flatnonzero(np.any(out != 0.0, axis=1))
     assert len(touching) >= 2
-    for j in touching:  # the force points from the node towards the jaw's centre
+    if mu > 0:
+        assert np.any(expected[4] > work + 1e-30), "no contact slipped"
+    for j in touching if mu == 0 else ():
+        # the force points from the node towards the jaw's centre
         below = x[j, 1] < radius
         centre = np.array([0.0, 1.5 * radius if below else y_top - 1.5 * radius])
         towards = centre - x[j]
@@ -653,7 +669,53 @@ def test_jaw_contact_matches_naive_and_geometry(seed):
     got = platen_energy(x, y_top, nodes, weights, platen, springs)
     want = naive.platen_energy(x, y_top, nodes, weights, platen, springs)
     for i, name in enumerate(("energy", "deepest", "half_top", "half_bottom")):
-        assert_matches(f"jaws.{name}", got[i], want[i])
+        assert_matches(f"jaws(mu={mu:g}).{name}", got[i], want[i])
+
+
+def test_jaw_friction_slides_a_node_along_the_arc_at_mu_times_the_normal_force():
+    """A node held 1 um deep in the top jaw, 20 degrees off its axis, moved along the arc:
+    the tangential force grows with the spring ``kt w`` and stays at ``mu f_n`` once it
+    slides; the dissipation is ``mu f_n`` times the slip beyond the elastic part; the
+    top platen's force is the vertical part of the normal and the friction forces. A node
+    that moves down with the jaw does not slip."""
+    radius, mu, depth, w, dt, steps = 1e-3, 0.4, 1e-6, 2e-5, 1e-8, 400
+    platen = _jaw_platen(radius, mu, speed=0.0)
+    kp = platen[PLATEN["kp"]]
+    y_top = 2 * radius
+    centre = np.array([0.0, y_top - 1.5 * radius])
+    arm = 1.5 * radius + depth
+    nodes = np.zeros(1, dtype=np.int64)
+    springs = np.zeros((1, 2))
+    work = np.zeros(1)
+    out = np.zeros((1, 2))
+    angle = np.deg2rad(20.0)
+    # 20 nm of arc a step, 8 um in all: 20 x the elastic slip mu f_n / (kt w) = mu depth
+    step = 2e-8 / arm
+    previous = centre + arm * np.array([np.sin(angle), np.cos(angle)])
+    fn = kp * w * depth
+    slid = 0.0
+    for _ in range(steps):
+        angle += step
+        point = centre + arm * np.array([np.sin(angle), np.cos(angle)])
+        velocity = (point - previous) / dt
+        top, _ = platen_contact(point[None], velocity[None], dt, y_top, nodes, np.array([w]),
+                                platen, springs, work, out, 0)
+        slid += arm * step
+        previous = point
+    inward = -np.array([np.sin(angle), np.cos(angle)])
+    tangent = np.array([-inward[1], inward[0]])
+    assert np.isclose(out[0] @ inward, fn, rtol=1e-9)
+    # the node moved along +tangent (towards larger angles): the spring holds it back
+    assert np.isclose(out[0] @ tangent, -mu * fn, rtol=1e-9)
+    elastic = mu * fn / (kp * w)
+    assert np.isclose(work[0], mu * fn * (slid - elastic), rtol=1e-9)
+    assert np.isclose(top, -out[0, 1], rtol=1e-12)
+    # moving with a jaw that descends at 0.5 m/s: no slip, the spring keeps its force
+    moving = _jaw_platen(radius, mu, speed=0.5)
+    before = springs.copy()
+    platen_contact(point[None], np.array([[0.0, -0.5]]), dt, y_top, nodes, np.array([w]),
+                   moving, springs, work, out, 0)
+    assert np.array_equal(springs, before)
 
 
 # --- the explicit driver and the energy account ---------------------------------------------
