@@ -105,11 +105,13 @@ def test_brazilian_disc_splits_along_the_loading_axis(jaws):
     assert crack.found and crack.angle < 15.0 and crack.offset < 0.15 * 2 * RADIUS
     assert result.energy_balance_error < 0.02
     assert _deepest_overlaps(result) < 0.05 * H
-    # contact half-angle at the peak, from the contact nodes (module notes for the stress)
+    # contact half-angle at the peak, from the contact nodes (module notes for the stress):
+    # Result.contact_half_angle is asin(b / R) of their mean half-width b
     i = result.peak.index
     h = result.history
     half = 0.5 * (h["contact_half_width_top"][i] + h["contact_half_width_bottom"][i])
-    alpha = math.asin(half / RADIUS)
+    alpha = result.contact_half_angle
+    assert alpha == pytest.approx(math.asin(half / RADIUS), rel=1e-3)
     assert 0 < math.degrees(alpha) < 10
     print(f"splitting stress {result.brazilian_strength / 1e6:.2f} MPa = "
           f"{result.brazilian_strength / fdem.SANDSTONE.cohesive.tn0:.2f} tn0 at alpha "
