@@ -411,6 +411,7 @@ def load_result(path) -> Result:
                 # files written before the corner window used the edge window for both
                 corner_window=tuple(p.get("corner_window",
                                           p.get("handover_window", (0.2, 0.5)))),
+                fragment_penalty=p.get("fragment_penalty", 1.0),
                 loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
                 info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

@@ -191,6 +191,14 @@ class Scene:
         edge window (0.2, 0.5) for these pairs too (before this option) 41 of the 180
         Table 2 runs overlapped by more than 5 % of h, up to 11.4 %; with (0.02, 0.1) none
         does, up to 4.2 % (README).
+    fragment_penalty : float
+        Factor ``f`` on the fragment-contact penalty, ``k_t = f kn hbar_t / 2``
+        (:attr:`fragment_contact_stiffness`). 1 (the default) makes a straight face meet
+        the cohesive ``kn``; a corner pressed into a face meets less, and the overlap
+        falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
+        step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
+        deepest overlap is 5.7 % of h with 1, 4.3 % with 2 (11 % smaller step, the peak
+        unchanged to 1e-4), 3.6 % with 3 (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
@@ -228,6 +236,7 @@ class Scene:
     fragment_contact: bool = True
     handover_window: tuple[float, float] = (0.2, 0.5)
     corner_window: tuple[float, float] = (0.02, 0.1)
+    fragment_penalty: float = 1.0
     elastic_zone: float = 0.0
     loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
@@ -287,6 +296,8 @@ class Scene:
                                     f"fdem.AdaptiveLoading, got {self.loading!r}")
         set_(self, "elastic_zone",
              _finite("elastic_zone", self.elastic_zone, nonnegative=True))
+        set_(self, "fragment_penalty",
+             _finite("fragment_penalty", self.fragment_penalty, positive=True))
         for name in ("handover_window", "corner_window"):
             window = tuple(getattr(self, name))
             if (len(window) != 2 or not all(np.isfinite(window))
@@ -484,9 +495,10 @@ class Scene:
 
     @cached_property
     def fragment_contact_stiffness(self) -> np.ndarray:
-        """``k_t = kn hbar_t / 2`` per triangle: a straight face pressed into equilateral
-        triangles meets the normal penalty ``kn`` of the cohesive elements."""
-        return 0.5 * self.law.kn * self._edge_heights.mean(axis=1)
+        """``k_t = f kn hbar_t / 2`` per triangle (``f`` the :attr:`fragment_penalty`): with
+        ``f = 1`` a straight face pressed into equilateral triangles meets the normal
+        penalty ``kn`` of the cohesive elements."""
+        return self.fragment_penalty * 0.5 * self.law.kn * self._edge_heights.mean(axis=1)
 
     @cached_property
     def fragment_contact_penalty(self) -> np.ndarray:
@@ -638,6 +650,7 @@ class Scene:
             "fragment_contact": self.fragment_contact,
             "handover_window": list(self.handover_window),
             "corner_window": list(self.corner_window),
+            "fragment_penalty": self.fragment_penalty,
             "elastic_zone": self.elastic_zone,
             "loading": None if self.loading is None else self.loading.describe(),
             "info": self.info,
@@ -670,6 +683,7 @@ def compression_scene(
     fragment_contact: bool = True,
     handover_window: tuple[float, float] = (0.2, 0.5),
     corner_window: tuple[float, float] = (0.02, 0.1),
+    fragment_penalty: float = 1.0,
     elastic_zone: float = 0.0,
     loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,
@@ -724,6 +738,6 @@ def compression_scene(
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
         snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
         handover_window=handover_window, corner_window=corner_window,
-        elastic_zone=elastic_zone, loading=loading,
+        fragment_penalty=fragment_penalty, elastic_zone=elastic_zone, loading=loading,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

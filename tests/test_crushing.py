@@ -171,7 +171,13 @@ def test_brazilian_disc_with_elastic_contact_zones_splits_from_the_centre_at_tn0
           f"{1e3 * np.hypot(*middle.T).min():.1f} mm from the centre")
 
 
-def test_disc_between_flat_platens_fails_locally_then_splits():
+@pytest.fixture(scope="module")
+def flat():
+    """The 50 mm disc between flat platens at 0.1 m/s, to the default stop."""
+    return fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1)
+
+
+def test_disc_between_flat_platens_fails_locally_then_splits(flat):
     """The seed 003 arrangement: the first face fails under a platen (the contact is
     narrower than an element) while the disc is whole; at the stop it is in two parts."""
     disc = _disc(RADIUS)
@@ -180,9 +186,24 @@ def test_disc_between_flat_platens_fails_locally_then_splits():
     y = _failed_positions(first)[:, 1]
     assert np.all(np.abs(y) > 0.8 * RADIUS)
     assert first.n_fragments == 1
-    result = fdem.crush(disc, mesh_size=H, platen_speed=0.1)
+    result = flat
     assert result.stop_reason == "post_peak"
     assert (result.fragments.mass_fractions >= 0.1).sum() == 2
     assert result.crushing_strength == pytest.approx(0.9 * result.peak_force / (2 * RADIUS),
                                                      rel=1e-3)
     assert result.energy_balance_error < 0.02
+
+
+def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_fragment_penalty_2(flat):
+    """At the default fragment penalty two corners in the crushed zone over the bottom
+    platen sink 5.7 % of h into their neighbours past the peak (README); with
+    ``fragment_penalty=2`` the deepest overlap of any kind is 4.3 % of h, the peak moves by
+    1e-4 and the disc still splits in two."""
+    stiff = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, fragment_penalty=2.0)
+    assert _deepest_overlaps(stiff) < 0.05 * H
+    assert _deepest_overlaps(stiff) < 0.9 * _deepest_overlaps(flat)
+    assert stiff.peak_force == pytest.approx(flat.peak_force, rel=1e-3)
+    assert (stiff.fragments.mass_fractions >= 0.1).sum() == 2
+    assert stiff.energy_balance_error < 0.02
+    print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (fragment_penalty 1), "
+          f"{_deepest_overlaps(stiff) / H:.3f} h (2)")

@@ -205,6 +205,50 @@ def test_two_bodies_in_contact_carry_the_platen_load():
     assert loose.history["force_bottom"][-1] < 0.05 * bottom
 
 
+def _interface_overlap(mesh, positions):
+    """Overlap of the upper block's bottom nodes into the lower block's top face, from
+    the final positions."""
+    reference = mesh.points
+    centroids = reference[mesh.triangles].mean(axis=1)
+    in_upper = np.zeros(len(reference), dtype=bool)
+    in_upper[mesh.triangles[centroids[:, 1] > 2e-3]] = True
+    on_face = np.abs(reference[:, 1] - 2e-3) < 1e-9
+    lower = np.flatnonzero(on_face & ~in_upper)
+    upper = np.flatnonzero(on_face & in_upper)
+    lower = lower[np.argsort(positions[lower, 0])]
+    surface = np.interp(positions[upper, 0], positions[lower, 0], positions[lower, 1])
+    return surface - positions[upper, 1]
+
+
+def test_fragment_penalty_scales_the_contact_and_its_time_step():
+    """``fragment_penalty=f`` multiplies ``k_t``: the block pressed on another sinks into it
+    less (with 4: 0.39 of the mean overlap along the face, 0.55 of the deepest; a
+    uniformly pressed straight face would give 1/4, but the load concentrates at the
+    upper block's corners), the load is carried, the energy balance stays closed, and the
+    fragment term's own time-step limit (its row sums are linear in the penalty) falls as
+    ``f^-1/2``."""
+    size = 0.5e-3
+    mesh = _two_blocks(size)
+    stop = fdem.Stop(strain=2e-3)
+    runs = [fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5, fragment_penalty=f)
+            for f in (1.0, 4.0)]
+    soft, stiff = runs
+    ratio = stiff.scene.fragment_contact_stiffness / soft.scene.fragment_contact_stiffness
+    assert np.allclose(ratio, 4.0, rtol=1e-14)
+    limits = [run.scene.time_step.fragment for run in runs]
+    assert limits[1] == pytest.approx(0.5 * limits[0], rel=1e-12)
+    assert stiff.dt <= soft.dt
+    overlap = [_interface_overlap(mesh, run.state["final_positions"]) for run in runs]
+    assert overlap[0].mean() > 0
+    assert 0.2 < overlap[1].mean() / overlap[0].mean() < 0.5
+    assert overlap[1].max() < 0.7 * overlap[0].max()
+    assert stiff.history["force_bottom"][-1] == pytest.approx(
+        soft.history["force_bottom"][-1], rel=0.1)
+    assert stiff.energy_balance_error < 1e-3
+    with pytest.raises(fdem.InvalidInputError, match="fragment_penalty"):
+        fdem.compression_scene(mesh, mesh_size=size, fragment_penalty=0.0)
+
+
 def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     """The two blocks of different widths spread apart differently under the load, so
     their faces would slide: with friction 0.5 the interface holds (the work done against
