@@ -73,9 +73,10 @@ __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
 
 #: Entries of the clock array carried between chunks.
 CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top",
-                 "fragment_created", "fragment_depth", "fragment_sliding")
+                 "fragment_created", "fragment_depth", "fragment_sliding", "impulse_top",
+                 "impulse_bottom")
 (TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_CREATED, FRAGMENT_DEPTH,
- FRAGMENT_SLIDING) = range(8)
+ FRAGMENT_SLIDING, IMPULSE_TOP, IMPULSE_BOTTOM) = range(10)
 
 #: Entries returned by :func:`energies`.
 ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
@@ -400,6 +401,10 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             # the side-B nodes of the elements that failed now read their own rows
             _point_cohesive_rows(side_b, state, slot_table, n_resisting)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
+        # the same trapezoid as the work, so that a sample's mean force is a load cell's
+        # reading over its interval (a stiff contact chatters faster than the samples)
+        clock[IMPULSE_TOP] += 0.5 * (clock[FORCE_TOP] + force_top) * dt
+        clock[IMPULSE_BOTTOM] += 0.5 * (clock[FORCE_BOTTOM] + force_bottom) * dt
         clock[TIME] = time
         clock[FORCE_TOP] = force_top
         clock[FORCE_BOTTOM] = force_bottom

@@ -48,7 +48,12 @@ VERSION = 2
 #: Columns of the energy account that only the run's guards use.
 INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
 
-#: History columns, per unit thickness (N/m, J/m) and SI otherwise.
+#: History columns, per unit thickness (N/m, J/m) and SI otherwise. ``force_top`` and
+#: ``force_bottom`` are the mean platen forces over the interval that ends at the sample
+#: (impulse over time, by the trapezoid of the external work, so that the top force times
+#: the speed and the interval is the interval's work): a load cell's reading. A sample of
+#: the force at one step aliases the chatter of a stiff contact (the platen penalty x 1000
+#: case of ``python -m studies stability`` read 258 kN/m at the bottom beside 81-87).
 HISTORY_COLUMNS = ("time", "displacement", "platen_speed", "speed_change_work", "force_top",
                    "force_bottom", "external_work",
                    *(name for name in ENERGY_COLUMNS if name not in INTERNAL_COLUMNS),
@@ -123,8 +128,9 @@ class Result:
 
     @property
     def force(self) -> np.ndarray:
-        """Mean of the top and bottom platen forces (N/m): the top one alone carries the
-        platen's dynamic overshoot."""
+        """Mean of the top and bottom platen forces (N/m), each the mean over the interval
+        that ends at the sample: the top one alone carries the platen's dynamic
+        overshoot."""
         return 0.5 * (self.history["force_top"] + self.history["force_bottom"])
 
     @property

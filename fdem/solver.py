@@ -359,15 +359,25 @@ def run(scene: Scene, progress=None) -> Result:
             total = min(total, max_steps)
         return target, max(1, min(math.ceil(total / scene.history_points), math.ceil(fine)))
 
+    since = [0.0, 0.0, 0.0]  # time and platen impulses of the sample before
+
     def record() -> dict[str, float]:
         terms = state.energies(scene)
         work = float(state.clock[clock["external_work"]])
         terms["energy_error"] = _balance_error(work, terms, state.initial_kinetic, floor)
         t = float(state.clock[clock["time"]])
+        impulses = [float(state.clock[clock[name]]) for name in ("impulse_top", "impulse_bottom")]
+        if t > since[0]:
+            # the mean force over the interval since the sample before (impulse / time)
+            top, bottom = ((j - j0) / (t - since[0]) for j, j0 in zip(impulses, since[1:],
+                                                                         strict=True))
+        else:
+            top, bottom = (float(state.clock[clock[name]]) for name in ("force_top",
+                                                                        "force_bottom"))
+        since[:] = [t, *impulses]
         sample = {"time": t, "displacement": state.displacement,
                   "platen_speed": state.speed, "speed_change_work": state.speed_change_work,
-                  "force_top": float(state.clock[clock["force_top"]]),
-                  "force_bottom": float(state.clock[clock["force_bottom"]]),
+                  "force_top": top, "force_bottom": bottom,
                   "external_work": work, **terms}
         for name, value in sample.items():
             history[name].append(value)

@@ -23,7 +23,7 @@ d/h = 50; ``--reduced`` crushes 10 mm particles at 1 mm and the pair at d/h = 10
 platen moves at 0.1 m/s (:data:`PLATEN_SPEED`, passed explicitly) but in the fast case;
 the other settings are the package defaults. Stops:
 the default (:data:`fdem.scene.DEFAULT_STOP`: the smoothed force down to half the first
-major peak, or 5 % platen strain), 15 % strain for the size pair (:data:`PAIR_STOP`) and
+major peak, or 5 % platen strain), 25 % strain for the size pair (:data:`PAIR_STOP`) and
 0.2 % for the run that must go unstable (:data:`SHORT_STOP`).
 """
 
@@ -69,9 +69,9 @@ PEAK_IMBALANCE = 0.05
 #: Mesh-objective penalty ``kn h / E`` of the size-effect pair (86 % of the stiffness
 #: kept, README): Table 1's kn at 1 mm keeps 1 % of it at the 20 um mesh.
 PAIR_ALPHA = 10.0
-#: Stop of the size pair: the ductile 1 mm particle (l_ch/d = 40 with Table 1) peaks
-#: beyond the default 5 % platen strain.
-PAIR_STOP = fdem.Stop(strain=0.15, post_peak=0.5)
+#: Stop of the size pair: the ductile 1 mm particle (l_ch/d = 40 with Table 1, whose kn
+#: keeps 1 % of the stiffness at the 20 um mesh) peaks at 17 % platen strain.
+PAIR_STOP = fdem.Stop(strain=0.25, post_peak=0.5)
 #: Stop of the runs that must go unstable: they need only a few hundred steps.
 SHORT_STOP = fdem.Stop(strain=0.002)
 

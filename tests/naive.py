@@ -495,6 +495,9 @@ def advance_one_step(dt, clock, x, v, a, mass, free, triangles, gradients, areas
     # external work of the moving (top) platen, trapezoidal in its force
     clock_out = dict(clock_in)
     clock_out["external_work"] += 0.5 * (clock_in["force_top"] + force_top) * speed * dt
+    # the platens' impulses, by the same trapezoid (the history's mean forces)
+    clock_out["impulse_top"] += 0.5 * (clock_in["force_top"] + force_top) * dt
+    clock_out["impulse_bottom"] += 0.5 * (clock_in["force_bottom"] + force_bottom) * dt
     clock_out["time"] = time
     clock_out["force_top"] = force_top
     clock_out["force_bottom"] = force_bottom

@@ -757,7 +757,7 @@ def system(square):
     platen[PLATEN["y_top0"]] = y_top + platen[PLATEN["speed"]] * time
     clock = np.array([dict(time=time, external_work=1e-4, force_top=2e3, force_bottom=1.9e3,
                            y_top=y_top, fragment_created=0.0, fragment_depth=0.0,
-                           fragment_sliding=0.0)[name]
+                           fragment_sliding=0.0, impulse_top=3e-4, impulse_bottom=2e-4)[name]
                       for name in CLOCK_COLUMNS])
     nodes, w = s.contact_nodes, s.contact_weights
     depth = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1], x[nodes, 1] - y_top])

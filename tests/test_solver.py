@@ -102,6 +102,25 @@ def test_energy_balance_up_to_the_first_failed_element(small_disc):
     assert 0.0 < result.stiffness_ratio < 1.0
 
 
+def test_platen_forces_are_interval_means_that_close_the_work(small_disc):
+    """Each sample's platen force is the mean over the interval that ends there (impulse
+    over time, the trapezoid of the work): at constant speed the top force times the
+    speed and the interval is that interval's external work, through fracture."""
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
+                                   stop=fdem.Stop(strain=0.04))
+    result = fdem.run(scene)
+    h = result.history
+    assert result.failed.sum() > 0
+    work = np.diff(h["external_work"])
+    mean = h["force_top"][1:] * h["platen_speed"][1:] * np.diff(h["time"])
+    assert np.allclose(mean, work, rtol=1e-9, atol=1e-12 * h["external_work"][-1])
+    assert h["force_top"][0] == 0.0 and h["force_bottom"][0] == 0.0
+    # quasi-statically both platens carry the load: their means agree before the peak
+    rising = slice(len(h["time"]) // 10, result.peak.index)
+    top, bottom = h["force_top"][rising], h["force_bottom"][rising]
+    assert np.all(np.abs(top - bottom) < 0.05 * (top + bottom))
+
+
 def test_friction_work_is_accounted(small_disc):
     scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, friction=0.5,
                                    damping=0.1,
