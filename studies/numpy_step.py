@@ -74,6 +74,8 @@ from fdem.explicit_kernels import (
     FAILURE_EVENT,
     FORCE_BOTTOM,
     FORCE_TOP,
+    IMPULSE_BOTTOM,
+    IMPULSE_TOP,
     NOT_FINITE,
     OK,
     TIME,
@@ -384,6 +386,8 @@ def numpy_advance_arrays(n_steps, dt, clock, x, v, a, mass, free, triangles, gra
                                                  contact_weights, platen, friction_state,
                                                  friction_work)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
+        clock[IMPULSE_TOP] += 0.5 * (clock[FORCE_TOP] + force_top) * dt
+        clock[IMPULSE_BOTTOM] += 0.5 * (clock[FORCE_BOTTOM] + force_bottom) * dt
         clock[TIME] = time
         clock[FORCE_TOP] = force_top
         clock[FORCE_BOTTOM] = force_bottom
