@@ -709,7 +709,7 @@ def compression_scene(
         Top platen speed, m/s. The default 0.03 m/s is the fastest constant speed whose
         first major peak lies within 2 % of the 0.01 m/s reference on the 50 mm disc and
         on three Table 2 particles (``python -m studies accuracy``, ``docs/accuracy``): at
-        0.1 m/s one of them, an angular particle, peaks 45 % too high.
+        0.1 m/s one of them, an angular particle, peaks 44 % too high.
 
     The other parameters are those of :class:`Scene` (here ``damping`` defaults to 0.1,
     relative to each node's running mean velocity).
