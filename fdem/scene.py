@@ -198,7 +198,10 @@ class Scene:
         falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
         step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
         deepest overlap is 5.7 % of h with 1, 4.3 % with 2 (11 % smaller step, the peak
-        unchanged to 1e-4), 3.6 % with 3 (README).
+        unchanged to 1e-4), 3.6 % with 3. The default stays 1: with 2, impacts between
+        fragments are resolved by fewer steps and the energy balance error of the
+        reduced stability suite's violent cases (10 mm particles at d/h = 10, 30 m/s)
+        rises from 0.5-1.3 % to 2.1-2.3 %, above the 2 % allowed (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
