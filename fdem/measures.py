@@ -4,7 +4,10 @@ Definitions
 -----------
 first major peak
     Of the mean ``F = (F_top + F_bottom) / 2`` of the platen forces (the top force alone
-    carries the platen's dynamic overshoot). ``F`` is smoothed by a centred moving average
+    carries the platen's dynamic overshoot), each the history's mean over the interval
+    that ends at a sample (impulse over time: a contact spike of one step does not
+    become a sample of its own; the peak reads about half an interval's rise lower than
+    one step's force would). ``F`` is smoothed by a centred moving average
     over ``window`` samples; the peak is the largest raw ``F`` before the first sample at
     which the smoothed force has fallen below its running maximum by more than ``drop``
     (default 20 %) of the largest smoothed force of the history. A small local load drop
