@@ -5,7 +5,7 @@ Measured (50 mm disc, SANDSTONE, 1 mm mesh, 0.1 m/s, default stop):
 
 - jaws: first major peak 227 kN/m at a contact half-angle of 3.4 degrees; splitting stress
   2F/(pi d) = 2.89 MPa = 0.58 tn0 (the arc correction changes it by 0.1 %). Damage starts
-  at 194 kN/m and the first face fails at 219 kN/m, 2 mm inside the disc under the top
+  at 194 kN/m and the first face fails at 223 kN/m, 2 mm inside the disc under the top
   jaw: the crack starts in the contact wedge, not at the centre, so the Brazilian formula
   is not met (0.8-1.3 tn0 would need a centre-initiated split; the effective mixed-mode
   law and the mesh-objective penalty alpha = 50 give 0.58 and 0.57 tn0). The disc then
