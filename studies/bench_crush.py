@@ -1,7 +1,8 @@
 """One crushing test of the 50 mm disc to the default stop, and its mesh sensitivity.
 
 ``python -m studies.bench_crush`` runs ``fdem.crush`` (Table 1 sandstone, the default
-platen speed, damping 0.1, the default post-peak stop) for each mesh size, penalty and platen choice
+platen speed or ``--speed``, damping 0.1, the default post-peak stop) for each mesh size,
+penalty and platen choice
 asked for, and prints the first major peak, crushing and Brazilian strengths, the
 displacement at the peak, the failed faces at the stop and how many of them lie within 5
 mm of a platen (local crushing) or not (a split), the energy balance error, the
@@ -59,7 +60,10 @@ def main(argv: list[str] | None = None) -> int:
                    help="'table' (Table 1 kn) and/or mesh-objective alpha values")
     p.add_argument("--platens", nargs="+", default=["flat"], choices=["flat", "jaws"])
     p.add_argument("--radius", type=float, default=0.025)
+    p.add_argument("--speed", type=float, default=None,
+                   help="platen speed, m/s (default: the package default)")
     args = p.parse_args(argv)
+    speed = {} if args.speed is None else {"platen_speed": args.speed}
     print(f"{'platens':>7} {'h mm':>5} {'penalty':>8} {'F peak kN/m':>11} {'sigma_f MPa':>11} "
           f"{'sigma_t/tn0':>11} {'d_peak mm':>9} {'failed (near platen)':>20} "
           f"{'parts >10%':>10} {'crack deg, mm':>13} {'E err':>8} {'steps':>7} "
@@ -71,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
             for penalty in args.penalties:
                 choice = "table" if penalty == "table" else float(penalty)
                 scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=choice,
-                                               platens=platens)
+                                               platens=platens, **speed)
                 result, spent = _timed_run(scene)
                 m = scene.mesh
                 mid_y = 0.5 * (m.points[m.cohesive_side_a[:, 0], 1]
