@@ -2,12 +2,11 @@
 
 ``python -m studies.bench_crush`` runs ``fdem.crush`` (Table 1 sandstone, the default
 platen speed or ``--speed``, damping 0.1, the default post-peak stop) for each mesh size,
-penalty and platen choice
-asked for, and prints the first major peak, crushing and Brazilian strengths, the
-displacement at the peak, the failed faces at the stop and how many of them lie within 5
-mm of a platen (local crushing) or not (a split), the energy balance error, the
-steps, the wall time and how it splits between the numba step driver and the Python side
-(history, guards, stop checks). Figures, no assertions.
+penalty and platen choice asked for, and prints the first major peak, crushing and
+Brazilian strengths, the displacement at the peak, the failed faces at the stop and how
+many of them lie within 5 mm of a platen (local crushing) or not (a split), the energy
+balance error, the steps, the wall time and how it splits between the numba step driver
+and the Python side (history, guards, stop checks). Figures, no assertions.
 """
 
 from __future__ import annotations
