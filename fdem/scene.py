@@ -197,8 +197,8 @@ class Scene:
         the cohesive ``kn``; a corner pressed into a face meets less, and the overlap
         falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
         step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
-        deepest overlap is 5.7 % of h with 1, 4.3 % with 2 (11 % smaller step, the peak
-        unchanged to 1e-4), 3.6 % with 3. The default stays 1: with 2, impacts between
+        deepest overlap is 5.7 % of h with 1, 4.4 % with 2 (11 % smaller step, the peak
+        unchanged to 2e-4), 3.6 % with 3. The default stays 1: with 2, impacts between
         fragments are resolved by fewer steps and the energy balance error of the
         reduced stability suite's violent cases (10 mm particles at d/h = 10, 30 m/s)
         rises from 0.5-1.3 % to 2.1-2.3 %, above the 2 % allowed (README).

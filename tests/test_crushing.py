@@ -197,8 +197,8 @@ def test_disc_between_flat_platens_fails_locally_then_splits(flat):
 def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_fragment_penalty_2(flat):
     """At the default fragment penalty two corners in the crushed zone over the bottom
     platen sink 5.7 % of h into their neighbours past the peak (README); with
-    ``fragment_penalty=2`` the deepest overlap of any kind is 4.3 % of h, the peak moves by
-    1e-4 and the disc still splits in two."""
+    ``fragment_penalty=2`` the deepest overlap of any kind is 4.4 % of h, the peak moves by
+    2e-4 and the disc still splits in two."""
     stiff = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, fragment_penalty=2.0)
     assert _deepest_overlaps(stiff) < 0.05 * H
     assert _deepest_overlaps(stiff) < 0.9 * _deepest_overlaps(flat)
