@@ -409,7 +409,7 @@ def group_spread(table, group: str) -> dict | None:
         return None
     fit = fit_mle(strengths)
     return {"group": group, "n": len(strengths),
-            "cv": strengths.std(ddof=1) / strengths.mean(), "m": fit.m}
+            "cv": strengths.std(ddof=1) / strengths.mean(), "m": fit.m_unbiased}
 
 
 # --- reporting --------------------------------------------------------------------------

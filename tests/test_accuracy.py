@@ -112,3 +112,24 @@ def test_perturbed_mesh_keeps_the_boundary():
     interior = np.setdiff1d(np.arange(len(shift)), boundary)
     assert 0.0 < shift[interior].max() <= 0.25e-3
     assert moved.quality.min_angle > 5.0
+
+
+def test_group_spread_reports_the_unbiased_modulus():
+    """The Weibull spread beside the mesh scatter uses the unbiased ML modulus (ASTM C1239
+    practice), as the Table 2 report does: computed here from the committed Table 2 rows
+    read with the csv module."""
+    from pathlib import Path
+
+    from studies.weibull import fit_mle
+
+    table = Path(__file__).parents[1] / "docs" / "table2" / "results.csv"
+    with open(table) as f:
+        rows = [r for r in csv.DictReader(f)
+                if r["group"] == "Rd=0.5" and r["peak_is_fracture"] == "True"]
+    strengths = np.array([float(r["crushing_strength"]) for r in rows])
+    spread = accuracy.group_spread(table, "Rd=0.5")
+    fit = fit_mle(strengths)
+    assert spread["n"] == len(strengths) >= 3
+    assert spread["m"] == pytest.approx(fit.m_unbiased, rel=1e-12)
+    assert fit.m_unbiased < fit.m  # the ML modulus is biased high for small samples
+    assert spread["cv"] == pytest.approx(strengths.std(ddof=1) / strengths.mean(), rel=1e-12)
