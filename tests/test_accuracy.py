@@ -3,11 +3,13 @@
 import csv
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from studies import accuracy
+from studies.weibull import fit_mle
 
 
 @pytest.fixture(scope="module")
@@ -118,10 +120,6 @@ def test_group_spread_reports_the_unbiased_modulus():
     """The Weibull spread beside the mesh scatter uses the unbiased ML modulus (ASTM C1239
     practice), as the Table 2 report does: computed here from the committed Table 2 rows
     read with the csv module."""
-    from pathlib import Path
-
-    from studies.weibull import fit_mle
-
     table = Path(__file__).parents[1] / "docs" / "table2" / "results.csv"
     with open(table) as f:
         rows = [r for r in csv.DictReader(f)
