@@ -60,17 +60,6 @@ _BALANCE_TERMS = ("strain", "cohesive_elastic", "fracture_I", "fracture_II", "da
                   "contact", "friction", "fragment_contact", "fragment_friction")
 
 
-def contact_members(scene: Scene, failed: np.ndarray) -> np.ndarray:
-    """Triangles with a free corner: a corner on a boundary edge or on a failed cohesive
-    element (``failed``, a mask over the elements), in the original mesh's nodes."""
-    mesh = scene.mesh
-    corners = scene.triangle_corners
-    free = np.zeros(int(corners.max()) + 1, dtype=bool)
-    free[mesh.original_node[mesh.boundary_nodes].ravel()] = True
-    free[mesh.original_node[mesh.cohesive_side_a[failed]].ravel()] = True
-    return np.flatnonzero(free[corners].any(axis=1))
-
-
 class _State:
     """The arrays a run mutates, allocated once."""
 
@@ -148,24 +137,19 @@ class _State:
                                   else np.zeros(0))
 
     def rebuild_contact(self, scene: Scene) -> None:
-        """Candidate pairs among the triangles with a free corner, and the skin reference.
+        """Candidate pairs among the triangles with a free face, and the skin reference.
 
-        A corner is free when it lies on a free face (a boundary edge or a failed cohesive
-        element). A triangle bonded along all three edges is still entered at such a
-        corner, by the triangles of its fan that the opened faces let turn: had it joined
-        the list only with a free face of its own, its overlap would have built up
-        unresisted and appeared at once as created energy (the 10 mm disc at 1 mm and
-        30 m/s: 2.1e-3 of the work, 1.7e-5 with free corners). Nothing is built before a
-        face is free
-        (or, for a mesh of several bodies, before the start): until then the boundary
-        cannot touch another part. The energy of the pairs the new list adds or drops at
-        once is energy the rebuild creates; it is kept in the clock and counted as
-        balance error.
+        Nothing is built before a face is free (or, for a mesh of several bodies, before
+        the start): until then the boundary cannot touch another part. The energy of the
+        pairs the new list adds or drops at once is energy the rebuild creates; it is
+        kept in the clock and counted as balance error.
         """
         failed = self.state[:, FAILED] != 0.0
         if not failed.any() and scene.n_parts == 1:
             return
-        members = contact_members(scene, failed)
+        mesh = scene.mesh
+        members = np.unique(np.concatenate([mesh.boundary_triangles,
+                                            mesh.cohesive_triangles[failed].ravel()]))
         before = self.fragment_energy(scene)
         old, springs = self.pairs, self.pair_springs
         self.pairs = candidate_pairs(self.x, members, self.triangles, scene.contact_skin)

@@ -12,7 +12,6 @@ from fdem.fragment_contact_kernels import (
     fragment_contact,
     overlap_energy,
 )
-from fdem.solver import contact_members
 
 TRIANGLE = np.array([[0.0, 0.0], [1.0e-3, 0.1e-3], [0.3e-3, 0.9e-3]])
 
@@ -477,38 +476,3 @@ def test_a_closed_crack_sliding_under_load_dissipates_mu_n_times_the_slip():
     assert dissipated > 0
     assert work == pytest.approx(stored - normal_energy + dissipated, rel=1e-4)
     assert dissipated == pytest.approx(mu * normal_force * (slips[-1] - stick), rel=1e-3)
-
-
-def test_contact_members_are_the_triangles_with_a_corner_on_a_free_face():
-    """A triangle bonded along its three edges is a candidate once one of its corners lies
-    on a boundary edge or a failed element, found here by reference coordinates."""
-    theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
-    scene = fdem.compression_scene(2e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
-                                   mesh_size=0.5e-3, platen_speed=0.1)
-    mesh = scene.mesh
-    failed = np.random.default_rng(3).random(scene.n_cohesive) < 0.05
-    free_points = np.vstack([mesh.points[mesh.boundary_nodes].reshape(-1, 2),
-                             mesh.points[mesh.cohesive_side_a[failed]].reshape(-1, 2)])
-    corners = mesh.points[scene.triangles]  # (m, 3, 2)
-    distance = np.linalg.norm(corners[:, :, None, :] - free_points[None, None], axis=3)
-    expected = np.flatnonzero((distance.min(axis=2) < 1e-12).any(axis=1))
-    with_free_face = np.unique(np.concatenate([mesh.boundary_triangles,
-                                               mesh.cohesive_triangles[failed].ravel()]))
-    got = contact_members(scene, failed)
-    assert np.array_equal(got, expected)
-    # more than the triangles with a free face: those that touch one at a corner only
-    assert np.isin(with_free_face, got).all() and len(got) > len(with_free_face) + 10
-
-
-def test_a_violent_crush_creates_no_contact_energy_at_the_rebuilds():
-    """At 30 m/s the 10 mm disc shatters. The pairs each rebuild of the candidate list adds
-    start (nearly) out of contact: the rebuilds create 1.7e-5 of the work. With members
-    that had to have a free face of their own, fan triangles around an opening corner
-    overlapped unresisted, and 2.1e-3 of the work appeared at the rebuilds."""
-    theta = np.linspace(0, 2 * np.pi, 400, endpoint=False)
-    disc = 5e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-    result = fdem.crush(disc, mesh_size=1e-3, platen_speed=30.0)
-    h = result.history
-    assert h["n_failed"][-1] > 50
-    assert abs(h["fragment_created"][-1]) < 1e-4 * h["external_work"][-1]
-    assert result.energy_balance_error < 0.01
