@@ -154,7 +154,8 @@ class Scene:
         particle's half-height (the disc radius for a disc: the ISRM Brazilian test) centred
         on its area centroid's x.
     safety : float
-        Time step over the stable limit, in (0, 1].
+        Time step over the stable limit, in (0, 1]. A stiff platen may cut the step
+        further, to resolve its springs (:mod:`fdem.timestep`).
     dt : float, optional
         A user time step; refused above the stable limit unless ``force_dt``.
     energy_tolerance : float

@@ -462,7 +462,9 @@ def run(scene: Scene, progress=None) -> Result:
                 wall, float(arrays["energy_error"].max()), reason)
     result = Result(
         history=arrays, energy_balance_error=float(arrays["energy_error"].max()), dt=dt,
-        dt_limit=step.limit, dt_limiting=step.limiting, steps=steps, wall_time=wall,
+        dt_limit=step.limit,
+        dt_limiting="platen resolution" if step.resolved else step.limiting, steps=steps,
+        wall_time=wall,
         stop_reason=reason, damage=state.state[:, DAMAGE].copy(),
         failed=state.state[:, FAILED] != 0.0, stiffness_ratio=scene.stiffness_ratio,
         max_penetration=float(arrays["max_penetration"].max()), scene=scene, state=extra)

@@ -11,6 +11,19 @@ central-difference limit ``2 / omega_max`` is therefore bounded below by ``2 / s
 the estimate returned; with damping of coefficient ``alpha`` (mass proportional) it is
 multiplied by ``sqrt(1 + xi^2) - xi``, ``xi = alpha / (2 omega_max)``. Each term alone
 gives its own limit; the one that dominates the critical row is named.
+
+Stable is not enough for a one-sided penalty. A node that bounces on a platen spring
+``k`` (``omega_c^2 = k / m``) enters it at a random phase of the step, and the central
+difference returns it with a kinetic energy that depends on that phase. Averaged over
+entry phases, the energy out over the energy in is within 0.25 % of 1 up to
+``omega_c dt = 0.6``, 1.005 at 0.7, 1.015 at 0.9, 1.03-1.07 at 1.1-1.25 and 1.28 at 1.6
+(``tests/test_timestep.py`` integrates the bounce). A stiff platen that limits the step
+alone gets 1.6 from the default safety 0.8: a node chattering at the edge of the contact
+gains energy at every bounce (1000 x the default penalty: 10 % balance error before any
+element failed on a 10 mm disc at 0.5 mm). So the step chosen also keeps
+``omega_c dt <= 0.6`` (:data:`CONTACT_OMEGA_DT`) for every node's platen spring:
+``dt <= resolution = 0.3 x`` the platen term's own limit. At the default platen penalty
+``omega_c dt`` is 0.49-0.55 and the bound changes nothing.
 """
 
 from __future__ import annotations
@@ -22,11 +35,19 @@ import numpy as np
 
 from .linear import cohesive_pair_blocks, triangle_stiffness
 
-__all__ = ["TimeStep", "stable_time_step"]
+__all__ = ["CONTACT_OMEGA_DT", "TimeStep", "stable_time_step"]
+
+CONTACT_OMEGA_DT = 0.6
+"""Largest ``omega_c dt`` of a node's platen spring in the step chosen (module notes)."""
 
 
 class TimeStep(NamedTuple):
-    """The stable limit (s), the step used, and the limits of each term alone."""
+    """The stable limit (s), the step used, and the limits of each term alone.
+
+    ``resolution`` is the largest step that resolves the platen springs,
+    ``CONTACT_OMEGA_DT x contact / 2``; the step chosen is ``min(safety x limit,
+    resolution)``, and ``resolved`` says that the second one chose it.
+    """
 
     limit: float
     dt: float
@@ -37,6 +58,8 @@ class TimeStep(NamedTuple):
     contact: float
     forced: bool
     fragment: float = float("inf")
+    resolution: float = float("inf")
+    resolved: bool = False
 
 
 def _limit(row_sums: np.ndarray, masses: np.ndarray) -> float:
@@ -103,11 +126,15 @@ def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
     if alpha > 0 and math.isfinite(limit):
         xi = alpha * limit / 4.0  # alpha / (2 omega_max) with omega_max = 2 / limit
         limit *= math.sqrt(1.0 + xi * xi) - xi
+    contact_limit = _limit(terms["contact"], masses)
+    resolution = 0.5 * CONTACT_OMEGA_DT * contact_limit
     forced = scene.dt is not None
-    dt = scene.dt if forced else scene.safety * limit
+    dt = scene.dt if forced else min(scene.safety * limit, resolution)
     return TimeStep(limit=limit, dt=float(dt), safety=scene.safety, limiting=limiting,
                     solid=_limit(terms["solid"], masses),
                     cohesive=_limit(terms["cohesive"], masses),
-                    contact=_limit(terms["contact"], masses), forced=forced,
+                    contact=contact_limit, forced=forced,
                     fragment=_limit(terms["fragment"], masses) if "fragment" in terms
-                    else math.inf)
+                    else math.inf,
+                    resolution=resolution,
+                    resolved=not forced and resolution < scene.safety * limit)

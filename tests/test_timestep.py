@@ -104,3 +104,84 @@ def test_forced_step_just_below_the_exact_limit_runs(small_limit):
           f"estimate): {result.steps} steps, energy error {result.energy_balance_error:.2e}")
     assert result.stop_reason == "displacement"
     assert result.energy_balance_error < 1e-3
+
+
+def bounce_energy_ratio(omega_dt: float, entry: float) -> float:
+    """Kinetic energy out over in of a unit mass that hits a one-sided spring of
+    ``omega = 1`` at speed 1, integrated by the central difference the solver uses, with
+    the wall crossed at the fraction ``entry`` of a step."""
+    dt = omega_dt
+    x = entry * dt
+    v = -1.0
+    while True:
+        v -= (x if x < 0.0 else 0.0) * dt
+        x += v * dt
+        if x > 0.0 and v > 0.0:
+            return v * v
+
+
+def test_a_resolved_platen_spring_returns_the_bounce_energy():
+    """Averaged over the entry phase, a bounce at any ``omega_c dt <= CONTACT_OMEGA_DT``
+    returns the energy it brought to 0.25 %."""
+    entries = np.linspace(0.0, 1.0, 1001)[:-1]
+    for omega_dt in np.linspace(0.05, fdem.timestep.CONTACT_OMEGA_DT, 23):
+        ratios = [bounce_energy_ratio(omega_dt, e) for e in entries]
+        print(f"omega dt {omega_dt:.3f}: energy out / in mean {np.mean(ratios):.5f}, "
+              f"range {min(ratios):.3f}-{max(ratios):.3f}")
+        assert abs(np.mean(ratios) - 1.0) < 2.5e-3
+
+
+@pytest.mark.parametrize("omega_dt", [1.25, 1.6])
+def test_an_underresolved_platen_spring_gains_energy_at_every_bounce(omega_dt):
+    """Control: at 0.8 of the spring's own limit (1.6) a bounce gains 28 % on average."""
+    assert omega_dt > fdem.timestep.CONTACT_OMEGA_DT
+    ratios = [bounce_energy_ratio(omega_dt, e) for e in np.linspace(0.0, 1.0, 1001)[:-1]]
+    print(f"\nomega dt {omega_dt}: energy out / in mean {np.mean(ratios):.4f}")
+    assert np.mean(ratios) > 1.05
+
+
+def platen_omega_dt(scene) -> float:
+    """Largest ``omega_c dt`` of a node's platen spring, ``sqrt(kp w / m) dt``."""
+    step = scene.time_step
+    nodes = scene.contact_nodes
+    omega = np.sqrt(scene.platen_penalty * scene.contact_weights / scene.masses[nodes])
+    return float(omega.max() * step.dt)
+
+
+def test_a_stiff_platen_gets_a_step_that_resolves_its_springs():
+    kp = 1000.0 * fdem.SANDSTONE.solid.plane_strain_modulus / SMALL[1]
+    stiff = scene_of(SMALL, platen_penalty=kp)
+    step = stiff.time_step
+    print(f"\nkp x 1000: limit {step.limit:.4g} s, resolution {step.resolution:.4g} s, "
+          f"dt {step.dt:.4g} s, omega_c dt {platen_omega_dt(stiff):.4f}")
+    assert step.resolved and step.dt == step.resolution < step.safety * step.limit
+    assert platen_omega_dt(stiff) == pytest.approx(fdem.timestep.CONTACT_OMEGA_DT, rel=1e-12)
+    default = scene_of(SMALL)
+    assert not default.time_step.resolved
+    assert default.time_step.dt == default.time_step.safety * default.time_step.limit
+    assert platen_omega_dt(default) < fdem.timestep.CONTACT_OMEGA_DT
+
+
+def test_a_stiff_platen_run_keeps_its_energy_balance(monkeypatch):
+    """1000 x the default platen penalty on a 4 mm disc (h = 0.25 mm, 0.3 m/s), to a
+    platen strain of 1.56 %, before any element fails. With the resolved step the
+    balance closes to 3e-5; control: at 0.8 of the stability limit alone (the step
+    before the resolution bound, omega_c dt = 1.6) the chattering contact nodes have
+    made a balance error of 12 % by then."""
+    h = 2.5e-4
+    mesh = fdem.mesh_contour(disc(2e-3), h)
+    options = dict(mesh_size=h, platen_speed=0.3, stop=fdem.Stop(strain=0.0156),
+                   platen_penalty=1000.0 * fdem.SANDSTONE.solid.plane_strain_modulus / h,
+                   energy_tolerance=1.0)
+    resolved = fdem.crush(mesh, **options)
+    monkeypatch.setattr(fdem.timestep, "CONTACT_OMEGA_DT", 100.0)
+    unresolved = fdem.crush(mesh, **options)
+    for name, result in (("resolved", resolved), ("unresolved", unresolved)):
+        print(f"\n{name}: dt {result.dt:.3g} s ({result.dt_limiting}), {result.steps} steps, "
+              f"energy error {result.energy_balance_error:.2e}, failed faces "
+              f"{int(result.failed.sum())}")
+    assert resolved.dt_limiting == "platen resolution"
+    assert unresolved.dt == pytest.approx(0.8 * unresolved.dt_limit)
+    assert not resolved.failed.any() and not unresolved.failed.any()
+    assert resolved.energy_balance_error < 1e-3
+    assert unresolved.energy_balance_error > 1e-2
