@@ -202,7 +202,8 @@ class Scene:
         unchanged to 2e-4), 3.6 % with 3. The default stays 1: with 2, impacts between
         fragments are resolved by fewer steps and the energy balance error of the
         reduced stability suite's violent cases (10 mm particles at d/h = 10, 30 m/s)
-        rises from 0.5-1.3 % to 2.1-2.3 %, above the 2 % allowed (README).
+        rises from 0.5-1.3 % to 1.9-2.3 %, above the 2 % allowed in two of them; at
+        safety 0.5 the default 1 reaches 2.3 % in one of them too (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage

@@ -23,7 +23,10 @@ gains energy at every bounce (1000 x the default penalty: 10 % balance error bef
 element failed on a 10 mm disc at 0.5 mm). So the step chosen also keeps
 ``omega_c dt <= 0.6`` (:data:`CONTACT_OMEGA_DT`) for every node's platen spring:
 ``dt <= resolution = 0.3 x`` the platen term's own limit. At the default platen penalty
-``omega_c dt`` is 0.49-0.55 and the bound changes nothing.
+``omega_c dt`` is 0.33-0.58 on the meshes of the studies and the bound changes nothing
+there. It binds where the cohesive springs are soft against the solid (the stability
+suite's 1 mm particle with the Table 1 law, ``kn h / E = 0.0127``: 0.675, so an 11 %
+smaller step).
 """
 
 from __future__ import annotations
