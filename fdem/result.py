@@ -95,7 +95,7 @@ class Result:
     dt_limiting : str
         The term (solid, cohesive, contact, fragment) that dominates the critical row, or
         "platen resolution" when the step was cut below ``safety x dt_limit`` to keep
-        every platen spring at ``omega_c dt <= 1`` (:mod:`fdem.timestep`).
+        every platen spring at ``omega_c dt <= 0.6`` (:mod:`fdem.timestep`).
     steps : int
     wall_time : float
         Seconds spent in the run (not in building the scene).

@@ -85,7 +85,11 @@ def test_elastic_disc_compression_conserves_energy(small_disc, start, damping):
     if start == "affine":
         assert abs(h["kinetic"][-1] - h["kinetic"][0]) < 1e-3 * work
         assert abs(h["damping"][-1]) < 1e-2 * work
-    assert result.dt == pytest.approx(0.8 * result.dt_limit)
+    # intact, nothing softens the solid against the platen springs: their resolution
+    # bound, not 0.8 x the limit, chooses the step (fdem.timestep)
+    step = scene.time_step
+    assert step.resolved and result.dt_limiting == "platen resolution"
+    assert result.dt == step.resolution < 0.8 * result.dt_limit
     assert result.stiffness_ratio == 1.0
 
 
