@@ -12,7 +12,12 @@ into side B). At each node pair ``p`` the separation ``d_p = x_pB - x_pA`` has t
 and shear parts ``dn_p = d_p . n`` and ``ds_p = d_p . t``. The element is integrated at
 its two node pairs with weights ``w = L_0 / 2`` (Newton-Cotes), which avoids the
 traction oscillations of Gauss points in explicit runs; the damage is one value per
-element, driven by the mid-element separation ``(d_a + d_b) / 2``.
+element, driven by the mid-element separation ``(d_a + d_b) / 2``. The forces are
+``-dE/dx`` of the stored energy at fixed damage, the frame's rotation included
+(:func:`_intact_forces`): with ``kn != ks`` the pair forces alone are not parallel to
+the separations, and their net torque would do work on a spinning fragment. Before onset
+the frame's share is left out (second order in the separations, which are below the
+onset separation there; bounded in :func:`_intact_forces`).
 
 Law (seed 003):
 
@@ -170,10 +175,12 @@ def _effective_onset(dn0, ds0, kn, ks, g_ic, g_iic, p):
 
 @kernel
 def _frame(xaa, yaa, xba, yba, xab, yab, xbb, ybb):
-    """Current tangent and normal, and the separations at the two node pairs."""
+    """Current tangent and normal, the separations at the two node pairs, and the midline
+    length ``|m|``."""
     tx = 0.5 * (xba + xbb - xaa - xab)
     ty = 0.5 * (yba + ybb - yaa - yab)
-    inverse = 1.0 / math.sqrt(tx * tx + ty * ty)
+    length = math.sqrt(tx * tx + ty * ty)
+    inverse = 1.0 / length
     tx *= inverse
     ty *= inverse
     nx = ty
@@ -183,7 +190,7 @@ def _frame(xaa, yaa, xba, yba, xab, yab, xbb, ybb):
     dbx = xbb - xba
     dby = ybb - yba
     return (tx, ty, nx, ny, dax * nx + day * ny, dax * tx + day * ty,
-            dbx * nx + dby * ny, dbx * tx + dby * ty)
+            dbx * nx + dby * ny, dbx * tx + dby * ty, length)
 
 
 @kernel
@@ -197,12 +204,43 @@ def _element_frame(k, x, side_a, side_b):
 
 
 @kernel
-def _pair_force(dn, ds, nx, ny, tx, ty, w, kn, ks, remaining):
-    """Force on the side-A node of a pair of an intact element (side B takes its negative):
-    ``w (tn n + ts t)`` with the tractions of eqs 9-10."""
-    tn = kn * dn * (remaining if dn >= 0.0 else 1.0)
-    ts = remaining * ks * ds
+def _pair_force(dn, ds, nx, ny, tx, ty, w, kn, ks):
+    """Force on the side-A node of a pair of an element before onset (side B takes its
+    negative): ``w (tn n + ts t)`` with ``tn = kn dn``, ``ts = ks ds`` (eqs 9-10, D = 0)."""
+    tn = kn * dn
+    ts = ks * ds
     return w * (tn * nx + ts * tx), w * (tn * ny + ts * ty)
+
+
+@kernel
+def _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty, length, w, kn, ks, remaining):
+    """Forces of an intact element past onset, ``-dE/dx`` of ``E = w sum_p psi_p`` at
+    fixed damage.
+
+    Returns ``(f_a, f_b, c)`` (x, y each): the force on node ``a_A`` is ``f_a + c``, on
+    ``b_A`` ``f_b - c``, on ``a_B`` ``-f_a + c``, on ``b_B`` ``-f_b - c``. The pair force
+    is ``f_p = w (tn_p n + ts_p t)`` with the tractions of eqs 9-10. The frame turns with
+    the midline ``m``, ``d dn / dm = -ds n / |m|`` and ``d ds / dm = dn n / |m|``, which
+    adds ``c = w sum_p (ts_p dn_p - tn_p ds_p) n / (2 |m|)`` on the pair-a nodes and its
+    negative on the pair-b nodes (``dm / dx = -1/2`` and ``+1/2``). Without it the two
+    pair forces, not parallel to their separations when ``kn != ks``, would exert the
+    net torque ``w sum_p (kn_p - ks_p) dn_p ds_p``: a spinning prestressed fragment would
+    gain or lose energy at a rate independent of the step.
+
+    Before onset the solver leaves ``c`` out (its side-B nodes read the side-A rows
+    negated, which saves 20-25 % of the step). Its torque there is
+    ``w tn ts (1/ks - 1/kn)`` per pair, second order in tractions bounded by the onset
+    surface (``tn <= tn0`` in tension, ``|ts| <= ts0 + mu_i <-tn>``); in the stability
+    suite's fragmenting case where the turning frame mattered (a 1 mm disc,
+    ``kn = 50 E/h``) the elements before onset did 5e-5 of the spurious power.
+    """
+    tn_a = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
+    ts_a = remaining * ks * ds_a
+    tn_b = kn * dn_b * (remaining if dn_b >= 0.0 else 1.0)
+    ts_b = remaining * ks * ds_b
+    c = w * (ts_a * dn_a - tn_a * ds_a + ts_b * dn_b - tn_b * ds_b) / (2.0 * length)
+    return (w * (tn_a * nx + ts_a * tx), w * (tn_a * ny + ts_a * ty),
+            w * (tn_b * nx + ts_b * tx), w * (tn_b * ny + ts_b * ty), c * nx, c * ny)
 
 
 @kernel
@@ -291,7 +329,7 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
     b_a = side_a[k, 1]
     a_b = side_b[k, 0]
     b_b = side_b[k, 1]
-    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, length = _frame(
         x[a_a, 0], x[a_a, 1], x[b_a, 0], x[b_a, 1], x[a_b, 0], x[a_b, 1], x[b_b, 0], x[b_b, 1])
     failed_now = 0
     if state[k, FAILED] == 0.0:
@@ -369,33 +407,32 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
     remaining = 1.0 - state[k, DAMAGE]
     w = weights[k]
     if state[k, FAILED] != 0.0:
-        # midline length |m|: the frame's rotation enters the exact compression force
-        mx = 0.5 * (x[b_a, 0] + x[b_b, 0] - x[a_a, 0] - x[a_b, 0])
-        my = 0.5 * (x[b_a, 1] + x[b_b, 1] - x[a_a, 1] - x[a_b, 1])
-        twice_length = 2.0 * math.sqrt(mx * mx + my * my)
         for r in range(4):
             out[base + r * stride, 0] = 0.0
             out[base + r * stride, 1] = 0.0
         state[k, SLIP_A], lost_a = _failed_pair(
-            dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_A], twice_length, law,
+            dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_A], 2.0 * length, law,
             out, base, base + 2 * stride, base + stride, base + 3 * stride)
         state[k, SLIP_B], lost_b = _failed_pair(
-            dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_B], twice_length, law,
+            dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_B], 2.0 * length, law,
             out, base + stride, base + 3 * stride, base, base + 2 * stride)
         if law[FRICTION] != 0.0:
             state[k, W_F] += lost_a + lost_b
     else:
-        # traction at pair a, then pair b
-        fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, remaining)
-        out[base, 0] = fx
-        out[base, 1] = fy
-        out[base + 2 * stride, 0] = -fx
-        out[base + 2 * stride, 1] = -fy
-        fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, remaining)
-        out[base + stride, 0] = fx
-        out[base + stride, 1] = fy
-        out[base + 3 * stride, 0] = -fx
-        out[base + 3 * stride, 1] = -fy
+        fax, fay, fbx, fby, cx, cy = _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty,
+                                                    length, w, kn, ks, remaining)
+        if state[k, ONSET] == 0.0:
+            # before onset: the pair forces alone, as the solver's linear pass
+            cx = 0.0
+            cy = 0.0
+        out[base, 0] = fax + cx
+        out[base, 1] = fay + cy
+        out[base + stride, 0] = fbx - cx
+        out[base + stride, 1] = fby - cy
+        out[base + 2 * stride, 0] = cx - fax
+        out[base + 2 * stride, 1] = cy - fay
+        out[base + 3 * stride, 0] = -fbx - cx
+        out[base + 3 * stride, 1] = -fby - cy
     return failed_now
 
 
@@ -418,10 +455,11 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
                    work):
     """:func:`cohesive_elements` for ``start <= k < stop`` in the solver's component-major
     layout: ``x`` is (2, n) and ``out[d, row + r n_k + k]`` receives component d of the
-    force on node r of element k (``n_k`` elements). Returns the number that failed.
-    The forces of an intact element on its side-B nodes are minus those on side A, which
-    the nodes read negated from rows 0-1 (:attr:`fdem.Scene.force_table`): rows 2-3 are
-    written only by the full law (below), and are read once the element has failed.
+    force on node r of element k (``n_k`` elements).
+    An element before onset writes only its side-A rows 0-1, which its side-B nodes
+    read negated (:attr:`fdem.Scene.force_table`); past onset it writes all four (the
+    turning frame makes side B's forces differ from minus side A's, :func:`_intact_forces`),
+    and the solver then points its side-B nodes at rows 2-3.
 
     An element before onset whose QUADS measure stays below 1 is linear, ``t = K d``:
     after gathering the node coordinates into rows 0-7 of the block-sized scratch
@@ -431,7 +469,8 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
     which overwrites their forces. ``active[k]`` (int8) is 1 once element k is past onset
     (it mirrors ``state[k, onset]`` in a compact array, so that the pass that picks the
     elements for the full law does not stream the whole state). The results equal
-    :func:`cohesive_elements` exactly.
+    :func:`cohesive_elements` exactly. Returns the numbers of elements that failed and
+    that reached onset in this call.
     """
     n = side_a.shape[0]
     kn = law[KN]
@@ -455,29 +494,31 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
     out_y = out[1, row:row + 4 * n].reshape((4, n))
     for j in range(np.uint64(stop - start)):
         k = first + j
-        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _frame(
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, length = _frame(
             positions[0, j], positions[1, j], positions[2, j], positions[3, j],
             positions[4, j], positions[5, j], positions[6, j], positions[7, j])
         dn = 0.5 * (dn_a + dn_b)
         ds = 0.5 * (ds_a + ds_b)
         measure[j] = quads(dn, ds, kn_tn0, ks_ts0, mu_kn_ts0)
         w = weights[k]
-        fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks, 1.0)
+        fx, fy = _pair_force(dn_a, ds_a, nx, ny, tx, ty, w, kn, ks)
         out_x[0, k] = fx
         out_y[0, k] = fy
-        fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks, 1.0)
+        fx, fy = _pair_force(dn_b, ds_b, nx, ny, tx, ty, w, kn, ks)
         out_x[1, k] = fx
         out_y[1, k] = fy
     failed = 0
+    onsets = 0
     rows = out.T
     nodes = x.T
     for k in range(start, stop):
         if active[k] != 0 or measure[k - start] >= 1.0:
             failed += _update_element(k, nodes, side_a, side_b, weights, law, state, rows,
                                       row + k, n)
-            if state[k, ONSET] != 0.0:
+            if active[k] == 0 and state[k, ONSET] != 0.0:
                 active[k] = 1
-    return failed
+                onsets += 1
+    return failed, onsets
 
 
 @kernel
@@ -489,7 +530,7 @@ def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
 @kernel
 def cohesive_energy(k, x, side_a, side_b, weights, law, state):
     """Elastic energy stored in element ``k``: ``w sum_p psi_p`` (see module notes)."""
-    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, _ = _element_frame(k, x, side_a, side_b)
     kn = law[KN]
     ks = law[KS]
     remaining = 1.0 - state[k, DAMAGE]
@@ -520,7 +561,7 @@ def onset_measure(x, side_a, side_b, law, state):
     for k in range(side_a.shape[0]):
         if state[k, ONSET] != 0.0:
             return 1.0
-        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, _ = _element_frame(k, x, side_a, side_b)
         largest = max(largest, quads(0.5 * (dn_a + dn_b), 0.5 * (ds_a + ds_b), law[KN_TN0],
                                      law[KS_TS0], law[MU_KN_TS0]))
     return largest
@@ -538,7 +579,7 @@ def failed_face_gaps(x, side_a, side_b, weights, state, reach):
     for k in range(len(side_a)):
         if state[k, FAILED] == 0.0:
             continue
-        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b = _element_frame(k, x, side_a, side_b)
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, _ = _element_frame(k, x, side_a, side_b)
         if abs(ds_a) < weights[k] and dn_a * dn_a + ds_a * ds_a < reach * reach:
             overlap = max(overlap, -dn_a)
         if abs(ds_b) < weights[k] and dn_b * dn_b + ds_b * ds_b < reach * reach:

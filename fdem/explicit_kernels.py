@@ -28,17 +28,19 @@ Every element writes the forces acting on its nodes into its own rows of one buf
 node ``r`` of cohesive element ``k`` (of ``n_k``) in row ``R_c + r n_k + k``, platen
 contact ``j`` in row ``R_p + j``; each node then sums its rows from a fixed-width int32
 table (:attr:`fdem.Scene.force_table`, padded with the buffer's last row, which stays
-zero). An intact cohesive element writes only its rows r = 0, 1 (side A): its side-B
-nodes read them negated, which is exact. No two threads write the same row, so the
-parallel assembly is race-free and the sums are in a fixed order: results do not depend
-on the number of threads.
+zero). A cohesive element before onset writes only its rows r = 0, 1 (side A): its
+side-B nodes read them negated, which is exact for its pair forces
+(:mod:`fdem.cohesive_kernels`); past onset it writes all four. No two threads write the
+same row, so the parallel assembly is race-free and the sums are in a fixed order:
+results do not depend on the number of threads.
 
 The arrays a step streams are kept few and small, because the step is bound by memory
 traffic: the cost per element rises by half from a 2 mm to a 0.5 mm disc, and the 1 mm
 disc streams about 2.0 MB (2.7 MB before these choices) against the 2 MB L2 cache of a
-core here. The damping force is not stored each step, the side-B cohesive rows are not
-written, the inverse mass is one row when no degree of freedom is fixed, and the cohesive
-node indices are int32.
+core here. The damping force is not stored each step, the side-B rows of cohesive
+elements before onset are not written (writing them costs 20-25 % of the step), the
+inverse mass is one row when no degree of freedom is fixed, and the cohesive node indices
+are int32.
 """
 
 from __future__ import annotations
@@ -236,11 +238,11 @@ def _from_components(source, target):
 @outlined
 def _point_cohesive_rows(side_b, state, slot_table, row):
     """Point the side-B entries of ``slot_table`` of each cohesive element at the rows its
-    state needs: ``~(row + j n_k + k)`` (side A's force, negated) while intact, its own
-    ``row + (j + 2) n_k + k`` once failed (:attr:`fdem.Scene.force_table`)."""
+    state needs: ``~(row + j n_k + k)`` (side A's force, negated) before onset, its own
+    ``row + (j + 2) n_k + k`` once past onset or failed (:attr:`fdem.Scene.force_table`)."""
     n_k = side_b.shape[0]
     for k in range(n_k):
-        broken = state[k, FAILED] != 0.0
+        broken = state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0
         for j in range(2):
             node = side_b[k, j]
             shared = ~(row + j * n_k + k)
@@ -278,7 +280,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     node (the work the leapfrog does with them: dissipated, or held in the springs), is
     added to the clock's ``fragment_sliding``.
     ``slot_table`` (:attr:`fdem.Scene.force_table`) is updated in place: the entries of the
-    side-B nodes of failed cohesive elements are pointed at their own rows.
+    side-B nodes of cohesive elements past onset are pointed at their own rows.
     ``threads`` is the number of threads the parallel loops run on
     (``numba.get_num_threads()``), which sizes their per-thread scratch.
 
@@ -362,10 +364,13 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                 triangle_block(b * BLOCK, min((b + 1) * BLOCK, n_triangles), xc, triangles,
                                g, areas, lam, mu, buffer, own, _work(scratch))
         failed = 0
+        onsets = 0
         for b in prange(cohesive_blocks):
-            failed += cohesive_block(b * BLOCK, min((b + 1) * BLOCK, n_cohesive), xc,
-                                     side_a, side_b, weights, law, state, active,
-                                     buffer, n_resisting, _work(scratch))
+            failed_b, onsets_b = cohesive_block(b * BLOCK, min((b + 1) * BLOCK, n_cohesive),
+                                                xc, side_a, side_b, weights, law, state,
+                                                active, buffer, n_resisting, _work(scratch))
+            failed += failed_b
+            onsets += onsets_b
         force_top, force_bottom = platen_contact(nodes_x, nodes_v, dt, y_top, contact_nodes,
                                                  contact_weights, platen, friction_state,
                                                  friction_work, rows, contact_row)
@@ -397,8 +402,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                     contact_force[i, 1] += fy
                 clock[FRAGMENT_SLIDING] += lost
             moved = moved_beyond(nodes_x, built_at, fragment_nodes, half_skin)
-        if failed > 0:
-            # the side-B nodes of the elements that failed now read their own rows
+        if failed > 0 or onsets > 0:
+            # the side-B nodes of the elements past onset now read their own rows
             _point_cohesive_rows(side_b, state, slot_table, n_resisting)
         clock[WORK] += 0.5 * (clock[FORCE_TOP] + force_top) * speed * dt
         # the same trapezoid as the work, so that a sample's mean force is a load cell's

@@ -591,10 +591,10 @@ class Scene:
         (:func:`fdem.triangle_kernels.corner_major`) node ``i``'s triangle row is row
         ``i``, which the solver adds first without the table: the table leaves it out.
 
-        An intact cohesive element writes only the forces on its side-A nodes (rows
+        A cohesive element before onset writes only the forces on its side-A nodes (rows
         ``r = 0, 1``), and side B's are their negatives: a side-B node's entry is
         ``~(R_c + r n_k + k)`` (negative), the row read negated. The solver points it to
-        the node's own row ``R_c + (r + 2) n_k + k`` once the element has failed
+        the node's own row ``R_c + (r + 2) n_k + k`` once the element is past onset
         (:func:`fdem.explicit_kernels.advance`), so it changes a copy of this table.
         """
         ptr, rows = self.force_slots

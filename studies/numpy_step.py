@@ -275,18 +275,26 @@ def _cohesive_forces(x, plan, weights, law, state):
     state[failed_now, DAMAGE] = 1.0
     state[:, Y_I] = np.where(active, y_i, state[:, Y_I])
     state[:, Y_II] = np.where(active, y_ii, state[:, Y_II])
-    # tractions at pair a and pair b (compression undamaged), opposite on the two sides
+    # tractions at pair a and pair b (compression undamaged), opposite on the two sides,
+    # and past onset the turning frame's force c n, + on pair a's nodes and - on pair b's
     remaining = 1.0 - state[:, DAMAGE]
     out = plan.coh_out
-    for pair, d_n_pair, d_s_pair in ((0, dn_a, ds_a), (1, dn_b, ds_b)):
-        tn = kn * d_n_pair * np.where(d_n_pair >= 0.0, remaining, 1.0)
-        ts = remaining * ks * d_s_pair
+    tractions = []
+    for d_n_pair, d_s_pair in ((dn_a, ds_a), (dn_b, ds_b)):
+        tractions.append((kn * d_n_pair * np.where(d_n_pair >= 0.0, remaining, 1.0),
+                          remaining * ks * d_s_pair))
+    (tn_a, ts_a), (tn_b, ts_b) = tractions
+    c = weights * (ts_a * dn_a - tn_a * ds_a + ts_b * dn_b - tn_b * ds_b) / (2.0 * length)
+    c = np.where(state[:, ONSET] != 0.0, c, 0.0)
+    cx = c * nx
+    cy = c * ny
+    for pair, (tn, ts), sign in ((0, tractions[0], 1.0), (1, tractions[1], -1.0)):
         fx = weights * (tn * nx + ts * tx)
         fy = weights * (tn * ny + ts * ty)
-        out[:, pair, 0] = fx
-        out[:, pair, 1] = fy
-        out[:, pair + 2, 0] = -fx
-        out[:, pair + 2, 1] = -fy
+        out[:, pair, 0] = fx + sign * cx
+        out[:, pair, 1] = fy + sign * cy
+        out[:, pair + 2, 0] = sign * cx - fx
+        out[:, pair + 2, 1] = sign * cy - fy
     return int(np.count_nonzero(failed_now))
 
 

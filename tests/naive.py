@@ -202,7 +202,7 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
     failed_now = np.zeros(n_elements, dtype=np.int64)
     for k in range(n_elements):
         s = dict(zip(STATE_COLUMNS, (float(v) for v in state[k]), strict=True))
-        tangent, normal, pairs = cohesive_frame(x, side_a, side_b, k)
+        _, _, pairs = cohesive_frame(x, side_a, side_b, k)
         if s["failed"] == 0.0:
             dn = 0.5 * (pairs[0][0] + pairs[1][0])
             ds = 0.5 * (pairs[0][1] + pairs[1][1])
@@ -263,13 +263,8 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
             if float(law[FRICTION]) != 0.0:
                 s["W_f"] += lost
         else:
-            for p, (dn_p, ds_p) in enumerate(pairs):
-                normal_traction = kn * dn_p * (intact if dn_p > 0.0 else 1.0)
-                shear_traction = intact * ks * ds_p
-                for i in range(2):
-                    force = w * (normal_traction * normal[i] + shear_traction * tangent[i])
-                    forces[k, p, i] = force  # side A node of pair p
-                    forces[k, 2 + p, i] = -force  # side B node of pair p
+            forces[k] = _intact_element_forces(x, side_a[k], side_b[k], w, law, intact,
+                                               turning=s["onset"] != 0.0)
         new_state[k] = [s[name] for name in STATE_COLUMNS]
     return forces, new_state, failed_now
 
@@ -637,6 +632,41 @@ def _component_gradient(a_node, b_node, axis, frame, dm_dx):
     return gradient
 
 
+def _frame_derivatives(x, side_a, side_b):
+    """Corner positions (4, 2) of (a_A, b_A, a_B, b_B), the frame t, n, and the
+    derivatives of ``d . t`` and ``d . n`` by the midline m for unit d, and m's by the
+    nodes: ``t = m / |m|``, ``dt/dm = (I - t t^T) / |m|``, ``n = R t``."""
+    nodes = [int(side_a[0]), int(side_a[1]), int(side_b[0]), int(side_b[1])]
+    p = np.array([np.asarray(x[i], dtype=float) for i in nodes])
+    m = 0.5 * ((p[1] + p[3]) - (p[0] + p[2]))
+    length = np.linalg.norm(m)
+    t = m / length
+    rotate = np.array([[0.0, 1.0], [-1.0, 0.0]])  # n = (t_y, -t_x)
+    dt_dm = (np.eye(2) - np.outer(t, t)) / length
+    return p, t, rotate @ t, dt_dm, dt_dm.T @ rotate.T, np.array([-0.5, 0.5, -0.5, 0.5])
+
+
+def _intact_element_forces(x, side_a, side_b, w, law, intact, turning):
+    """Forces (4, 2) on (a_A, b_A, a_B, b_B) of an intact element: minus the gradient of
+    sum_p w ((1 - D) kn <dn_p>^2 / 2 + kn <-dn_p>^2 / 2 + (1 - D) ks ds_p^2 / 2) at fixed
+    damage, by the chain rule through the turning frame (``intact`` is 1 - D); without
+    ``turning`` (an element before onset) the frame is held fixed."""
+    kn, ks = float(law[KN]), float(law[KS])
+    p, t, n, dt_dm, dn_dm, dm_dx = _frame_derivatives(x, side_a, side_b)
+    if not turning:
+        dt_dm = dn_dm = np.zeros((2, 2))
+    forces = np.zeros((4, 2))
+    for a_node, b_node in ((0, 2), (1, 3)):
+        d = p[b_node] - p[a_node]
+        dn, ds = float(d @ n), float(d @ t)
+        normal_stiffness = kn * (intact if dn > 0.0 else 1.0)
+        forces -= w * normal_stiffness * dn * _component_gradient(a_node, b_node, n,
+                                                                  dn_dm @ d, dm_dx)
+        forces -= w * intact * ks * ds * _component_gradient(a_node, b_node, t, dt_dm @ d,
+                                                             dm_dx)
+    return forces
+
+
 def _failed_element_forces(x, side_a, side_b, w, law, slips):
     """Forces (4, 2) on (a_A, b_A, a_B, b_B) of a failed element, its pairs' slips after
     the Coulomb return, and the plastic work of the return (cap times slip increment).
@@ -646,16 +676,7 @@ def _failed_element_forces(x, side_a, side_b, w, law, slips):
     ks |ds - p| <= mu kn <-dn>), by the chain rule in matrix form (n = R t,
     t = m / |m|, dt/dm = (I - t t^T) / |m|, m the midline)."""
     kn, ks, friction = float(law[KN]), float(law[KS]), float(law[FRICTION])
-    nodes = [int(side_a[0]), int(side_a[1]), int(side_b[0]), int(side_b[1])]
-    p = np.array([np.asarray(x[i], dtype=float) for i in nodes])
-    m = 0.5 * ((p[1] + p[3]) - (p[0] + p[2]))
-    length = np.linalg.norm(m)
-    t = m / length
-    rotate = np.array([[0.0, 1.0], [-1.0, 0.0]])  # n = (t_y, -t_x)
-    n = rotate @ t
-    dt_dm = (np.eye(2) - np.outer(t, t)) / length
-    dn_dm = dt_dm.T @ rotate.T  # d(n . d)/dm for unit d
-    dm_dx = np.array([-0.5, 0.5, -0.5, 0.5])  # m's derivative by each node (times I)
+    p, t, n, dt_dm, dn_dm, dm_dx = _frame_derivatives(x, side_a, side_b)
     forces = np.zeros((4, 2))
     new_slips = list(slips)
     lost = 0.0

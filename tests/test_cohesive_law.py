@@ -12,7 +12,18 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem.cohesive_kernels import DAMAGE, FAILED, G_I, G_II, cohesive_element, initial_state
+from fdem.cohesive_kernels import (
+    DAMAGE,
+    DN0,
+    DS0,
+    FAILED,
+    G_I,
+    G_II,
+    ONSET,
+    cohesive_element,
+    cohesive_energy,
+    initial_state,
+)
 from fdem.cohesive_kernels import law_array as make_law_array
 
 LAW = fdem.SANDSTONE.cohesive
@@ -50,8 +61,10 @@ def drive(path, law=LAW, angle=0.0):
         if cohesive_element(0, x, side_a, side_b, weights, law_values, state, out, 0) and (
                 failed_at is None):
             failed_at = i
-        force_on_a = out[0]  # pair a, side A: +w (tn n + ts t)
-        tractions[i] = [force_on_a @ n_rot / weights[0], force_on_a @ t_rot / weights[0]]
+        # side B moves as a whole: the traction is minus the mean force on its two nodes
+        # (each also carries the turning frame's share, which cancels in the sum)
+        held = -0.5 * (out[2] + out[3])
+        tractions[i] = [held @ n_rot / weights[0], held @ t_rot / weights[0]]
         states[i] = state[0]
     return tractions, states, failed_at
 
@@ -382,3 +395,122 @@ def test_shear_friction_leaves_the_law_in_tension_unchanged(beta):
 def test_inadmissible_shear_friction_is_refused(bad):
     with pytest.raises(fdem.InvalidInputError, match="shear_friction.*>= 0"):
         dataclasses.replace(LAW, shear_friction=bad)
+
+
+# --- the turning frame: intact elements conserve energy and angular momentum -------------
+
+def _prestressed(damage, angle=0.0, onset=True):
+    """The element's four nodes (a_A, b_A, a_B, b_B) with pair a opened and slid and pair
+    b closed and slid the other way (Table 1's kn and ks, 9.5e12 and 1.76e13 Pa/m,
+    differ), the whole turned by ``angle``; a state held at ``damage`` past onset (with
+    infinite onset separations, so the damage cannot grow), or before onset."""
+    mesh = _element()
+    side_a, side_b = mesh.cohesive_side_a, mesh.cohesive_side_b
+    normal, tangent = mesh.cohesive_normals[0], mesh.cohesive_tangents[0]
+    x = mesh.points.copy()
+    scale = LAW.tn0 / LAW.kn
+    x[side_b[0, 0]] += 0.4 * scale * normal + 0.5 * scale * tangent
+    x[side_b[0, 1]] += -0.3 * scale * normal - 0.2 * scale * tangent
+    rotation = np.array([[math.cos(angle), -math.sin(angle)],
+                         [math.sin(angle), math.cos(angle)]])
+    state = initial_state(1)
+    if onset:
+        state[0, ONSET] = 1.0
+        state[0, DN0] = state[0, DS0] = math.inf
+        state[0, DAMAGE] = damage
+    return x @ rotation.T, side_a, side_b, 0.5 * mesh.cohesive_lengths, state
+
+
+def _pair_torque(x, side_a, side_b, pair):
+    """Torque of the pair forces ``pair`` (2, 2) on side A, their negatives on side B."""
+    arms = x[side_a[0]] - x[side_b[0]]  # -d_p: the side-A node seen from side B
+    return float(np.sum(arms[:, 0] * pair[:, 1] - arms[:, 1] * pair[:, 0]))
+
+
+def _pair_torque_closed_form(x, side_a, side_b, weights, damage):
+    """``w sum_p (kn_p - ks_p) dn_p ds_p`` in the current frame of the midline."""
+    a, b = x[side_a[0]], x[side_b[0]]
+    midline = 0.5 * (a[1] + b[1] - a[0] - b[0])
+    tangent = midline / np.linalg.norm(midline)
+    dn = (b - a) @ np.array([tangent[1], -tangent[0]])
+    ds = (b - a) @ tangent
+    remaining = 1.0 - damage
+    kn = LAW.kn * np.where(dn >= 0, remaining, 1.0)
+    return weights[0] * np.sum((kn - remaining * LAW.ks) * dn * ds)
+
+
+def _forces(x, side_a, side_b, weights, state):
+    """(n, 2) forces of the element on the mesh nodes, and its stored energy."""
+    out = np.zeros((4, 2))
+    cohesive_element(0, x, side_a, side_b, weights, make_law_array(LAW), state, out, 0)
+    forces = np.zeros_like(x)
+    np.add.at(forces, [*side_a[0], *side_b[0]], out)
+    return forces, cohesive_energy(0, x, side_a, side_b, weights, make_law_array(LAW), state)
+
+
+@pytest.mark.parametrize("damage", [0.0, 0.6])
+@pytest.mark.parametrize("angle", [0.0, 2.3])
+def test_intact_element_forces_are_minus_the_energy_gradient(damage, angle):
+    """Central differences of the stored energy (at fixed damage) give the forces on all
+    four nodes, the turning frame included."""
+    x, side_a, side_b, weights, state = _prestressed(damage, angle)
+    forces, _ = _forces(x, side_a, side_b, weights, state.copy())
+    step = 1e-11
+    expected = np.zeros_like(x)
+    for node in (*side_a[0], *side_b[0]):
+        for d in range(2):
+            shifted = [x.copy(), x.copy()]
+            shifted[0][node, d] += step
+            shifted[1][node, d] -= step
+            energy = [_forces(s, side_a, side_b, weights, state.copy())[1] for s in shifted]
+            expected[node, d] = -(energy[0] - energy[1]) / (2 * step)
+    assert np.abs(forces - expected).max() < 1e-6 * np.abs(forces).max()
+
+
+@pytest.mark.parametrize("damage", [0.0, 0.6])
+def test_rigid_rotation_of_a_prestressed_element_does_no_work(damage):
+    """Turning the prestressed element rigidly through a full turn: the forces have no net
+    force and no net torque at any angle, and do no work, because the stored energy does
+    not depend on the rotation. The pair forces alone, ``w (tn_p n + ts_p t)`` on pair p's
+    side-A node and its negative on side B (the forces before the frame's share), exert
+    the torque ``w sum_p (kn_p - ks_p) dn_p ds_p``: over a quarter of the stored energy
+    per radian here."""
+    x0, side_a, side_b, weights, state = _prestressed(damage)
+    forces, stored = _forces(x0, side_a, side_b, weights, state.copy())
+    out = np.zeros((4, 2))
+    cohesive_element(0, x0, side_a, side_b, weights, make_law_array(LAW), state.copy(), out, 0)
+    pair_torque = _pair_torque(x0, side_a, side_b, 0.5 * (out[:2] - out[2:]))
+    assert pair_torque == pytest.approx(_pair_torque_closed_form(x0, side_a, side_b, weights,
+                                                                 damage), rel=1e-6)
+    assert abs(pair_torque) > 0.25 * stored
+
+    angles = np.linspace(0.0, 2.0 * math.pi, 721)
+    work = 0.0
+    before = None
+    scale = np.abs(forces).max() * LENGTH
+    for angle in angles:
+        rotation = np.array([[math.cos(angle), -math.sin(angle)],
+                             [math.sin(angle), math.cos(angle)]])
+        x = x0 @ rotation.T
+        forces, energy = _forces(x, side_a, side_b, weights, state.copy())
+        assert energy == pytest.approx(stored, rel=1e-9)
+        assert np.abs(forces.sum(axis=0)).max() < 1e-9 * np.abs(forces).max()
+        torque = np.sum(x[:, 0] * forces[:, 1] - x[:, 1] * forces[:, 0])
+        assert abs(torque) < 1e-9 * scale
+        if before is not None:
+            work += 0.5 * np.sum((forces + before[1]) * (x - before[0]))
+        before = (x, forces)
+    assert abs(work) < 1e-9 * stored
+
+
+def test_element_before_onset_carries_its_pair_forces_only():
+    """Before onset the frame's share is left out (the solver's side-B nodes read the
+    side-A rows negated): side B's forces are exactly minus side A's, and their torque is
+    the second-order ``w sum_p (kn - ks) dn_p ds_p`` (fdem.cohesive_kernels)."""
+    x, side_a, side_b, weights, state = _prestressed(0.0, angle=0.4, onset=False)
+    out = np.zeros((4, 2))
+    cohesive_element(0, x, side_a, side_b, weights, make_law_array(LAW), state, out, 0)
+    assert state[0, ONSET] == 0.0
+    np.testing.assert_array_equal(out[2:], -out[:2])
+    assert _pair_torque(x, side_a, side_b, out[:2]) == pytest.approx(
+        _pair_torque_closed_form(x, side_a, side_b, weights, 0.0), rel=1e-6)
