@@ -232,7 +232,7 @@ def _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty, length, w, kn, ks, re
     ``w tn ts (1/ks - 1/kn)`` per pair, second order in tractions bounded by the onset
     surface (``tn <= tn0`` in tension, ``|ts| <= ts0 + mu_i <-tn>``); in the stability
     suite's fragmenting case where the turning frame mattered (a 1 mm disc,
-    ``kn = 50 E/h``) the elements before onset did 5e-5 of the spurious power.
+    ``kn = 10 E/h``) the elements before onset did 5e-5 of the spurious power.
     """
     tn_a = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
     ts_a = remaining * ks * ds_a

@@ -199,11 +199,11 @@ class Scene:
         falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
         step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
         deepest overlap is 5.7 % of h with 1, 4.4 % with 2 (11 % smaller step, the peak
-        unchanged to 2e-4), 3.6 % with 3. The default stays 1: with 2, impacts between
-        fragments are resolved by fewer steps and the energy balance error of the
-        reduced stability suite's violent cases (10 mm particles at d/h = 10, 30 m/s)
-        rises from 0.5-1.3 % to 1.9-2.3 %, above the 2 % allowed in two of them; at
-        safety 0.5 the default 1 reaches 2.3 % in one of them too (README).
+        unchanged to 2e-4), 3.6 % with 3. The default stays 1: with 2, the reduced
+        stability suite's 30 m/s case ends at a 2.28 % energy balance error (0.38 % with
+        1), above the 2 % allowed, nearly all of it contact energy taken in at one
+        failure event by triangles that overlapped before their faces were free; at
+        safety 0.4 it reads 0.42 % (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
