@@ -232,7 +232,10 @@ def _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty, length, w, kn, ks, re
     ``w tn ts (1/ks - 1/kn)`` per pair, second order in tractions bounded by the onset
     surface (``tn <= tn0`` in tension, ``|ts| <= ts0 + mu_i <-tn>``); in the stability
     suite's fragmenting case where the turning frame mattered (a 1 mm disc,
-    ``kn = 10 E/h``) the elements before onset did 5e-5 of the spurious power.
+    ``kn = 10 E/h``) the elements before onset did 5e-5 of the spurious power. An element
+    locked in the elastic zone (onset with infinite onset separations,
+    :attr:`fdem.Scene.elastic_zone`) is such an elastic spring too and keeps the pair
+    forces: up to the first damage its run equals the plain one.
     """
     tn_a = kn * dn_a * (remaining if dn_a >= 0.0 else 1.0)
     ts_a = remaining * ks * ds_a
@@ -421,8 +424,9 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
     else:
         fax, fay, fbx, fby, cx, cy = _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty,
                                                     length, w, kn, ks, remaining)
-        if state[k, ONSET] == 0.0:
-            # before onset: the pair forces alone, as the solver's linear pass
+        if state[k, ONSET] == 0.0 or state[k, DN0] == math.inf:
+            # before onset (and locked in the elastic zone, an elastic spring as before
+            # onset): the pair forces alone, as the solver's linear pass
             cx = 0.0
             cy = 0.0
         out[base, 0] = fax + cx

@@ -285,7 +285,8 @@ def _cohesive_forces(x, plan, weights, law, state):
                           remaining * ks * d_s_pair))
     (tn_a, ts_a), (tn_b, ts_b) = tractions
     c = weights * (ts_a * dn_a - tn_a * ds_a + ts_b * dn_b - tn_b * ds_b) / (2.0 * length)
-    c = np.where(state[:, ONSET] != 0.0, c, 0.0)
+    # (not for elements locked in the elastic zone: onset at infinite separations)
+    c = np.where((state[:, ONSET] != 0.0) & (state[:, DN0] != np.inf), c, 0.0)
     cx = c * nx
     cy = c * ny
     for pair, (tn, ts), sign in ((0, tractions[0], 1.0), (1, tractions[1], -1.0)):

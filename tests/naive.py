@@ -264,7 +264,8 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
                 s["W_f"] += lost
         else:
             forces[k] = _intact_element_forces(x, side_a[k], side_b[k], w, law, intact,
-                                               turning=s["onset"] != 0.0)
+                                               turning=s["onset"] != 0.0
+                                               and s["dn0"] != math.inf)
         new_state[k] = [s[name] for name in STATE_COLUMNS]
     return forces, new_state, failed_now
 
@@ -650,7 +651,8 @@ def _intact_element_forces(x, side_a, side_b, w, law, intact, turning):
     """Forces (4, 2) on (a_A, b_A, a_B, b_B) of an intact element: minus the gradient of
     sum_p w ((1 - D) kn <dn_p>^2 / 2 + kn <-dn_p>^2 / 2 + (1 - D) ks ds_p^2 / 2) at fixed
     damage, by the chain rule through the turning frame (``intact`` is 1 - D); without
-    ``turning`` (an element before onset) the frame is held fixed."""
+    ``turning`` (an element before onset, or locked in the elastic zone) the frame is
+    held fixed."""
     kn, ks = float(law[KN]), float(law[KS])
     p, t, n, dt_dm, dn_dm, dm_dx = _frame_derivatives(x, side_a, side_b)
     if not turning:

@@ -403,7 +403,7 @@ def _prestressed(damage, angle=0.0, onset=True):
     """The element's four nodes (a_A, b_A, a_B, b_B) with pair a opened and slid and pair
     b closed and slid the other way (Table 1's kn and ks, 9.5e12 and 1.76e13 Pa/m,
     differ), the whole turned by ``angle``; a state held at ``damage`` past onset (with
-    infinite onset separations, so the damage cannot grow), or before onset."""
+    onset separations of 1 m, so the damage cannot grow), or before onset."""
     mesh = _element()
     side_a, side_b = mesh.cohesive_side_a, mesh.cohesive_side_b
     normal, tangent = mesh.cohesive_normals[0], mesh.cohesive_tangents[0]
@@ -416,7 +416,7 @@ def _prestressed(damage, angle=0.0, onset=True):
     state = initial_state(1)
     if onset:
         state[0, ONSET] = 1.0
-        state[0, DN0] = state[0, DS0] = math.inf
+        state[0, DN0] = state[0, DS0] = 1.0
         state[0, DAMAGE] = damage
     return x @ rotation.T, side_a, side_b, 0.5 * mesh.cohesive_lengths, state
 
