@@ -198,7 +198,8 @@ class Scene:
         the cohesive ``kn``; a corner pressed into a face meets less, and the overlap
         falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
         step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
-        deepest overlap is 5.7 % of h with 1, 4.4 % with 2 (11 % smaller step, the peak
+        deepest overlap is 5.7 % of h with 1 (5.6 % after the turning-frame fix of
+        :mod:`fdem.cohesive_kernels`), 4.4 % with 2 (11 % smaller step, the peak
         unchanged to 2e-4), 3.6 % with 3. The default stays 1: with 2, the reduced
         stability suite's 30 m/s case ends at a 2.28 % energy balance error (0.38 % with
         1), above the 2 % allowed, nearly all of it contact energy taken in at one
