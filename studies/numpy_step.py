@@ -279,17 +279,16 @@ def _cohesive_forces(x, plan, weights, law, state):
     # and past onset the turning frame's force c n, + on pair a's nodes and - on pair b's
     remaining = 1.0 - state[:, DAMAGE]
     out = plan.coh_out
-    tractions = []
-    for d_n_pair, d_s_pair in ((dn_a, ds_a), (dn_b, ds_b)):
-        tractions.append((kn * d_n_pair * np.where(d_n_pair >= 0.0, remaining, 1.0),
-                          remaining * ks * d_s_pair))
-    (tn_a, ts_a), (tn_b, ts_b) = tractions
+    tn_a = kn * dn_a * np.where(dn_a >= 0.0, remaining, 1.0)
+    ts_a = remaining * ks * ds_a
+    tn_b = kn * dn_b * np.where(dn_b >= 0.0, remaining, 1.0)
+    ts_b = remaining * ks * ds_b
     c = weights * (ts_a * dn_a - tn_a * ds_a + ts_b * dn_b - tn_b * ds_b) / (2.0 * length)
     # (not for elements locked in the elastic zone: onset at infinite separations)
     c = np.where((state[:, ONSET] != 0.0) & (state[:, DN0] != np.inf), c, 0.0)
     cx = c * nx
     cy = c * ny
-    for pair, (tn, ts), sign in ((0, tractions[0], 1.0), (1, tractions[1], -1.0)):
+    for pair, tn, ts, sign in ((0, tn_a, ts_a, 1.0), (1, tn_b, ts_b, -1.0)):
         fx = weights * (tn * nx + ts * tx)
         fy = weights * (tn * ny + ts * ty)
         out[:, pair, 0] = fx + sign * cx
