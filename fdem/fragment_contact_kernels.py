@@ -1,5 +1,5 @@
 """Potential contact between fragments: triangles with free faces pressed into each other
-(numba kernels).
+and into the triangles near them (numba kernels).
 
 Notes
 -----
@@ -457,58 +457,65 @@ def moved_beyond(x, reference, nodes, distance):
 
 
 @outlined
-def candidate_pairs(x, members, triangles, skin):
-    """(contactor, target) pairs of ``members`` whose boxes, each grown by half the
-    ``skin``, overlap (a cell grid), both ways; sorted by (contactor, target)."""
-    n = len(members)
-    if n < 2:
-        return np.zeros((0, 2), dtype=np.int64)
+def candidate_pairs(x, free, triangles, skin):
+    """(contactor, target) pairs, both ways, of triangles whose boxes, each grown by half
+    the ``skin``, overlap (a cell grid), of which at least one is ``free`` (has a free
+    face); sorted by (contactor, target).
+
+    A triangle without a free face is a candidate beside a free one: when its first face
+    frees, its pairs are already in the list, so a triangle it overlaps by then (one that
+    shares only a corner with it, across an opened fan) does not enter the contact with
+    its whole overlap at once."""
+    n = len(triangles)
     box = np.empty((n, 4))
     size = 0.0
-    for j in range(n):
-        t = members[j]
+    for t in range(n):
         xs0 = x[triangles[t, 0], 0]
         xs1 = x[triangles[t, 1], 0]
         xs2 = x[triangles[t, 2], 0]
         ys0 = x[triangles[t, 0], 1]
         ys1 = x[triangles[t, 1], 1]
         ys2 = x[triangles[t, 2], 1]
-        box[j, 0] = _min3(xs0, xs1, xs2) - 0.5 * skin
-        box[j, 1] = _min3(ys0, ys1, ys2) - 0.5 * skin
-        box[j, 2] = max(xs0, max(xs1, xs2)) + 0.5 * skin
-        box[j, 3] = max(ys0, max(ys1, ys2)) + 0.5 * skin
-        size = max(size, max(box[j, 2] - box[j, 0], box[j, 3] - box[j, 1]))
+        box[t, 0] = _min3(xs0, xs1, xs2) - 0.5 * skin
+        box[t, 1] = _min3(ys0, ys1, ys2) - 0.5 * skin
+        box[t, 2] = max(xs0, max(xs1, xs2)) + 0.5 * skin
+        box[t, 3] = max(ys0, max(ys1, ys2)) + 0.5 * skin
+        size = max(size, max(box[t, 2] - box[t, 0], box[t, 3] - box[t, 1]))
     x0 = box[:, 0].min()
     y0 = box[:, 1].min()
     nx = int((box[:, 2].max() - x0) / size) + 1
     ny = int((box[:, 3].max() - y0) / size) + 1
     # each box in the cell of its lower corner; boxes are at most one cell wide, so a box
-    # meets only boxes of its own cell and of the cells below and to the left
+    # meets only boxes of its own and the eight neighbouring cells
     cell = np.empty(n, dtype=np.int64)
-    for j in range(n):
-        cell[j] = int((box[j, 0] - x0) / size) * ny + int((box[j, 1] - y0) / size)
+    for t in range(n):
+        cell[t] = int((box[t, 0] - x0) / size) * ny + int((box[t, 1] - y0) / size)
     order = np.argsort(cell, kind="mergesort")
     start = np.zeros(nx * ny + 1, dtype=np.int64)
-    for j in range(n):
-        start[cell[j] + 1] += 1
+    for t in range(n):
+        start[cell[t] + 1] += 1
     for q in range(nx * ny):
         start[q + 1] += start[q]
     found = []
-    for i in range(n):
-        c = members[i]
-        cx = int((box[i, 0] - x0) / size)
-        cy = int((box[i, 1] - y0) / size)
+    for c in range(n):
+        if not free[c]:
+            continue
+        cx = int((box[c, 0] - x0) / size)
+        cy = int((box[c, 1] - y0) / size)
         for gx in range(max(cx - 1, 0), min(cx + 1, nx - 1) + 1):
             for gy in range(max(cy - 1, 0), min(cy + 1, ny - 1) + 1):
                 q = gx * ny + gy
                 for m in range(start[q], start[q + 1]):
-                    j = order[m]
-                    if j == i:
+                    t = order[m]
+                    if t == c:
                         continue
-                    if box[j, 0] > box[i, 2] or box[j, 2] < box[i, 0] or box[j, 1] > box[i, 3] \
-                            or box[j, 3] < box[i, 1]:
+                    if box[t, 0] > box[c, 2] or box[t, 2] < box[c, 0] or box[t, 1] > box[c, 3] \
+                            or box[t, 3] < box[c, 1]:
                         continue
-                    found.append((c, members[j]))
+                    found.append((c, t))
+                    if not free[t]:
+                        # a free target finds this pair itself, the other way round
+                        found.append((t, c))
     pairs = np.empty((len(found), 2), dtype=np.int64)
     for p in range(len(found)):
         pairs[p, 0] = found[p][0]

@@ -174,8 +174,9 @@ class Scene:
         Platen strain between snapshots (``outputs=("snapshots",)``), default 2e-4; one
         is also taken at the start and at the end.
     fragment_contact : bool
-        Contact between the triangles that own a free face (the boundary and the faces of
-        failed cohesive elements), active once a face is free: Munjiza's potential with
+        Contact of the triangles that own a free face (the boundary and the faces of
+        failed cohesive elements) with each other and with the triangles near them,
+        active once a face is free: Munjiza's potential with
         exact forces, handed over smoothly from a failed pair's compression penalty
         (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
     handover_window : (float, float)

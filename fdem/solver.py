@@ -137,7 +137,8 @@ class _State:
                                   else np.zeros(0))
 
     def rebuild_contact(self, scene: Scene) -> None:
-        """Candidate pairs among the triangles with a free face, and the skin reference.
+        """Candidate pairs of the triangles with a free face and the triangles near them,
+        and the skin reference.
 
         Nothing is built before a face is free (or, for a mesh of several bodies, before
         the start): until then the boundary cannot touch another part. The energy of the
@@ -148,11 +149,12 @@ class _State:
         if not failed.any() and scene.n_parts == 1:
             return
         mesh = scene.mesh
-        members = np.unique(np.concatenate([mesh.boundary_triangles,
-                                            mesh.cohesive_triangles[failed].ravel()]))
+        free = np.zeros(scene.n_triangles, dtype=np.bool_)
+        free[mesh.boundary_triangles] = True
+        free[mesh.cohesive_triangles[failed].ravel()] = True
         before = self.fragment_energy(scene)
         old, springs = self.pairs, self.pair_springs
-        self.pairs = candidate_pairs(self.x, members, self.triangles, scene.contact_skin)
+        self.pairs = candidate_pairs(self.x, free, self.triangles, scene.contact_skin)
         # the friction springs of the pairs kept (both lists are sorted by this key)
         self.pair_springs = np.zeros((len(self.pairs), 3))
         if len(old) and len(self.pairs):
@@ -164,7 +166,8 @@ class _State:
             self.pair_springs[kept] = springs[at[kept]]
         after = self.fragment_energy(scene)
         self.clock[CLOCK_COLUMNS.index("fragment_created")] += after - before
-        self.fragment_nodes = np.unique(self.triangles[members].ravel())
+        # a triangle in no pair is farther than the skin from every free face
+        self.fragment_nodes = np.unique(self.triangles[self.pairs].ravel())
         self.built_at = self.x[self.fragment_nodes].copy()
 
     @property

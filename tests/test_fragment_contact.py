@@ -149,8 +149,8 @@ def test_a_deforming_pair_returns_its_work():
 
 
 def test_candidates_equal_a_brute_force_search():
-    """The cell grid finds every pair of member triangles whose boxes (grown by half the
-    skin each) meet, both ways."""
+    """The cell grid finds every pair of triangles whose boxes (grown by half the skin
+    each) meet and of which at least one is free, both ways."""
     rng = np.random.default_rng(5)
     theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     scene = fdem.compression_scene(2e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
@@ -158,21 +158,23 @@ def test_candidates_equal_a_brute_force_search():
     x = scene.points + rng.normal(0.0, 2e-5, scene.points.shape)
     # the upper half slides over the lower one
     x[scene.points[:, 1] > 0] += [0.4e-3, -0.6e-3]
-    members = np.unique(rng.choice(scene.n_triangles, scene.n_triangles // 2))
+    free = rng.random(scene.n_triangles) < 0.3
     tri = scene.triangles
     skin = scene.contact_skin
     expected = []
-    for c in members:
-        for t in members:
-            if c == t:
+    for c in range(scene.n_triangles):
+        for t in range(scene.n_triangles):
+            if c == t or not (free[c] or free[t]):
                 continue
             lo_c, hi_c = x[tri[c]].min(axis=0) - skin / 2, x[tri[c]].max(axis=0) + skin / 2
             lo_t, hi_t = x[tri[t]].min(axis=0) - skin / 2, x[tri[t]].max(axis=0) + skin / 2
             if np.all(lo_t <= hi_c) and np.all(hi_t >= lo_c):
                 expected.append((int(c), int(t)))
+    got = candidate_pairs(x, free, tri, skin)
     assert len(expected) > 50
-    got = candidate_pairs(x, members, tri, skin)
-    assert sorted(map(tuple, got.tolist())) == sorted(expected)
+    # both kinds of pair are there: free with free and free with not free
+    assert {free[c] and free[t] for c, t in expected} == {True, False}
+    assert list(map(tuple, got.tolist())) == sorted(expected)
 
 
 def _two_blocks(size):
