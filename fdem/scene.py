@@ -104,6 +104,10 @@ class Stop:
 
 #: Default stop: the force has fallen to half the first major peak, or 5 % platen strain.
 DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
+#: Compression, in units of ``tn0``, under which the copies of a corner may part
+#: elastically (by ``sigma / kn``, ``CORNER_COMPRESSION delta_n0``) before the corner window
+#: opens: the window starts at twice that at least (:attr:`Scene.handover`).
+CORNER_COMPRESSION = 15.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -192,20 +196,24 @@ class Scene:
         around an opening corner overlap while their contact is only partly on. With the
         edge window (0.2, 0.5) for these pairs too (before this option) 41 of the 180
         Table 2 runs overlapped by more than 5 % of h, up to 11.4 %; with (0.02, 0.1) none
-        does, up to 4.2 % (README).
+        does, up to 4.2 % (README). Where ``c0`` times the mean edge length is below
+        ``2 CORNER_COMPRESSION delta_n0`` (a penalty softer than Table 1's kn at 0.8 mm),
+        both ends are widened in proportion to start there: with a soft kn, intact
+        corner-sharing triangles part that far and overlap before any face is free
+        (:attr:`handover`).
     fragment_penalty : float
         Factor ``f`` on the fragment-contact penalty, ``k_t = f kn hbar_t / 2``
         (:attr:`fragment_contact_stiffness`). 1 (the default) makes a straight face meet
         the cohesive ``kn``; a corner pressed into a face meets less, and the overlap
         falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
         step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
-        deepest overlap is 5.7 % of h with 1 (5.6 % after the turning-frame fix of
-        :mod:`fdem.cohesive_kernels`), 4.4 % with 2 (11 % smaller step, the peak
-        unchanged to 2e-4), 3.6 % with 3. The default stays 1: with 2, the reduced
-        stability suite's 30 m/s case ends at a 2.28 % energy balance error (0.38 % with
-        1), above the 2 % allowed, nearly all of it contact energy taken in at one
-        failure event by triangles that overlapped before their faces were free; at
-        safety 0.4 it reads 0.42 % (README).
+        deepest overlap is 5.6 % of h with 1, 4.3 % with 2 (13 % more steps, the peak
+        moved by 2e-4), 3.6 % with 3. With 2 the full stability suite passes (its 30 m/s
+        case read 2.28 % before a candidate pair needed only one free triangle, 0.14 %
+        since), but the default stays 1: with 2 the Brazilian disc between jaws is not
+        yet in two parts at a quarter of its peak, and the fragment friction of the
+        broken 10 mm disc loses energy in some step (``tests/test_crushing.py``), both
+        undiagnosed (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
@@ -483,11 +491,22 @@ class Scene:
     def handover(self) -> tuple[float, float]:
         """Separations ``(s0, s1, c0, c1)`` (m) of a shared corner's copies over which
         contact between the two triangles fades in and a failed pair's penalty fades out:
-        :attr:`handover_window` and :attr:`corner_window` times the mean edge length."""
+        :attr:`handover_window` and :attr:`corner_window` times the mean edge length, the
+        corner window widened to start at ``2 CORNER_COMPRESSION delta_n0`` at least.
+
+        The copies of a corner part by ``sigma / kn`` under a compression ``sigma``; a
+        corner window that opened below that would put intact corner-sharing triangles in
+        contact with the overlap the cohesive penalty lets them build, all at once when
+        the first face frees (0.8 % of the work in the reduced stability suite's 1 mm
+        Table 1 particle, ``kn h / E = 0.063``, before the floor)."""
         # in tenths of the mean edge length, the skin (the default edge window is 2 and 5
         # skins, as when it was fixed)
-        return tuple(fraction / 0.1 * self.contact_skin
-                     for fraction in (*self.handover_window, *self.corner_window))
+        s0, s1, c0, c1 = (fraction / 0.1 * self.contact_skin
+                          for fraction in (*self.handover_window, *self.corner_window))
+        if self.law is not None:
+            scale = max(1.0, 2.0 * CORNER_COMPRESSION * self.law.delta_n0 / c0)
+            c0, c1 = scale * c0, scale * c1
+        return s0, s1, c0, c1
 
     @cached_property
     def edge_lengths(self) -> np.ndarray:

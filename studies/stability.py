@@ -349,14 +349,29 @@ def _pair_call(which: int, law: str, remesh: bool = False) -> Callable[[Size], C
     return build
 
 
+def active_limit(call: Call) -> float:
+    """Stable limit (s) of the terms that act before a face fails: the scene's without
+    the fragment-contact term, which can set the computed limit but acts only later."""
+    options = {**call.options, "fragment_contact": False}
+    return fdem.compression_scene(call.particle, **options).time_step.limit
+
+
 def _forced_dt_call(factor: float, force: bool) -> Callable[[Size], Call]:
+    """``dt = factor x`` the computed limit, refused unless ``force``; forced, ``factor x``
+    the limit of the terms active in its short run (:func:`active_limit`), so that the
+    run does go unstable whichever term sets the computed limit."""
     def build(size: Size) -> Call:
         call = _disc_call(size)
         limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
-        options = {**call.options, "dt": factor * limit, "force_dt": force}
-        if force:
-            options["stop"] = SHORT_STOP
-        return Call(call.particle, options, f"dt = {factor:g} x the computed limit {limit:.4g} s")
+        if not force:
+            return Call(call.particle, {**call.options, "dt": factor * limit},
+                        f"dt = {factor:g} x the computed limit {limit:.4g} s")
+        active = active_limit(call)
+        options = {**call.options, "dt": factor * active, "force_dt": True, "stop": SHORT_STOP}
+        return Call(call.particle, options,
+                    f"dt = {factor:g} x the limit {active:.4g} s of the terms active before "
+                    f"a face fails ({factor * active / limit:.3g} x the computed limit "
+                    f"{limit:.4g} s)")
     return build
 
 
@@ -433,7 +448,7 @@ CASES: tuple[Case, ...] = (
     Case("dt_above_limit", f"dt = {REFUSED_DT_FACTOR:g} x limit, not forced",
          _forced_dt_call(REFUSED_DT_FACTOR, force=False), expected="UnstableTimeStepError",
          message=("above the stable limit", "use dt <=", "force_dt")),
-    Case("dt_forced_unstable", f"dt = {UNSTABLE_DT_FACTOR:g} x limit, force_dt",
+    Case("dt_forced_unstable", f"dt = {UNSTABLE_DT_FACTOR:g} x active limit, force_dt",
          _forced_dt_call(UNSTABLE_DT_FACTOR, force=True), expected="InstabilityError",
          message=("stable limit", "lower the time step")),
 )

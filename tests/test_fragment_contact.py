@@ -12,6 +12,7 @@ from fdem.fragment_contact_kernels import (
     fragment_contact,
     overlap_energy,
 )
+from fdem.scene import CORNER_COMPRESSION
 
 TRIANGLE = np.array([[0.0, 0.0], [1.0e-3, 0.1e-3], [0.3e-3, 0.9e-3]])
 
@@ -220,6 +221,25 @@ def _interface_overlap(mesh, positions):
     lower = lower[np.argsort(positions[lower, 0])]
     surface = np.interp(positions[upper, 0], positions[lower, 0], positions[lower, 1])
     return surface - positions[upper, 1]
+
+
+def test_corner_window_starts_above_the_elastic_parting_of_the_corners():
+    """``corner_window`` is (0.02, 0.1) mean edge lengths with Table 1's kn at 1 mm; on a
+    finer mesh at the same kn it starts at ``2 x 15 delta_n0``, the parting of a corner's
+    copies under a compression of 15 tn0, and keeps its shape. The edge window stays."""
+    theta = np.linspace(0, 2 * np.pi, 200, endpoint=False)
+    disc = np.column_stack([np.cos(theta), np.sin(theta)])
+    coarse = fdem.compression_scene(5e-3 * disc, mesh_size=1e-3)
+    fine = fdem.compression_scene(1e-3 * disc, mesh_size=0.25e-3)
+    for scene in (coarse, fine):
+        hbar = scene.edge_lengths.mean()
+        s0, s1, c0, c1 = scene.handover
+        assert (s0, s1) == pytest.approx((0.2 * hbar, 0.5 * hbar))
+        assert c1 / c0 == pytest.approx(5.0)
+        floor = 2 * CORNER_COMPRESSION * scene.law.delta_n0
+        assert c0 == pytest.approx(max(0.02 * hbar, floor))
+    assert coarse.handover[2] > 1.1 * 2 * CORNER_COMPRESSION * coarse.law.delta_n0
+    assert fine.handover[2] > 1.5 * 0.02 * fine.edge_lengths.mean()
 
 
 def test_fragment_penalty_scales_the_contact_and_its_time_step():

@@ -110,6 +110,16 @@ def test_size_effect_at_one_law_is_reported_with_l_ch_over_d(suite, law):
     assert f"size effect: strength 1 m / 1 mm = {ratio:.4f}" in large["note"]
 
 
+def test_soft_penalty_takes_in_no_contact_energy_at_its_first_failure(suite):
+    """The 1 mm Table 1 particle (``kn h / E = 0.063`` here) lets intact corner-sharing
+    triangles part by ``sigma / kn`` and overlap before any face frees. With a corner
+    window opening below that, the first candidate list took their overlap in at once:
+    0.8 % of the work, the whole of its 0.81 % energy error (1.59 % with
+    ``fragment_penalty=2``). With the window floored at that parting
+    (``fdem.scene.CORNER_COMPRESSION``) it reads 0.18 %."""
+    assert suite["size_table1_1mm"]["energy_error"] < 0.005
+
+
 def test_inadmissible_law_is_refused_at_construction():
     with pytest.raises(fdem.InadmissibleLawError,
                        match="softening branch does not exist.*allowed is GIc >"):
@@ -124,11 +134,16 @@ def test_time_step_above_the_limit_is_refused_unless_forced(suite):
     limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit.*force_dt"):
         fdem.crush(call.particle, **call.options, dt=1.1 * limit)
+    # forced, above the limit of the terms acting before a face fails (the fragment
+    # term, which may set the computed limit, acts only after)
+    active = stability.active_limit(call)
+    assert active >= limit
     with pytest.raises(fdem.InstabilityError) as info:
-        fdem.crush(call.particle, **call.options, dt=stability.UNSTABLE_DT_FACTOR * limit,
+        fdem.crush(call.particle, **call.options, dt=stability.UNSTABLE_DT_FACTOR * active,
                    force_dt=True, stop=stability.SHORT_STOP)
     error = info.value
-    assert error.dt / error.dt_limit == pytest.approx(stability.UNSTABLE_DT_FACTOR)
+    assert error.dt_limit == pytest.approx(limit)
+    assert error.dt / active == pytest.approx(stability.UNSTABLE_DT_FACTOR)
     assert 0 < error.step < 1000
     assert suite["dt_forced_unstable"]["steps"] == error.step
 
