@@ -68,7 +68,12 @@ from .cohesive_kernels import (
 )
 from .config import driver, kernel, outlined
 from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
-from .fragment_contact_kernels import fragment_contact, fragment_energy, moved_beyond
+from .fragment_contact_kernels import (
+    fragment_contact,
+    fragment_energy,
+    moved_beyond,
+    spring_energy,
+)
 from .triangle_kernels import corner_major, triangle_block, triangle_forces, triangle_jacobian
 
 __all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
@@ -258,7 +263,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
             slot_table, buffer, stop_on_failure, fragments, pairs, corners, contact_stiffness,
             contact_force, fragment_nodes, built_at, half_skin, pair_springs, friction_force,
-            friction_before, threads=1):
+            threads=1):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
     ``x, v, a`` are positions, velocities and accelerations at the current full step;
@@ -274,11 +279,9 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     Fragment contact (``fragments``): the forces of the candidate pairs
     (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``;
     with friction between fragments (``law[friction] > 0``) the tangential springs of the
-    pairs' faces (``pair_springs``, (pairs, 3)) are updated, their forces go to
-    ``friction_force`` too, ``friction_before`` keeps those of the step before, and the
-    work done against them, the trapezoid ``-(f_n + f_{n+1}) . (x_{n+1} - x_n) / 2`` per
-    node (the work the leapfrog does with them: dissipated, or held in the springs), is
-    added to the clock's ``fragment_sliding``.
+    pairs' faces (``pair_springs``, (pairs, 6)) are updated, their forces go to
+    ``friction_force`` too, and the energy their returns onto the Coulomb cone dissipate
+    is added to the clock's ``fragment_sliding``.
     ``slot_table`` (:attr:`fdem.Scene.force_table`) is updated in place: the entries of the
     side-B nodes of cohesive elements past onset are pointed at their own rows.
     ``threads`` is the number of threads the parallel loops run on
@@ -384,22 +387,15 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                 if coulomb > 0.0:
                     friction_force[i, 0] = 0.0
                     friction_force[i, 1] = 0.0
-            depth = fragment_contact(nodes_x, pairs, triangles, corners, contact_stiffness,
-                                     window, contact_force, nodes_v, dt, coulomb,
-                                     pair_springs, friction_force)
+            depth, lost = fragment_contact(nodes_x, pairs, triangles, corners,
+                                           contact_stiffness, window, contact_force, nodes_v,
+                                           dt, coulomb, pair_springs, friction_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
             if coulomb > 0.0:
-                lost = 0.0
                 for j in range(len(fragment_nodes)):
                     i = fragment_nodes[j]
-                    fx = friction_force[i, 0]
-                    fy = friction_force[i, 1]
-                    lost -= 0.5 * dt * ((friction_before[i, 0] + fx) * vc[0, i]
-                                        + (friction_before[i, 1] + fy) * vc[1, i])
-                    friction_before[i, 0] = fx
-                    friction_before[i, 1] = fy
-                    contact_force[i, 0] += fx
-                    contact_force[i, 1] += fy
+                    contact_force[i, 0] += friction_force[i, 0]
+                    contact_force[i, 1] += friction_force[i, 1]
                 clock[FRAGMENT_SLIDING] += lost
             moved = moved_beyond(nodes_x, built_at, fragment_nodes, half_skin)
         if failed > 0 or onsets > 0:
@@ -453,7 +449,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 @kernel
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
              state, contact_nodes, contact_weights, platen, friction_state, friction_work,
-             damping_work, y_top, pairs, corners, contact_stiffness, sliding=0.0):
+             damping_work, y_top, pairs, corners, contact_stiffness, springs, sliding=0.0):
     """The energy account of the current state (J per unit thickness), in a fixed order.
 
     Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
@@ -464,7 +460,9 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
     platen penetration, the number of failed elements and the largest damage, the
     half-widths of the platen contacts; ``fragment_contact`` is the energy of the
-    fragment-contact ``pairs`` (:func:`fdem.fragment_contact_kernels.fragment_energy`),
+    fragment-contact ``pairs`` (:func:`fdem.fragment_contact_kernels.fragment_energy`)
+    and of their tangential ``springs``
+    (:func:`fdem.fragment_contact_kernels.spring_energy`),
     ``failed_overlap`` the deepest overlap
     of the faces of a failed cohesive element (its compression penalty), ``failed_slip``
     their largest tangential slip over the reference face length, ``fragment_friction``
@@ -521,8 +519,9 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[12] = max_damage
     result[13] = half_top
     result[14] = half_bottom
-    result[15] = fragment_energy(x, pairs, triangles, corners, contact_stiffness,
-                                 _window(law))
+    result[15] = (fragment_energy(x, pairs, triangles, corners, contact_stiffness,
+                                  _window(law))
+                  + spring_energy(springs))
     result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state, law[FADE1])
     result[18] = sliding_faces + sliding
     return result

@@ -49,11 +49,14 @@ target's barycentric frame). Their relative sliding along the face, ``v_t dt`` w
 velocities), loads a tangential spring of the face, ``T <- T + k_s v_t dt`` with ``k_s =
 F_n / depth`` (the face's secant normal stiffness, so the time step that holds the normal
 penalty holds it too), returned onto ``|T| <= mu F_n``; the contactor feels ``-T e`` and
-the target ``T e``, with the same weights. ``T`` is kept per pair and face (``springs``,
-carried through the rebuilds of the candidate list) and set to 0 when the face leaves
-the target, where ``F_n`` and so the cap have gone to 0. A stuck pair is held (static
-friction), a sliding one carries ``mu F_n``. The pair of forces acts at one point, so
-momentum and angular momentum are kept.
+the target ``T e``, with the same weights. ``T`` and ``k_s`` are kept per pair and face
+(``springs``, carried through the rebuilds of the candidate list); the spring holds
+``T^2 / (2 k_s)`` (:func:`spring_energy`), and a return onto the cone dissipates the cap
+times the slip it cancels, ``mu F_n (|T_trial| - mu F_n) / k_s``, as at the platens. A
+face that leaves the target (where ``F_n``, and so the cap, have gone to 0) drops its
+spring and the little energy left in it, counted as dissipated. A stuck pair is held
+(static friction), a sliding one carries ``mu F_n``. The pair of forces acts at one
+point, so momentum and angular momentum are kept.
 
 Two bodies interpenetrating by ``d`` along a straight face meet each other's potential
 from both sides: the normal force per unit length is ``(k_t / h_t + k_c / h_c) d`` with
@@ -72,7 +75,7 @@ import numpy as np
 from .config import kernel, outlined
 
 __all__ = ["candidate_pairs", "edge_in_triangle", "fragment_contact", "fragment_energy",
-           "handover", "overlap_energy"]
+           "handover", "overlap_energy", "spring_energy"]
 
 
 @kernel
@@ -289,19 +292,30 @@ def _corners(x, triangles, t, out):
 
 
 @kernel
+def _drop_spring(springs, p, e):
+    """Set spring ``e`` of pair ``p`` to 0; return the energy it held."""
+    held = 0.0
+    if springs[p, 3 + e] > 0.0:
+        held = 0.5 * springs[p, e] * springs[p, e] / springs[p, 3 + e]
+    springs[p, e] = 0.0
+    springs[p, 3 + e] = 0.0
+    return held
+
+
+@kernel
 def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, i2, j1, j2,
                    j3, springs, p, e, friction):
     """Load the tangential spring of face ``e`` (``a -> b``) of pair ``p`` by the face's
     sliding in its target (nodes ``t0, t1, t2``), return it onto the Coulomb cone and add
-    its forces to ``friction`` (module notes)."""
+    its forces to ``friction`` (module notes). Returns the energy dissipated."""
     total = i1 + i2
     if total <= 0.0:
-        springs[p, e] = 0.0
-        return
+        return _drop_spring(springs, p, e)
     length = math.hypot(bx - ax, by - ay)
     ex = (bx - ax) / length
     ey = (by - ay) / length
     normal = k * length * total
+    stiffness = normal / depth
     wa = i1 / total
     wb = i2 / total
     w0 = j1 / total
@@ -311,11 +325,14 @@ def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, 
              * ex
              + (wa * v[na, 1] + wb * v[nb, 1] - w0 * v[t0, 1] - w1 * v[t1, 1] - w2 * v[t2, 1])
              * ey)
-    tension = springs[p, e] + normal / depth * slide * dt
+    tension = springs[p, e] + stiffness * slide * dt
     cap = mu * normal
+    dissipated = 0.0
     if abs(tension) > cap:
+        dissipated = cap * (abs(tension) - cap) / stiffness
         tension = math.copysign(cap, tension)
     springs[p, e] = tension
+    springs[p, 3 + e] = stiffness
     fx = -tension * ex
     fy = -tension * ey
     friction[na, 0] += wa * fx
@@ -328,6 +345,7 @@ def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, 
     friction[t1, 1] -= w1 * fy
     friction[t2, 0] -= w2 * fx
     friction[t2, 1] -= w2 * fy
+    return dissipated
 
 
 @outlined
@@ -337,13 +355,15 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
 
     ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``window`` the
     handover windows ``(s0, s1, c0, c1)`` (module notes). With ``mu > 0`` the tangential
-    springs ``springs`` (pairs, 3) of the contactor faces are updated (module notes; ``v``
-    the half-step velocities, ``dt`` the step) and their forces added to ``friction``
-    (n, 2). Returns the deepest penetration of a contactor edge into its target (distance
-    from the target's nearest edge) among pairs in contact. Pairs are visited in their
-    stored order, so the sums do not depend on threads.
+    springs ``springs`` (pairs, 6: the tensions ``T`` of the three contactor faces, then
+    their stiffnesses ``k_s``) are updated (module notes; ``v`` the half-step velocities,
+    ``dt`` the step) and their forces added to ``friction`` (n, 2). Returns the deepest
+    penetration of a contactor edge into its target (distance from the target's nearest
+    edge) among pairs in contact, and the energy friction dissipated. Pairs are visited in
+    their stored order, so the sums do not depend on threads.
     """
     deepest = 0.0
+    dissipated = 0.0
     tc = np.empty((3, 2))
     cc = np.empty((3, 2))
     for p in range(len(pairs)):
@@ -353,7 +373,7 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
         if weight == 0.0:
             if mu > 0.0:
                 for e in range(3):
-                    springs[p, e] = 0.0
+                    dissipated += _drop_spring(springs, p, e)
             continue
         _corners(x, triangles, t, tc)
         _corners(x, triangles, c, cc)
@@ -373,7 +393,7 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
                 tc[1, 1], tc[2, 0], tc[2, 1])
             if depth <= 0.0:
                 if mu > 0.0:
-                    springs[p, e] = 0.0
+                    dissipated += _drop_spring(springs, p, e)
                 continue
             touched = True
             deepest = max(deepest, depth)
@@ -393,9 +413,10 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
             fx2 += kx * j3
             fy2 += ky * j3
             if mu > 0.0:
-                _face_friction(v, dt, mu, k, cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], depth,
-                               na, nb, triangles[t, 0], triangles[t, 1], triangles[t, 2], i1,
-                               i2, j1, j2, j3, springs, p, e, friction)
+                dissipated += _face_friction(
+                    v, dt, mu, k, cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], depth, na, nb,
+                    triangles[t, 0], triangles[t, 1], triangles[t, 2], i1, i2, j1, j2, j3,
+                    springs, p, e, friction)
         if not touched:
             continue
         # the area term of the target's derivative: -(U / A) dA / dx_j
@@ -422,7 +443,7 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
         force[t1, 1] += fy1 + scale * (tc[0, 0] - tc[2, 0])
         force[t2, 0] += fx2 + scale * (tc[0, 1] - tc[1, 1])
         force[t2, 1] += fy2 + scale * (tc[1, 0] - tc[0, 0])
-    return deepest
+    return deepest, dissipated
 
 
 @outlined
@@ -440,6 +461,18 @@ def fragment_energy(x, pairs, triangles, corners, stiffness, window):
         _corners(x, triangles, t, tc)
         _corners(x, triangles, c, cc)
         total += weight * stiffness[t] * overlap_energy(cc, tc)
+    return total
+
+
+@outlined
+def spring_energy(springs):
+    """``sum T^2 / (2 k_s)`` over the loaded tangential springs (pairs, 6) of the pairs'
+    faces (J per unit thickness)."""
+    total = 0.0
+    for p in range(len(springs)):
+        for e in range(3):
+            if springs[p, 3 + e] > 0.0:
+                total += 0.5 * springs[p, e] * springs[p, e] / springs[p, 3 + e]
     return total
 
 

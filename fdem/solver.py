@@ -127,9 +127,8 @@ class _State:
         self.triangles = np.ascontiguousarray(scene.triangles)
         self.contact_force = np.zeros((scene.n_nodes, 2))
         self.friction_force = np.zeros((scene.n_nodes, 2))
-        self.friction_before = np.zeros((scene.n_nodes, 2))
         self.pairs = np.zeros((0, 2), dtype=np.int64)
-        self.pair_springs = np.zeros((0, 3))
+        self.pair_springs = np.zeros((0, 6))
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
         self.fragments = scene.has_fragment_contact
@@ -156,7 +155,7 @@ class _State:
         old, springs = self.pairs, self.pair_springs
         self.pairs = candidate_pairs(self.x, free, self.triangles, scene.contact_skin)
         # the friction springs of the pairs kept (both lists are sorted by this key)
-        self.pair_springs = np.zeros((len(self.pairs), 3))
+        self.pair_springs = np.zeros((len(self.pairs), 6))
         if len(old) and len(self.pairs):
             key = scene.n_triangles
             old_keys = old[:, 0] * key + old[:, 1]
@@ -236,8 +235,7 @@ class _State:
             stop_on_failure, self.fragments, self.pairs, scene.triangle_corners,
             self.contact_stiffness,
             self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin,
-            self.pair_springs, self.friction_force, self.friction_before,
-            numba.get_num_threads())
+            self.pair_springs, self.friction_force, numba.get_num_threads())
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(
@@ -247,7 +245,8 @@ class _State:
             self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
             self.platen, self.friction_state, self.friction_work, self.damping_work,
             self.clock[CLOCK_COLUMNS.index("y_top")], self.pairs, scene.triangle_corners,
-            self.contact_stiffness, self.clock[CLOCK_COLUMNS.index("fragment_sliding")])
+            self.contact_stiffness, self.pair_springs,
+            self.clock[CLOCK_COLUMNS.index("fragment_sliding")])
         terms = dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
         # deepest fragment-contact penetration since the last sample
         depth = CLOCK_COLUMNS.index("fragment_depth")

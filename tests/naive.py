@@ -395,7 +395,7 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b,
              weights, law, state, contact_nodes, contact_weights, platen, friction_state,
              friction_work, damping_work, y_top, pairs=(), corners=None, contact_stiffness=(),
-             sliding=0.0):
+             springs=(), sliding=0.0):
     """The energy account as an array in the order of ``ENERGY_COLUMNS``.
 
     ``kinetic_shadow = -dt^2 / 8 sum m |a|^2`` (with ``kinetic``, the leapfrog kinetic
@@ -432,6 +432,10 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
                     float(law[CORNER0]), float(law[CORNER1]))
         * float(contact_stiffness[t]) * overlap_energy(x[triangles[c]], x[triangles[t]])
         for c, t in pairs)
+    # the tangential springs of the pairs' faces: T^2 / (2 k_s), tensions then stiffnesses
+    account["fragment_contact"] += sum(
+        0.5 * float(row[e]) ** 2 / float(row[3 + e]) for row in springs for e in range(3)
+        if row[3 + e] > 0)
     for k in range(len(side_a)):
         if state[k][columns["failed"]] == 0.0:
             continue
@@ -752,13 +756,17 @@ def pair_friction(x, v, dt, mu, k, contactor, target, springs, face_integrals):
     face, from the integrals ``face_integrals(p1, p2, corners)`` -> ``(I_1, I_2, J_1, J_2,
     J_3, depth)``: the face's normal force ``F_n = k L (I_1 + I_2)`` acts at points its
     nodes carry with weights ``I_a / sum I`` and the target's with ``J_j / sum I``; their
-    sliding ``v_t dt`` along the face loads its spring ``T + (F_n / depth) v_t dt``, kept
-    within ``mu F_n``; ``-T e`` acts on the contactor, ``T e`` on the target.
+    sliding ``v_t dt`` along the face loads its spring ``T + k_s v_t dt``, ``k_s = F_n /
+    depth``, kept within ``mu F_n``; ``-T e`` acts on the contactor, ``T e`` on the target.
+    The return dissipates the cap times the slip it cancels; a face out of the target
+    drops its spring, and the energy ``T^2 / (2 k_s)`` it held is dissipated.
 
-    Returns the forces (n, 2) and the new springs (3,) (0 for a face out of the target).
+    ``springs`` is (6,): the three tensions, then the three stiffnesses. Returns the forces
+    (n, 2), the new springs (6,) (0 for a face out of the target) and the dissipation.
     """
     force = np.zeros((len(x), 2))
-    new = [0.0, 0.0, 0.0]
+    new = [0.0] * 6
+    dissipated = 0.0
     corners = np.array([x[i] for i in target], dtype=float)
     for e in range(3):
         a, b = int(contactor[e]), int(contactor[(e + 1) % 3])
@@ -766,16 +774,20 @@ def pair_friction(x, v, dt, mu, k, contactor, target, springs, face_integrals):
         *integrals, depth = face_integrals(p1, p2, corners)
         total = integrals[0] + integrals[1]
         if depth <= 0.0 or total <= 0.0:
+            if springs[3 + e] > 0:
+                dissipated += 0.5 * float(springs[e]) ** 2 / float(springs[3 + e])
             continue
         length = float(np.linalg.norm(p2 - p1))
         direction = (p2 - p1) / length
         normal = k * length * total
+        stiffness = normal / depth
         carriers = [(a, integrals[0] / total), (b, integrals[1] / total)]
         carriers += [(int(target[j]), -integrals[2 + j] / total) for j in range(3)]
         relative = sum(w * np.asarray(v[i], dtype=float) for i, w in carriers)
-        tension = float(springs[e]) + normal / depth * float(relative @ direction) * dt
-        tension = max(-mu * normal, min(mu * normal, tension))  # the Coulomb cone
-        new[e] = tension
+        trial = float(springs[e]) + stiffness * float(relative @ direction) * dt
+        tension = max(-mu * normal, min(mu * normal, trial))  # the Coulomb cone
+        dissipated += abs(tension) * (abs(trial) - abs(tension)) / stiffness
+        new[e], new[3 + e] = tension, stiffness
         for i, w in carriers:
             force[i] -= w * tension * direction
-    return force, np.array(new)
+    return force, np.array(new), dissipated

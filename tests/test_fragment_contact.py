@@ -11,6 +11,7 @@ from fdem.fragment_contact_kernels import (
     edge_in_triangle,
     fragment_contact,
     overlap_energy,
+    spring_energy,
 )
 from fdem.scene import CORNER_COMPRESSION
 
@@ -70,16 +71,17 @@ WINDOWS = np.array([*WINDOW, *CORNER])
 
 def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, springs=None):
     """Forces of the pair (contactor 0, target 1) on the six nodes (and with ``mu > 0``
-    their friction forces, and the pair's updated springs)."""
+    their friction forces, the pair's updated springs and the energy they dissipated)."""
     x = np.vstack([contactor, target])
     force = np.zeros_like(x)
     friction = np.zeros_like(x)
     v = np.zeros_like(x) if v is None else v
-    springs = np.zeros((1, 3)) if springs is None else np.array(springs, dtype=float)
-    depth = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
-                             np.array([k, k]), WINDOWS, force, v, dt, mu, springs, friction)
+    springs = np.zeros((1, 6)) if springs is None else np.array(springs, dtype=float)
+    depth, dissipated = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
+                                         np.array([k, k]), WINDOWS, force, v, dt, mu, springs,
+                                         friction)
     if mu > 0.0:
-        return force, depth, friction, springs[0]
+        return force, depth, friction, springs[0], dissipated
     return force, depth
 
 
@@ -274,9 +276,9 @@ def test_fragment_penalty_scales_the_contact_and_its_time_step():
 def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     """The two blocks of different widths spread apart differently under the load, so
     their faces would slide: with friction 0.5 the interface holds (the work done against
-    it is the energy in its springs and the little that slips), the balance stays closed,
-    and the held interface stiffens the pair. (The springs may give back some of their
-    energy between samples; the account grows overall.)"""
+    it goes to its springs, counted with the contact energy, and the little that slips is
+    dissipated, a term that only grows), the balance stays closed, and the held interface
+    stiffens the pair."""
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
@@ -285,8 +287,11 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     free, held = (run.history for run in runs)
     assert free["fragment_friction"][-1] == 0.0
     dissipated = held["fragment_friction"]
-    assert dissipated[-1] > 1e-4 * held["external_work"][-1]
-    assert np.diff(dissipated).min() > -0.1 * dissipated[-1]
+    assert dissipated[-1] > 0.0
+    assert np.diff(dissipated).min() >= 0.0
+    # the springs hold (1.6e-4 J/m) far more than slips (3.7e-6 J/m)
+    springs = held["fragment_contact"][-1] - free["fragment_contact"][-1]
+    assert springs > 10 * dissipated[-1]
     assert runs[1].energy_balance_error < 1e-3
     assert held["force_top"][-1] > 1.005 * free["force_top"][-1]
     assert held["fragment_penetration"].max() < 0.05 * size
@@ -370,22 +375,26 @@ def _face_integrals(p1, p2, corners):
 
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_pair_friction_matches_naive_and_keeps_momentum(seed):
-    """Random velocities and springs (some beyond the cone): the kernel equals the
-    face-by-face reference in forces and springs; momentum and angular momentum are kept,
-    and the contact's normal forces are unchanged."""
+    """Random velocities and springs (one beyond the cone): the kernel equals the
+    face-by-face reference in forces, springs and dissipation; momentum and angular
+    momentum are kept, and the contact's normal forces are unchanged."""
     rng = np.random.default_rng(seed)
     k, mu, dt = 1e9, 0.6, 2e-8
     x = np.vstack([CONTACTOR, TRIANGLE])
     v = rng.normal(0.0, 10.0 ** rng.uniform(-3, 1), x.shape)
-    springs = rng.normal(0.0, 1e3, (1, 3))
-    force, depth, friction, new = _pair_forces(CONTACTOR, TRIANGLE, k, v=v, dt=dt, mu=mu,
-                                               springs=springs)
+    springs = np.hstack([rng.normal(0.0, 1e3, (1, 3)), rng.uniform(1e11, 1e12, (1, 3))])
+    # face 0 (cap mu F_n = 2.8e4 N/m) beyond the cone, the others inside it
+    springs[0, 0] = rng.choice([-1.0, 1.0]) * 1e5
+    force, depth, friction, new, dissipated = _pair_forces(CONTACTOR, TRIANGLE, k, v=v, dt=dt,
+                                                           mu=mu, springs=springs)
     assert depth > 0
-    expected, expected_springs = naive.pair_friction(x, v, dt, mu, k, [0, 1, 2], [3, 4, 5],
-                                                     springs[0], _face_integrals)
+    expected, expected_springs, expected_loss = naive.pair_friction(
+        x, v, dt, mu, k, [0, 1, 2], [3, 4, 5], springs[0], _face_integrals)
     assert abs(expected).max() > 0
     np.testing.assert_allclose(friction, expected, rtol=0, atol=1e-12 * abs(expected).max())
     np.testing.assert_allclose(new, expected_springs, rtol=1e-12, atol=0)
+    assert expected_loss > 0
+    assert dissipated == pytest.approx(expected_loss, rel=1e-10)
     np.testing.assert_array_equal(force, _pair_forces(CONTACTOR, TRIANGLE, k)[0])
     assert abs(friction.sum(axis=0)).max() < 1e-12 * abs(friction).max()
     torque = (x[:, 0] * friction[:, 1] - x[:, 1] * friction[:, 0]).sum()
@@ -408,9 +417,11 @@ def test_pair_friction_holds_below_the_cone_and_slides_at_mu_n():
     def loop(amplitude, steps=400):
         """Move the contactor by +amplitude along x and back. Returns the work done
         against the friction (trapezoid), the largest |friction| / (mu F_n) at the two
-        turns, the integral of mu F_n |dx| and the force left at the end."""
-        springs = np.zeros((1, 3))
+        turns, the integral of mu F_n |dx| and the force left at the end; checks that the
+        work equals the kernel's dissipation plus the energy left in the spring."""
+        springs = np.zeros((1, 6))
         work = 0.0
+        dissipated = 0.0
         coulomb = 0.0
         turns = []
         previous = np.zeros((6, 2))
@@ -422,14 +433,18 @@ def test_pair_friction_holds_below_the_cone_and_slides_at_mu_n():
             v[:3, 0] = sign * speed
             offset += sign * speed * dt
             shifted = contactor + [offset, 0.0]
-            force, _, friction, springs[0] = _pair_forces(shifted, TRIANGLE, k, v=v, dt=dt,
-                                                          mu=mu, springs=springs)
+            force, _, friction, springs[0], lost = _pair_forces(shifted, TRIANGLE, k, v=v,
+                                                                dt=dt, mu=mu, springs=springs)
+            dissipated += lost
             work -= 0.5 * (previous[:3, 0] + friction[:3, 0]).sum() * sign * speed * dt
             previous = friction
             normal = abs(force[:3, 1].sum())
             coulomb += mu * normal * speed * dt
             if step in (steps - 1, 2 * steps - 1):
                 turns.append(abs(friction[:3, 0].sum()) / (mu * normal))
+        held = spring_energy(springs)
+        assert dissipated >= 0.0
+        assert work == pytest.approx(dissipated + held, rel=1e-9, abs=1e-9 * coulomb)
         return work, max(turns), coulomb, abs(previous).max()
 
     work, turn, coulomb, left = loop(0.5 * elastic)

@@ -807,7 +807,7 @@ def NO_FRAGMENT_CONTACT(n):
     """The fragment-contact arguments of ``advance`` for a scene without free faces."""
     return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
             np.zeros(0), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0,
-            np.zeros((0, 3)), np.zeros((n, 2)), np.zeros((n, 2)))
+            np.zeros((0, 6)), np.zeros((n, 2)))
 
 
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
@@ -953,9 +953,15 @@ def test_energies_match_naive_in_every_column(system):
     stiffness = np.full(len(args["triangles"]), 1e9)
     # corners as if no two triangles shared one (the handover weight is tested elsewhere)
     corners = np.arange(3 * len(args["triangles"])).reshape(-1, 3)
-    got = energies(*(args[name] for name in names), y_top, pairs, corners, stiffness, 2e-9)
+    # tangential springs on the pairs' faces, one of them unloaded (stiffness 0)
+    springs = np.zeros((len(pairs), 6))
+    springs[:, :3] = 1e3
+    springs[:, 3:] = 1e11
+    springs[0, 4] = 0.0
+    got = energies(*(args[name] for name in names), y_top, pairs, corners, stiffness, springs,
+                   2e-9)
     expected = naive.energies(*(args[name] for name in names), y_top, pairs, corners,
-                              stiffness, 2e-9)
+                              stiffness, springs, 2e-9)
     assert len(got) == len(ENERGY_COLUMNS)
     for i, column in enumerate(ENERGY_COLUMNS):
         assert expected[i] != 0.0, f"{column} is zero: the case does not exercise it"
