@@ -210,10 +210,11 @@ class Scene:
         deepest overlap is 5.6 % of h with 1, 4.3 % with 2 (13 % more steps, the peak
         moved by 2e-4), 3.6 % with 3. With 2 the full stability suite passes (its 30 m/s
         case read 2.28 % before a candidate pair needed only one free triangle, 0.14 %
-        since), but the default stays 1: with 2 the Brazilian disc between jaws is not
-        yet in two parts at a quarter of its peak, and the fragment friction of the
-        broken 10 mm disc loses energy in some step (``tests/test_crushing.py``), both
-        undiagnosed (README).
+        since), but the default stays 1: the penalty decides the crack path between
+        jaws at 1 mm. With 2 the Brazilian disc (``fdem.SANDSTONE``) is not in two parts
+        at a quarter of its peak; with 1.5 (4.8 % of h on the flat disc) the
+        Mohr-Coulomb disc's separating crack lies 0.2 d from the centre
+        (``tests/test_crushing.py``, README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
