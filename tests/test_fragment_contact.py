@@ -289,9 +289,10 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     dissipated = held["fragment_friction"]
     assert dissipated[-1] > 0.0
     assert np.diff(dissipated).min() >= 0.0
-    # the springs hold (1.6e-4 J/m) far more than slips (3.7e-6 J/m)
-    springs = held["fragment_contact"][-1] - free["fragment_contact"][-1]
-    assert springs > 10 * dissipated[-1]
+    # the contact energy friction adds (its springs' and any change of the normal
+    # overlap's, 1.6e-4 J/m together) is far more than slips (3.7e-6 J/m)
+    added = held["fragment_contact"][-1] - free["fragment_contact"][-1]
+    assert added > 10 * dissipated[-1]
     assert runs[1].energy_balance_error < 1e-3
     assert held["force_top"][-1] > 1.005 * free["force_top"][-1]
     assert held["fragment_penetration"].max() < 0.05 * size
