@@ -292,11 +292,17 @@ def _corners(x, triangles, t, out):
 
 
 @kernel
+def _held(springs, p, e):
+    """``T^2 / (2 k_s)`` of spring ``e`` of pair ``p`` (0 if unloaded, ``k_s = 0``)."""
+    if springs[p, 3 + e] > 0.0:
+        return 0.5 * springs[p, e] * springs[p, e] / springs[p, 3 + e]
+    return 0.0
+
+
+@kernel
 def _drop_spring(springs, p, e):
     """Set spring ``e`` of pair ``p`` to 0; return the energy it held."""
-    held = 0.0
-    if springs[p, 3 + e] > 0.0:
-        held = 0.5 * springs[p, e] * springs[p, e] / springs[p, 3 + e]
+    held = _held(springs, p, e)
     springs[p, e] = 0.0
     springs[p, 3 + e] = 0.0
     return held
@@ -471,8 +477,7 @@ def spring_energy(springs):
     total = 0.0
     for p in range(len(springs)):
         for e in range(3):
-            if springs[p, 3 + e] > 0.0:
-                total += 0.5 * springs[p, e] * springs[p, e] / springs[p, 3 + e]
+            total += _held(springs, p, e)
     return total
 
 
