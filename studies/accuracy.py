@@ -6,8 +6,10 @@ fracture) over the numerical settings of a run, and measures each run's error ag
 a reference run of the same particle, mesh and penalty:
 
 - platen speed (10, 3, 1, 0.3, 0.1, 0.03 m/s); the reference is 0.01 m/s;
-- adaptive loading (:class:`fdem.AdaptiveLoading`: 1 m/s on the elastic approach, the
-  slow speed from a QUADS measure ``onset`` through the first major peak);
+- adaptive loading (:class:`fdem.AdaptiveLoading`: 0.1-3 m/s on the approach, the
+  slow speed from a QUADS measure ``onset`` through the first major peak), and the most
+  any such controller can save, read from the constant-speed runs' histories
+  (:func:`adaptive_ceiling`);
 - damping (fraction of critical of the first mode) and time-step safety factor;
 - mesh size (2, 1, 0.5 mm) and penalty (Table 1 kn, the mesh-objective kn = alpha E / h
   with alpha 50), for the disc (and the penalty for one particle);
@@ -61,7 +63,7 @@ REFERENCE_SPEED = 0.01
 FRICTION = 0.5
 #: Adaptive loadings tried: (slow, fast, onset) of fdem.AdaptiveLoading.
 ADAPTIVE = ((0.03, 0.1, 0.5), (0.03, 0.3, 0.5), (0.03, 1.0, 0.5), (0.03, 0.3, 0.8),
-            (0.01, 0.1, 0.5), (0.1, 1.0, 0.5))
+            (0.01, 0.1, 0.5), (0.1, 1.0, 0.5), (0.1, 3.0, 0.7), (0.3, 3.0, 0.7))
 #: Platen speed of the mesh-scatter runs (the package's default).
 MESH_SCATTER_SPEED = 0.03
 #: Peak-force error the defaults must meet.
@@ -173,7 +175,24 @@ def run_setting(setting: Setting, contour: np.ndarray) -> dict:
         "speed_change_work": float(result.history["speed_change_work"][-1]),
         "external_work": float(result.history["external_work"][-1]),
         "final_displacement": float(result.history["displacement"][-1]),
+        **phase_times(result),
     }
+
+
+def phase_times(result) -> dict:
+    """The times (s) :func:`adaptive_ceiling` needs: the first history sample with a
+    damaged cohesive element, the first major peak, the sample at which its drop
+    identifies it, the end of the run, and the period ``2 H / c_p`` that
+    :class:`fdem.AdaptiveLoading` settles for (NaN where there is none)."""
+    t = result.history["time"]
+    damaged = np.flatnonzero(result.history["max_damage"] > 0.0)
+    peak = result.peak
+    return {"time_first_damage": float(t[damaged[0]]) if damaged.size else math.nan,
+            "time_peak": float(t[peak.index]) if peak.found else math.nan,
+            "time_peak_found": float(t[min(peak.drop_index, len(t) - 1)]) if peak.found
+            else math.nan,
+            "final_time": float(t[-1]),
+            "settle_period": 2.0 * result.scene.height / result.scene.solid.p_wave_speed}
 
 
 # --- the plan ---------------------------------------------------------------------------
@@ -366,6 +385,55 @@ def speedups(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
     return out
 
 
+def adaptive_ceiling(record: dict, settle: float = 5.0, ratio: float = 10.0) -> dict:
+    """The largest speed-up over a constant-speed run that a controller of the kind
+    :class:`fdem.AdaptiveLoading` is can reach, read from that run's history.
+
+    A controller that drives the platen at the run's speed from the first damage
+    (``t_d``) through the first major peak (``t_p``), and infinitely fast elsewhere,
+    takes ``t_p - t_d`` of the run's ``T``; one that must also find the peak (its drop,
+    at ``t_x``) and settle ``settle`` periods ``P = 2 H / c_p`` after slowing takes
+    ``t_x - t_d + settle P``, and ``(t_d + T - t_x) / ratio`` more if it is only
+    ``ratio`` times faster elsewhere. At a constant step the steps go as the time, so
+
+        loose = T / (t_p - t_d),    strict = T / (t_x - t_d + settle P),
+        finite = T / (t_x - t_d + settle P + (t_d + T - t_x) / ratio).
+
+    ``inf`` where the damage starts only after the peak (an elastic peak), NaN where
+    the run has no damage or no peak.
+    """
+    t_d, t_p, t_x = (record.get(k, math.nan) for k in
+                     ("time_first_damage", "time_peak", "time_peak_found"))
+    total = record["final_time"]
+    if not (math.isfinite(t_d) and math.isfinite(t_p)):
+        return {"loose": math.nan, "strict": math.nan, "finite": math.nan,
+                "damage_fraction": math.nan}
+    slow = t_p - t_d
+    window = max(t_x - t_d, 0.0) + settle * record["settle_period"]
+    return {"loose": total / slow if slow > 0 else math.inf, "strict": total / window,
+            "finite": total / (window + (t_d + total - t_x) / ratio),
+            "damage_fraction": t_d / t_p}
+
+
+def ceiling_rows(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
+    """The constant-speed runs and references of ``rows`` (from :func:`with_errors`) at
+    1 mm, Table 1 kn and the default damping and safety, with their peak error, whether
+    it is within ``target``, and the ceilings of :func:`adaptive_ceiling`."""
+    out = []
+    for r in rows:
+        if (r["family"] not in ("speed", "reference") or "error" in r
+                or r["mesh_size"] != 1e-3 or r["penalty"] != "table"
+                or r["diameter"] != 0.05 or "time_first_damage" not in r):
+            continue
+        out.append({"particle": r["particle"], "platen_speed": r["platen_speed"],
+                    "peak_force": r["peak_force"], "error_peak_force": r["error_peak_force"],
+                    "within": bool(r["error_peak_force"] <= target), "steps": r["steps"],
+                    **{k: r[k] for k in ("time_first_damage", "time_peak", "time_peak_found",
+                                         "final_time")},
+                    **adaptive_ceiling(r)})
+    return sorted(out, key=lambda r: (_particle_order(r["particle"]), -r["platen_speed"]))
+
+
 def spreads(rows: list[dict]) -> list[dict]:
     """Mean and spread of the peak force and the fragment count over the perturbed
     realisations of each setting."""
@@ -420,7 +488,8 @@ CSV_COLUMNS = ("case_id", "family", "particle", "mesh_size", "penalty", "platen_
                "crushing_strength", "error_crushing_strength", "displacement_at_peak",
                "error_displacement_at_peak", "peak_is_fracture", "n_fragments", "n_pieces",
                "energy_balance_error", "dt", "dt_limit", "steps", "wall_time", "n_triangles",
-               "stop_reason", "speed_change_work", "external_work", "error")
+               "stop_reason", "speed_change_work", "external_work", "time_first_damage",
+               "time_peak", "time_peak_found", "final_time", "settle_period", "error")
 
 
 def write_csv(rows: list[dict], path) -> Path:
@@ -550,6 +619,24 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
                      f"{c['wall_time']:.1f} | " if c else f"| {s['particle']} | none | - | ")
         lines[-1] += (f"{_label(a)} | {a['wall_time']:.1f} | {s['ratio']:.1f} x | "
                       f"{s['steps_ratio']:.1f} x |" if a else "none | - | - | - |")
+    lines += ["", "## What any such controller can save", "",
+              "Read from each constant-speed run's history: the first damage t_d, the "
+              "first major peak t_p and the sample whose drop identifies it t_x, over the "
+              "run's time T. A controller slow from the first damage through the peak and "
+              "infinitely fast elsewhere saves at most T / (t_p - t_d) of that run "
+              "(loose); one that must also find the peak (its drop) and settle 5 periods "
+              "2 H / c_p after slowing, as `fdem.AdaptiveLoading` does, T / (t_x - t_d + "
+              "5 P) (strict), and T / (t_x - t_d + 5 P + (t_d + T - t_x) / 10) if it is "
+              "10 times faster elsewhere (finite).", "",
+              "| particle | speed (m/s) | error peak | steps | t_d / T | t_p / T | t_x / T | "
+              "loose | strict | finite |", "|---" * 10 + "|"]
+    for c in ceiling_rows(rows):
+        total = c["final_time"]
+        lines.append(f"| {c['particle']} | {c['platen_speed']:g} | "
+                     f"{_percent(c['error_peak_force'])} | {c['steps']} | "
+                     f"{c['time_first_damage'] / total:.3f} | {c['time_peak'] / total:.3f} | "
+                     f"{c['time_peak_found'] / total:.3f} | {c['loose']:.2f} x | "
+                     f"{c['strict']:.2f} x | {c['finite']:.2f} x |")
     lines += ["", "## Mesh and penalty (disc; reference speed)", "",
               "| mesh (mm) | penalty | reference peak (kN/m) | crushing strength (MPa) | "
               "d_peak (mm) | dt (ns) | reference wall (s) |", "|---|---|---|---|---|---|---|"]

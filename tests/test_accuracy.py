@@ -71,6 +71,36 @@ def test_adaptive_run_is_on_the_front_of_the_reduced_study(reduced):
     assert adaptive["speed_change_work"] != 0.0
 
 
+def test_adaptive_run_stays_under_the_ceiling_of_its_constant_twin(reduced):
+    """A controller slow from the first damage through the peak cannot save more than
+    the share of the constant run outside that window: the reduced adaptive run, slow
+    from a QUADS measure of 0.5 (before any damage), saves less than the loose ceiling
+    read from the 0.03 m/s reference's history."""
+    _, records = reduced
+    adaptive = next(r for r in records if r["family"] == "adaptive")
+    reference = next(r for r in records if r["family"] == "reference")
+    ceiling = accuracy.adaptive_ceiling(reference)
+    assert 0.0 < reference["time_first_damage"] < reference["time_peak"]
+    assert reference["time_peak"] <= reference["time_peak_found"] <= reference["final_time"]
+    assert 1.0 < ceiling["finite"] < ceiling["strict"] < ceiling["loose"]
+    assert reference["steps"] / adaptive["steps"] < ceiling["loose"]
+
+
+def test_adaptive_ceiling_of_a_known_history():
+    record = {"time_first_damage": 0.4, "time_peak": 0.6, "time_peak_found": 0.7,
+              "final_time": 1.0, "settle_period": 0.02}
+    ceiling = accuracy.adaptive_ceiling(record, settle=5.0)
+    assert ceiling["loose"] == pytest.approx(1.0 / 0.2)
+    assert ceiling["strict"] == pytest.approx(1.0 / (0.3 + 0.1))
+    # 10 times faster outside the window: the approach (0.4) and what follows (0.3)
+    assert ceiling["finite"] == pytest.approx(1.0 / (0.3 + 0.1 + 0.07))
+    assert ceiling["damage_fraction"] == pytest.approx(0.4 / 0.6)
+    # an elastic peak (no damage before it) bounds nothing; no damage at all, no ceiling
+    assert accuracy.adaptive_ceiling({**record, "time_first_damage": 0.65})["loose"] == math.inf
+    assert math.isnan(accuracy.adaptive_ceiling({**record, "time_first_damage": math.nan})[
+        "loose"])
+
+
 def test_resumed_study_runs_nothing_again(reduced, monkeypatch):
     out, records = reduced
     monkeypatch.setattr(accuracy, "run_setting", lambda *a: pytest.fail("ran again"))
