@@ -402,6 +402,35 @@ def test_pair_friction_matches_naive_and_keeps_momentum(seed):
     assert abs(torque) < 1e-12 * abs(friction).max() * 1e-3
 
 
+@pytest.mark.parametrize("leaves", ["faded", "apart"])
+def test_a_loaded_spring_leaving_contact_is_dissipated(leaves):
+    """Loaded tangential springs of a pair whose weight has faded to 0 (a corner-sharing
+    pair whose copies are closer than the corner window), or whose contactor has moved
+    clear of its target, are dropped: the springs read 0, no friction force acts, and the
+    energy they held, ``sum T^2 / (2 k_s)``, is counted as dissipated (no energy leaves
+    the account)."""
+    k, mu, dt = 1e9, 0.6, 2e-8
+    springs = np.array([[3e3, -2e3, 1e3, 2e11, 5e11, 1e12]])
+    held = spring_energy(springs)
+    assert held > 0
+    if leaves == "faded":
+        gap = 0.5 * CORNER[0]
+        contactor = np.array([[0.2e-3, 0.2e-3], TRIANGLE[1] + [-0.25e-3, 0.0],
+                              TRIANGLE[2] + [gap, 0.0]])
+        corners = np.array([[5, 6, 7], [3, 4, 7]])
+        assert naive.handover(gap, *CORNER)[0] == 0.0
+        assert overlap_energy(contactor, TRIANGLE) > 0  # overlapping, but faded out
+    else:
+        contactor, corners = CONTACTOR + [5e-3, 0.0], APART
+        assert overlap_energy(contactor, TRIANGLE) == 0.0
+    v = np.full((6, 2), 0.1)
+    force, depth, friction, new, dissipated = _pair_forces(contactor, TRIANGLE, k, corners,
+                                                           v=v, dt=dt, mu=mu, springs=springs)
+    assert not force.any() and not friction.any()
+    np.testing.assert_array_equal(new, 0.0)
+    assert dissipated == pytest.approx(held, rel=1e-14)
+
+
 def test_pair_friction_holds_below_the_cone_and_slides_at_mu_n():
     """A contactor whose one face crosses a resting target is moved along that face and
     back. Within the cone the face's spring returns what it took (zero work round the
