@@ -241,10 +241,11 @@ def test_results_are_bitwise_identical_with_one_and_two_numba_threads(tmp_path):
     for threads in (1, 2):
         files[threads] = tmp_path / f"threads{threads}.npz"
         # particle 1 on a 1.1 mm mesh: about 12700 elements, above PARALLEL_MIN_ELEMENTS, so the
-        # parallel loops run on both threads; faces fail from 0.2 % strain on
+        # parallel loops run on both threads; faces fail from 0.2 % strain on (at 0.1 m/s:
+        # the default 0.03 m/s takes three times the steps to the same strain)
         command = [sys.executable, "-m", "studies", "crush", "--library", str(library),
                    "--index", "1", "--mesh-size", "1.1e-3", "--friction", "0.5",
-                   "--strain", "0.005", "--out", str(files[threads])]
+                   "--speed", "0.1", "--strain", "0.003", "--out", str(files[threads])]
         run = subprocess.run(command, capture_output=True, text=True, timeout=300,
                              env={**os.environ, "NUMBA_NUM_THREADS": str(threads)})
         assert run.returncode == 0, run.stderr
