@@ -6,7 +6,9 @@ distance matters where the particle softens, from the onset of damage through th
 major peak, and hardly on an elastic approach. It holds for the disc; it does not hold
 for irregular particles, which seat, slide on frictional platens and chip corners on the
 approach, all path-dependent (``python -m studies accuracy``, ``docs/accuracy``: no
-controller tried beat the best constant speed at 2 % error on the Table 2 particles).
+controller tried beat the best constant speed at 2 % error on the Table 2 particles, and
+:func:`studies.accuracy.adaptive_ceiling` bounds what any can save from the constant
+runs' histories).
 :class:`AdaptiveLoading` drives the platen at ``fast`` until the largest
 QUADS measure of the intact cohesive elements (eq 3, 1 at onset) reaches ``onset``, at
 the scene's ``platen_speed`` from there until the first major peak is found (its 20 %
