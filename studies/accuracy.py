@@ -15,8 +15,9 @@ a reference run of the same particle, mesh and penalty:
   with alpha 50), for the disc (and the penalty for one particle);
 - mass scaling: density times ``s`` at speed ``v`` against density at ``v sqrt(s)``,
   once (the two runs are the same run in displacement, :func:`mass_scaling`);
-- small node perturbations (1 % of h, interior nodes) of a setting: the spread of the
-  peak force and of the fragment count over 5 realisations, which no speed removes;
+- small node perturbations (1 % of h, interior nodes) at 0.3, 0.1 and 0.03 m/s, for
+  every particle: the spread of the peak force and of the fragment count over 5
+  realisations, which no speed removes;
 - mesh-induced scatter: one shape on 10 meshes (interior nodes moved by up to 15 % of
   h) at the default settings, beside the Weibull spread of its Table 2 group.
 
@@ -242,7 +243,7 @@ def plan(size: str = "full") -> list[Setting]:
     # no reference: at 0.5 mm the mesh-objective time step is 7 times smaller again
     out.append(Setting("speed", platen_speed=0.1, mesh_size=5e-4, penalty="50", **disc))
     # the spread no setting removes, and the mesh-induced scatter
-    for p in ("disc", "Rd=0.5/0"):
+    for p in PARTICLES:
         for v in (0.3, 0.1, 0.03):
             out += [Setting("perturbed", p, v, perturbation=0.01, seed=s) for s in range(1, 6)]
     out += [Setting("mesh_scatter", "Rd=0.5/0", MESH_SCATTER_SPEED, perturbation=0.15, seed=s)
