@@ -242,13 +242,44 @@ def plan(size: str = "full") -> list[Setting]:
     out.append(Setting("speed", platen_speed=0.1, mesh_size=5e-4, **disc))
     # no reference: at 0.5 mm the mesh-objective time step is 7 times smaller again
     out.append(Setting("speed", platen_speed=0.1, mesh_size=5e-4, penalty="50", **disc))
-    # the spread no setting removes, and the mesh-induced scatter
-    for p in PARTICLES:
-        for v in (0.3, 0.1, 0.03):
-            out += [Setting("perturbed", p, v, perturbation=0.01, seed=s) for s in range(1, 6)]
+    # the spread no setting removes: the speeds the front is made of first, then the
+    # rest, cheapest first, so that an interrupted study has the most for its time
+    bases = [s for s in out if s.family in PERTURBED_FAMILIES]
+    out += perturbed_twins([s for s in bases if s.family == "speed" and s.mesh_size == 1e-3
+                            and s.penalty == "table" and s.platen_speed <= 0.3])
     out += [Setting("mesh_scatter", "Rd=0.5/0", MESH_SCATTER_SPEED, perturbation=0.15, seed=s)
             for s in range(1, 11)]
+    done = {s.case_id for s in out}
+    rest = [t for t in perturbed_twins(bases) if t.case_id not in done]
+    out += sorted(rest, key=_cost)
     return out
+
+
+#: The families whose every setting is also run on perturbed meshes (mass scaling is the
+#: same run as a speed, shown once).
+PERTURBED_FAMILIES = ("reference", "speed", "adaptive", "damping", "safety")
+#: Perturbed realisations per setting and their amplitude (of h, interior nodes).
+PERTURBED_RUNS = 5
+PERTURBATION = 0.01
+
+
+def perturbed_twins(settings) -> list[Setting]:
+    """The ``PERTURBED_RUNS`` runs of each setting on meshes whose interior nodes are
+    moved by up to ``PERTURBATION`` h (seeds 1, 2, ...), in the order given."""
+    return [dataclasses.replace(s, family="perturbed", perturbation=PERTURBATION, seed=k)
+            for s in settings for k in range(1, PERTURBED_RUNS + 1)]
+
+
+def _cost(setting: Setting) -> float:
+    """A setting's rough cost for ordering: triangles (1/h^2) times steps (the time step
+    goes with h, the duration with 1/speed, of the slow speed for adaptive runs; the
+    mesh-objective penalty's step is about 6 times smaller)."""
+    steps = 1.0 / (setting.mesh_size * setting.platen_speed)
+    if setting.loading is not None:
+        steps *= 0.5  # the approach is fast
+    if setting.penalty != "table":
+        steps *= 6.0
+    return steps / setting.mesh_size**2
 
 
 # --- running ----------------------------------------------------------------------------
@@ -435,21 +466,32 @@ def ceiling_rows(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
     return sorted(out, key=lambda r: (_particle_order(r["particle"]), -r["platen_speed"]))
 
 
+_SETTING_FIELDS = ("particle", "platen_speed", "mesh_size", "penalty", "damping", "safety",
+                   "loading", "density_scale", "diameter")
+
+
+def setting_key(r: dict) -> tuple:
+    """What a run's setting is, its mesh realisation left out: a run and its perturbed
+    twins share it."""
+    return tuple(tuple(r[k]) if isinstance(r[k], list) else r[k] for k in _SETTING_FIELDS)
+
+
 def spreads(rows: list[dict]) -> list[dict]:
     """Mean and spread of the peak force and the fragment count over the perturbed
-    realisations of each setting."""
+    realisations of each setting (and over the mesh-scatter meshes)."""
     groups: dict = {}
     for r in rows:
         if r["family"] in ("perturbed", "mesh_scatter") and "error" not in r:
-            key = (r["family"], r["particle"], r["platen_speed"], r["loading"] is not None)
-            groups.setdefault(key, []).append(r)
+            groups.setdefault((r["family"], setting_key(r)), []).append(r)
     out = []
-    for (family, particle, speed, adaptive), group in sorted(groups.items()):
+    for (family, key), group in sorted(groups.items(), key=lambda item: (
+            item[0][0], _particle_order(item[0][1][0]), str(item[0][1]))):
         peaks = np.array([r["peak_force"] for r in group])
         fragments = np.array([r["n_fragments"] for r in group])
         strengths = np.array([r["crushing_strength"] for r in group])
-        out.append({"family": family, "particle": particle, "speed": speed,
-                    "adaptive": adaptive, "runs": len(group),
+        out.append({"family": family, "key": key, "particle": group[0]["particle"],
+                    "speed": group[0]["platen_speed"], "label": _setting_label(group[0]),
+                    "adaptive": group[0]["loading"] is not None, "runs": len(group),
                     "peak_mean": peaks.mean(), "peak_cv": peaks.std(ddof=1) / peaks.mean()
                     if len(group) > 1 else math.nan,
                     "strength_mean": strengths.mean(),
@@ -524,6 +566,22 @@ def _label(r) -> str:
     return f"{r['platen_speed']:g} m/s"
 
 
+def _setting_label(r) -> str:
+    """A setting in words, from its fields: the speed (or the adaptive loading) and what
+    differs from the defaults."""
+    defaults = Setting("", "", 0.0)
+    parts = [_label({**r, "family": ""})]
+    if r["damping"] != defaults.damping:
+        parts.append(f"damping {r['damping']:g}")
+    if r["safety"] != defaults.safety:
+        parts.append(f"safety {r['safety']:g}")
+    if r["mesh_size"] != defaults.mesh_size:
+        parts.append(f"h {r['mesh_size'] * 1e3:g} mm")
+    if r["penalty"] != defaults.penalty:
+        parts.append(f"kn {r['penalty']} E/h")
+    return ", ".join(parts)
+
+
 def plot_error_time(rows: list[dict], path) -> Path:
     """Log-log peak-force error against wall time per particle (1 mm, Table 1 kn), the
     Pareto front drawn."""
@@ -593,7 +651,17 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
              "'fast m/s to QUADS onset, then slow m/s'.", ""]
     main = [r for r in rows if r["mesh_size"] == 1e-3 and r["penalty"] == "table"
             and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
+    twins = {s["key"]: s for s in spreads(rows) if s["family"] == "perturbed"}
+
+    def fragments(r):  # this mesh's count, and the mean and sd over its perturbed twins
+        twin = twins.get(setting_key(r))
+        spread = "" if twin is None else (f" ({twin['fragments_mean']:.1f} ± "
+                                          f"{twin['fragments_sd']:.1f}, {twin['runs']})")
+        return f"{r['n_fragments']}{spread}"
+
     lines += ["## 1 mm mesh, Table 1 kn", "",
+              f"Fragments: this mesh's count (mean ± sd over the {PERTURBED_RUNS} perturbed "
+              "meshes of the setting, and how many of them ran).", "",
               "| particle | setting | peak (kN/m) | error peak | error d_peak | fragments | "
               "energy error | steps | wall (s) | on front |", "|---" * 10 + "|"]
     for p in sorted({r["particle"] for r in main}, key=_particle_order):
@@ -608,7 +676,7 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
             lines.append(
                 f"| {p} | {r['family']}: {_label(r)} | {r['peak_force'] / 1e3:.1f} | "
                 f"{_percent(r['error_peak_force'])} | {_percent(r['error_displacement_at_peak'])}"
-                f" | {r['n_fragments']} | {r['energy_balance_error']:.2%} | {r['steps']} | "
+                f" | {fragments(r)} | {r['energy_balance_error']:.2%} | {r['steps']} | "
                 f"{r['wall_time']:.1f} | {'yes' if r['case_id'] in front else ''} |")
     lines += ["", f"## Adaptive loading against constant speed (peak error <= "
               f"{TARGET_ERROR:.0%})", "",
@@ -640,24 +708,27 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
                      f"{c['strict']:.2f} x | {c['finite']:.2f} x |")
     lines += ["", "## Mesh and penalty (disc; reference speed)", "",
               "| mesh (mm) | penalty | reference peak (kN/m) | crushing strength (MPa) | "
-              "d_peak (mm) | dt (ns) | reference wall (s) |", "|---|---|---|---|---|---|---|"]
+              "d_peak (mm) | fragments | dt (ns) | reference wall (s) |",
+              "|---|---|---|---|---|---|---|---|"]
     for r in sorted((r for r in rows if r["family"] == "reference" and r["particle"] == "disc"
                      and "error" not in r),
                     key=lambda r: (r["penalty"], -r["mesh_size"])):
         lines.append(f"| {r['mesh_size'] * 1e3:g} | {r['penalty']} ({_label(r)}) | "
                      f"{r['peak_force'] / 1e3:.1f} | {r['crushing_strength'] / 1e6:.3f} | "
-                     f"{r['displacement_at_peak'] * 1e3:.4f} | {r['dt'] * 1e9:.1f} | "
+                     f"{r['displacement_at_peak'] * 1e3:.4f} | {fragments(r)} | "
+                     f"{r['dt'] * 1e9:.1f} | "
                      f"{r['wall_time']:.1f} |")
     other = [r for r in rows if (r["mesh_size"] != 1e-3 or r["penalty"] != "table")
              and r["family"] in ("speed", "adaptive") and "error" not in r]
     if other:
         lines += ["", "| particle | mesh (mm) | penalty | setting | peak (kN/m) | error | "
-                  "wall (s) |", "|---|---|---|---|---|---|---|"]
+                  "fragments | wall (s) |", "|---|---|---|---|---|---|---|---|"]
         for r in sorted(other, key=lambda r: (r["particle"], r["penalty"], -r["mesh_size"],
                                               r["family"], -r["platen_speed"])):
             lines.append(f"| {r['particle']} | {r['mesh_size'] * 1e3:g} | {r['penalty']} | "
                          f"{r['family']}: {_label(r)} | {r['peak_force'] / 1e3:.1f} | "
-                         f"{_percent(r['error_peak_force'])} | {r['wall_time']:.1f} |")
+                         f"{_percent(r['error_peak_force'])} | {fragments(r)} | "
+                         f"{r['wall_time']:.1f} |")
     mass = [r for r in rows if r["family"] == "mass_scaling" and "error" not in r]
     for r in mass:
         twin = next((t for t in rows if t["family"] in ("speed", "reference")
@@ -678,11 +749,13 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
     spread = spreads(rows)
     if spread:
         lines += ["", "## Spread over perturbed meshes", "",
+                  f"Each setting is also run on {PERTURBED_RUNS} meshes whose interior nodes "
+                  f"are moved by up to {100 * PERTURBATION:g} % of h (family 'perturbed'); the "
+                  "mesh scatter moves them by up to 15 %.", "",
                   "| family | particle | setting | runs | peak mean (kN/m) | peak CV | "
                   "fragments mean | fragments sd |", "|---|---|---|---|---|---|---|---|"]
         for s in spread:
-            how = f"adaptive {s['speed']:g} m/s" if s["adaptive"] else f"{s['speed']:g} m/s"
-            lines.append(f"| {s['family']} | {s['particle']} | {how} | {s['runs']} | "
+            lines.append(f"| {s['family']} | {s['particle']} | {s['label']} | {s['runs']} | "
                          f"{s['peak_mean'] / 1e3:.1f} | {_percent(s['peak_cv'])} | "
                          f"{s['fragments_mean']:.2f} | {s['fragments_sd']:.2f} |")
         scatter = [s for s in spread if s["family"] == "mesh_scatter"]

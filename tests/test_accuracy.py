@@ -42,6 +42,40 @@ def test_reduced_study_writes_its_report(reduced):
     assert "## Mass scaling" in text and "## Spread over perturbed meshes" in text
 
 
+def test_perturbed_twins_are_grouped_with_their_setting(reduced):
+    """The fragment count of a setting is reported over its perturbed twins: they share
+    the setting's key, and the summary prints their mean and spread beside its count."""
+    out, records = reduced
+    constant = next(r for r in records if r["family"] == "speed" and r["platen_speed"] == 0.3)
+    twins = [r for r in records if r["family"] == "perturbed"]
+    spread = [s for s in accuracy.spreads(records) if s["family"] == "perturbed"]
+    assert len(spread) == 1 and spread[0]["runs"] == len(twins) == 2
+    assert spread[0]["key"] == accuracy.setting_key(constant)
+    counts = np.array([r["n_fragments"] for r in twins])
+    assert spread[0]["fragments_mean"] == counts.mean()
+    assert spread[0]["fragments_sd"] == pytest.approx(counts.std(ddof=1))
+    text = accuracy.summary_markdown(accuracy.with_errors(records))
+    assert (f"| {constant['n_fragments']} ({counts.mean():.1f} ± {counts.std(ddof=1):.1f}, 2)"
+            in text)
+
+
+def test_every_setting_of_the_full_plan_has_five_perturbed_twins():
+    settings = accuracy.plan("full")
+    assert len({s.case_id for s in settings}) == len(settings)
+    twins: dict = {}
+    for s in settings:
+        if s.family == "perturbed":
+            twins.setdefault(accuracy.setting_key(vars(s)), []).append(s)
+    bases = [s for s in settings if s.family in accuracy.PERTURBED_FAMILIES]
+    assert {accuracy.setting_key(vars(s)) for s in bases} == set(twins)
+    for group in twins.values():
+        assert sorted(t.seed for t in group) == list(range(1, accuracy.PERTURBED_RUNS + 1))
+        assert {t.perturbation for t in group} == {accuracy.PERTURBATION}
+    # mass scaling is the run at a faster speed, which has its twins
+    scaled = next(s for s in settings if s.family == "mass_scaling")
+    assert accuracy.setting_key(vars(scaled)) not in twins
+
+
 def test_mass_scaling_is_a_faster_platen(reduced):
     """Density times s at speed v is the run at the density and speed v sqrt(s): the
     equations of motion in displacement are the same, with time scaled by sqrt(s), so
