@@ -114,6 +114,5 @@ def peak_search_start(time, speeds, scene) -> int | None:
         return None
     time = np.asarray(time)
     switch = time[max(int(slow[0]) - 1, 0)]
-    period = 2.0 * scene.height / scene.solid.p_wave_speed
-    settled = np.flatnonzero(time >= switch + scene.loading.settle * period)
+    settled = np.flatnonzero(time >= switch + scene.loading.settle * scene.fundamental_period)
     return int(settled[0]) if settled.size else None

@@ -544,12 +544,17 @@ class Scene:
         return 2.0 * self.damping * math.pi * self.solid.p_wave_speed / self.height
 
     @property
+    def fundamental_period(self) -> float:
+        """Period ``2 H / c_p`` of the first compressional mode between the platens (s)."""
+        return 2.0 * self.height / self.solid.p_wave_speed
+
+    @property
     def damping_time(self) -> float:
         """Averaging time of the "mean" damping reference: the fundamental period
-        ``2 H / c_p`` (0 for the "affine" reference)."""
+        (0 for the "affine" reference)."""
         if self.damping_reference == "affine":
             return 0.0
-        return 2.0 * self.height / self.solid.p_wave_speed
+        return self.fundamental_period
 
     @cached_property
     def time_step(self) -> TimeStep:

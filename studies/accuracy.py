@@ -109,6 +109,10 @@ class Setting:
         return "_".join(parts)
 
 
+#: The defaults of a run's numerical settings.
+DEFAULT = Setting("", "", 0.0)
+
+
 def _disc(diameter: float, n: int = 4000) -> np.ndarray:
     theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
     return 0.5 * diameter * np.column_stack([np.cos(theta), np.sin(theta)])
@@ -193,7 +197,7 @@ def phase_times(result) -> dict:
             "time_peak_found": float(t[min(peak.drop_index, len(t) - 1)]) if peak.found
             else math.nan,
             "final_time": float(t[-1]),
-            "settle_period": 2.0 * result.scene.height / result.scene.solid.p_wave_speed}
+            "settle_period": result.scene.fundamental_period}
 
 
 # --- the plan ---------------------------------------------------------------------------
@@ -417,7 +421,8 @@ def speedups(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
     return out
 
 
-def adaptive_ceiling(record: dict, settle: float = 5.0, ratio: float = 10.0) -> dict:
+def adaptive_ceiling(record: dict, settle: float = fdem.AdaptiveLoading.settle,
+                     ratio: float = 10.0) -> dict:
     """The largest speed-up over a constant-speed run that a controller of the kind
     :class:`fdem.AdaptiveLoading` is can reach, read from that run's history.
 
@@ -455,6 +460,7 @@ def ceiling_rows(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
     for r in rows:
         if (r["family"] not in ("speed", "reference") or "error" in r
                 or r["mesh_size"] != 1e-3 or r["penalty"] != "table"
+                or r["damping"] != DEFAULT.damping or r["safety"] != DEFAULT.safety
                 or r["diameter"] != 0.05 or "time_first_damage" not in r):
             continue
         out.append({"particle": r["particle"], "platen_speed": r["platen_speed"],
@@ -569,7 +575,7 @@ def _label(r) -> str:
 def _setting_label(r) -> str:
     """A setting in words, from its fields: the speed (or the adaptive loading) and what
     differs from the defaults."""
-    defaults = Setting("", "", 0.0)
+    defaults = DEFAULT
     parts = [_label({**r, "family": ""})]
     if r["damping"] != defaults.damping:
         parts.append(f"damping {r['damping']:g}")
