@@ -399,9 +399,40 @@ def _front_families(row) -> bool:
     return row["family"] in ("speed", "adaptive", "damping", "safety")
 
 
+def shared_front(rows: list[dict]) -> list[dict]:
+    """The settings run on every particle (1 mm, Table 1 kn, one mesh), each with its
+    worst peak-force error over the particles and its summed wall time and steps,
+    ordered by wall time; ``on_front`` marks the Pareto front of worst error against
+    summed wall time, on which a default for all particles has to lie."""
+    runs = [r for r in rows if _front_families(r) and "error" not in r
+            and r["mesh_size"] == 1e-3 and r["penalty"] == "table"
+            and r["perturbation"] == 0.0 and r["diameter"] == 0.05]
+    particles = {r["particle"] for r in runs}
+    groups: dict = {}
+    for r in runs:
+        groups.setdefault(setting_key(r)[1:], []).append(r)
+    out = []
+    for group in groups.values():
+        if {r["particle"] for r in group} != particles:
+            continue
+        worst = max(group, key=lambda r: r["error_peak_force"])
+        out.append({"label": _setting_label(group[0]), "family": group[0]["family"],
+                    "platen_speed": group[0]["platen_speed"], "loading": group[0]["loading"],
+                    "damping": group[0]["damping"], "safety": group[0]["safety"],
+                    "worst_error": worst["error_peak_force"], "worst": worst["particle"],
+                    "wall_time": sum(r["wall_time"] for r in group),
+                    "steps": sum(r["steps"] for r in group), "on_front": False})
+    out.sort(key=lambda r: r["wall_time"])
+    for i in pareto_front([r["wall_time"] for r in out], [r["worst_error"] for r in out]):
+        out[i]["on_front"] = True
+    return out
+
+
 def speedups(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
-    """Per particle (1 mm, Table 1 kn): the fastest constant-speed run and the fastest
-    adaptive run within ``target`` peak-force error, and the ratio of their wall times."""
+    """Per particle (1 mm, Table 1 kn): the constant-speed run and the adaptive run
+    within ``target`` peak-force error that take the fewest steps (on one mesh the cost
+    goes with the steps, which the load of the machine does not blur), and the ratios of
+    their steps and wall times."""
     out = []
     for p in sorted({r["particle"] for r in rows}):
         group = [r for r in rows if r["particle"] == p and r["mesh_size"] == 1e-3
@@ -411,7 +442,7 @@ def speedups(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
         def fastest(family, group=group):
             ok = [r for r in group if r["family"] == family
                   and r["error_peak_force"] <= target]
-            return min(ok, key=lambda r: r["wall_time"]) if ok else None
+            return min(ok, key=lambda r: r["steps"]) if ok else None
 
         constant, adaptive = fastest("speed"), fastest("adaptive")
         both = constant is not None and adaptive is not None
@@ -684,16 +715,29 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
                 f"{_percent(r['error_peak_force'])} | {_percent(r['error_displacement_at_peak'])}"
                 f" | {fragments(r)} | {r['energy_balance_error']:.2%} | {r['steps']} | "
                 f"{r['wall_time']:.1f} | {'yes' if r['case_id'] in front else ''} |")
+    shared = shared_front(rows)
+    if shared:
+        lines += ["", "## One default for every particle", "",
+                  "The settings run on all the particles above: the worst peak-force error "
+                  "over them against the wall time summed over them, with its front.", "",
+                  "| setting | worst error | of | steps (sum) | wall (s, sum) | on front |",
+                  "|---|---|---|---|---|---|"]
+        for r in shared:
+            lines.append(f"| {r['family']}: {r['label']} | {_percent(r['worst_error'])} | "
+                         f"{r['worst']} | {r['steps']} | {r['wall_time']:.1f} | "
+                         f"{'yes' if r['on_front'] else ''} |")
     lines += ["", f"## Adaptive loading against constant speed (peak error <= "
               f"{TARGET_ERROR:.0%})", "",
-              "| particle | fastest constant speed | wall (s) | fastest adaptive | wall (s) | "
-              "speed-up (wall) | (steps) |", "|---" * 7 + "|"]
+              "The runs within the error that take the fewest steps.", "",
+              "| particle | constant speed | steps | wall (s) | adaptive | steps | wall (s) | "
+              "saving (steps) | (wall) |", "|---" * 9 + "|"]
     for s in speedups(rows):
         c, a = s["constant"], s["adaptive"]
-        lines.append(f"| {s['particle']} | {_label(c) if c else 'none'} | "
-                     f"{c['wall_time']:.1f} | " if c else f"| {s['particle']} | none | - | ")
-        lines[-1] += (f"{_label(a)} | {a['wall_time']:.1f} | {s['ratio']:.1f} x | "
-                      f"{s['steps_ratio']:.1f} x |" if a else "none | - | - | - |")
+        lines.append(f"| {s['particle']} | {_label(c)} | {c['steps']} | {c['wall_time']:.1f} | "
+                     if c else f"| {s['particle']} | none | - | - | ")
+        lines[-1] += (f"{_label(a)} | {a['steps']} | {a['wall_time']:.1f} | "
+                      f"{s['steps_ratio']:.2f} x | {s['ratio']:.2f} x |" if a
+                      else "none | - | - | - | - |")
     lines += ["", "## What any such controller can save", "",
               "Read from each constant-speed run's history: the first damage t_d, the "
               "first major peak t_p and the sample whose drop identifies it t_x, over the "

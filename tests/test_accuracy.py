@@ -159,6 +159,25 @@ def test_pareto_front_of_known_points():
     assert accuracy.pareto_front(times, errors).tolist() == [5, 0, 4, 3]
 
 
+def test_shared_front_takes_the_worst_particle_and_the_summed_time():
+    def row(particle, speed, error, wall, steps, **fields):
+        setting = accuracy.Setting("speed", particle, speed, **fields)
+        return {**vars(setting), "case_id": setting.case_id, "error_peak_force": error,
+                "wall_time": wall, "steps": steps}
+
+    rows = [row("a", 0.1, 0.30, 1.0, 10), row("b", 0.1, 0.01, 2.0, 20),    # worst 0.30, 3 s
+            row("a", 0.03, 0.01, 3.0, 30), row("b", 0.03, 0.02, 3.0, 30),  # worst 0.02, 6 s
+            row("a", 0.01, 0.00, 9.0, 90), row("b", 0.01, 0.05, 1.0, 10),  # worst 0.05, 10 s
+            row("a", 1.0, 0.0, 0.1, 1),                                     # a only: dropped
+            row("b", 0.03, 0.0, 0.1, 1, mesh_size=2e-3)]                    # another mesh
+    shared = accuracy.shared_front(rows)
+    assert [r["platen_speed"] for r in shared] == [0.1, 0.03, 0.01]
+    assert [r["worst_error"] for r in shared] == [0.30, 0.02, 0.05]
+    assert [r["worst"] for r in shared] == ["a", "b", "b"]
+    assert [r["steps"] for r in shared] == [30, 60, 100]
+    assert [r["on_front"] for r in shared] == [True, True, False]
+
+
 def test_weibull_cv():
     # m = 1 is the exponential distribution (CV 1); CV about 1.2 / m for m of 3-10
     assert accuracy.weibull_cv(1.0) == pytest.approx(1.0)
