@@ -62,9 +62,15 @@ SPEEDS = (10.0, 3.0, 1.0, 0.3, 0.1, 0.03)
 REFERENCE_SPEED = 0.01
 #: Platen friction of every run (that of the Table 2 study).
 FRICTION = 0.5
-#: Adaptive loadings tried: (slow, fast, onset) of fdem.AdaptiveLoading.
+#: Adaptive loadings tried: (slow, fast, onset) of fdem.AdaptiveLoading, which settles
+#: 5 periods before it searches the peak ...
 ADAPTIVE = ((0.03, 0.1, 0.5), (0.03, 0.3, 0.5), (0.03, 1.0, 0.5), (0.03, 0.3, 0.8),
             (0.01, 0.1, 0.5), (0.1, 1.0, 0.5), (0.1, 3.0, 0.7), (0.3, 3.0, 0.7))
+#: ... and (slow, fast, onset) with a settle of one period, which misses no peak that
+#: comes within five periods of the switch.
+ADAPTIVE_SHORT_SETTLE = ((0.03, 0.3, 0.5), (0.1, 0.5, 0.5), (0.1, 0.5, 0.7), (0.1, 0.7, 0.5),
+                         (0.1, 1.0, 0.5), (0.3, 1.0, 0.5), (0.3, 3.0, 0.5))
+SHORT_SETTLE = 1.0
 #: Platen speed of the mesh-scatter runs (the package's default).
 MESH_SCATTER_SPEED = 0.03
 #: Peak-force error the defaults must meet.
@@ -75,7 +81,8 @@ TARGET_ERROR = 0.02
 class Setting:
     """One run of the study.
 
-    ``loading`` is ``(fast, onset)`` of :class:`fdem.AdaptiveLoading` or None;
+    ``loading`` is ``(fast, onset)`` or ``(fast, onset, settle)`` of
+    :class:`fdem.AdaptiveLoading` (its default settle if not given), or None;
     ``perturbation`` the amplitude of the interior-node perturbation over h (0: the mesh
     as gmsh makes it) with ``seed``; ``density_scale`` multiplies the density.
     """
@@ -100,6 +107,8 @@ class Setting:
                  f"c{self.damping:g}", f"s{self.safety:g}"]
         if self.loading is not None:
             parts.append(f"a{self.loading[0]:g}-{self.loading[1]:g}")
+            if len(self.loading) > 2:
+                parts.append(f"t{self.loading[2]:g}")
         if self.perturbation:
             parts.append(f"p{self.perturbation:g}-{self.seed}")
         if self.density_scale != 1.0:
@@ -158,7 +167,9 @@ def run_setting(setting: Setting, contour: np.ndarray) -> dict:
     mesh = fdem.mesh_contour(contour, setting.mesh_size)
     if setting.perturbation:
         mesh = perturbed_mesh(mesh, setting.perturbation, setting.seed, setting.mesh_size)
-    loading = None if setting.loading is None else fdem.AdaptiveLoading(*setting.loading)
+    loading = None if setting.loading is None else fdem.AdaptiveLoading(
+        *setting.loading[:2], **({"settle": setting.loading[2]} if len(setting.loading) > 2
+                                 else {}))
     penalty = setting.penalty if setting.penalty == "table" else float(setting.penalty)
     result = fdem.crush(mesh, material, setting.mesh_size, platen_speed=setting.platen_speed,
                         damping=setting.damping, safety=setting.safety, loading=loading,
@@ -226,6 +237,8 @@ def plan(size: str = "full") -> list[Setting]:
     for p in PARTICLES:
         out += [Setting("adaptive", p, slow, loading=(fast, onset))
                 for slow, fast, onset in ADAPTIVE]
+        out += [Setting("adaptive", p, slow, loading=(fast, onset, SHORT_SETTLE))
+                for slow, fast, onset in ADAPTIVE_SHORT_SETTLE]
     for p in PARTICLES:
         out += [Setting("damping", p, 0.1, damping=c) for c in (0.02, 0.3, 1.0)]
         out += [Setting("safety", p, 0.1, safety=s) for s in (0.5, 0.95)]
@@ -499,7 +512,9 @@ def ceiling_rows(rows: list[dict], target: float = TARGET_ERROR) -> list[dict]:
                     "within": bool(r["error_peak_force"] <= target), "steps": r["steps"],
                     **{k: r[k] for k in ("time_first_damage", "time_peak", "time_peak_found",
                                          "final_time")},
-                    **adaptive_ceiling(r)})
+                    **adaptive_ceiling(r),
+                    **{f"{k}_short": v for k, v in adaptive_ceiling(
+                        r, settle=SHORT_SETTLE).items() if k in ("strict", "finite")}})
     return sorted(out, key=lambda r: (_particle_order(r["particle"]), -r["platen_speed"]))
 
 
@@ -594,8 +609,9 @@ def _csv_cell(value) -> str:
 
 def _label(r) -> str:
     if r["loading"] is not None:
-        fast, onset = r["loading"]
-        return f"{fast:g} m/s to QUADS {onset:g}, then {r['platen_speed']:g} m/s"
+        fast, onset = r["loading"][:2]
+        settle = f" (settle {r['loading'][2]:g} P)" if len(r["loading"]) > 2 else ""
+        return f"{fast:g} m/s to QUADS {onset:g}, then {r['platen_speed']:g} m/s{settle}"
     if r["family"] == "damping":
         return f"{r['platen_speed']:g} m/s, damping {r['damping']:g}"
     if r["family"] == "safety":
@@ -744,18 +760,20 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
               "run's time T. A controller slow from the first damage through the peak and "
               "infinitely fast elsewhere saves at most T / (t_p - t_d) of that run "
               "(loose); one that must also find the peak (its drop) and settle 5 periods "
-              "2 H / c_p after slowing, as `fdem.AdaptiveLoading` does, T / (t_x - t_d + "
-              "5 P) (strict), and T / (t_x - t_d + 5 P + (t_d + T - t_x) / 10) if it is "
-              "10 times faster elsewhere (finite).", "",
+              "2 H / c_p after slowing, as `fdem.AdaptiveLoading` does by default, "
+              "T / (t_x - t_d + 5 P) (strict), and T / (t_x - t_d + 5 P + (t_d + T - t_x) "
+              "/ 10) if it is 10 times faster elsewhere (finite).", "",
+              f"The last two columns settle {SHORT_SETTLE:g} period instead of 5.", "",
               "| particle | speed (m/s) | error peak | steps | t_d / T | t_p / T | t_x / T | "
-              "loose | strict | finite |", "|---" * 10 + "|"]
+              "loose | strict | finite | strict, 1 P | finite, 1 P |", "|---" * 12 + "|"]
     for c in ceiling_rows(rows):
         total = c["final_time"]
         lines.append(f"| {c['particle']} | {c['platen_speed']:g} | "
                      f"{_percent(c['error_peak_force'])} | {c['steps']} | "
                      f"{c['time_first_damage'] / total:.3f} | {c['time_peak'] / total:.3f} | "
                      f"{c['time_peak_found'] / total:.3f} | {c['loose']:.2f} x | "
-                     f"{c['strict']:.2f} x | {c['finite']:.2f} x |")
+                     f"{c['strict']:.2f} x | {c['finite']:.2f} x | "
+                     f"{c['strict_short']:.2f} x | {c['finite_short']:.2f} x |")
     lines += ["", "## Mesh and penalty (disc; reference speed)", "",
               "| mesh (mm) | penalty | reference peak (kN/m) | crushing strength (MPa) | "
               "d_peak (mm) | fragments | dt (ns) | reference wall (s) |",
