@@ -66,7 +66,8 @@ class AdaptiveLoading:
         Platen speed (m/s) once the first major peak is found; default ``fast``.
     settle : float
         Periods ``2 H / c_p`` after the switch to the slow speed before the peak search
-        starts.
+        starts. A peak within them is not searched: in the accuracy study 1 lost fewer
+        peaks than the default 5 (README, *Error against run time*).
     """
 
     fast: float = 1.0

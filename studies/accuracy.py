@@ -7,24 +7,26 @@ a reference run of the same particle, mesh and penalty:
 
 - platen speed (10, 3, 1, 0.3, 0.1, 0.03 m/s); the reference is 0.01 m/s;
 - adaptive loading (:class:`fdem.AdaptiveLoading`: 0.1-3 m/s on the approach, the
-  slow speed from a QUADS measure ``onset`` through the first major peak), and the most
-  any such controller can save, read from the constant-speed runs' histories
-  (:func:`adaptive_ceiling`);
+  slow speed from a QUADS measure ``onset`` through the first major peak, searched from
+  5 or 1 periods after the switch), and the most any such controller can save, read
+  from the constant-speed runs' histories (:func:`adaptive_ceiling`);
 - damping (fraction of critical of the first mode) and time-step safety factor;
 - mesh size (2, 1, 0.5 mm) and penalty (Table 1 kn, the mesh-objective kn = alpha E / h
   with alpha 50), for the disc (and the penalty for one particle);
 - mass scaling: density times ``s`` at speed ``v`` against density at ``v sqrt(s)``,
   once (the two runs are the same run in displacement, :func:`mass_scaling`);
-- small node perturbations (1 % of h, interior nodes) at 0.3, 0.1 and 0.03 m/s, for
-  every particle: the spread of the peak force and of the fragment count over 5
-  realisations, which no speed removes;
+- small node perturbations (1 % of h, interior nodes): every setting of the reference,
+  speed, adaptive, damping and safety families is also run on 5 perturbed meshes, for
+  the mean and spread of the peak force and of the fragment count (which has no
+  converged value);
 - mesh-induced scatter: one shape on 10 meshes (interior nodes moved by up to 15 % of
   h) at the default settings, beside the Weibull spread of its Table 2 group.
 
 Errors: ``|q - q_ref| / q_ref`` for the peak force, the crushing strength (0.9 F'/d: the
 same relative error as the peak force, d being fixed) and the displacement at the peak.
 The Pareto front of each particle is the set of runs that no other run beats in both
-wall time and peak-force error.
+wall time and peak-force error; the shared front (:func:`shared_front`) is that of the
+worst error over the particles against their summed wall time.
 
 Every case is one JSON file in ``<out>/cases/`` written atomically when it finishes, so
 an interrupted study resumes where it stopped; ``accuracy.csv`` (one row per case with
@@ -66,8 +68,8 @@ FRICTION = 0.5
 #: 5 periods before it searches the peak ...
 ADAPTIVE = ((0.03, 0.1, 0.5), (0.03, 0.3, 0.5), (0.03, 1.0, 0.5), (0.03, 0.3, 0.8),
             (0.01, 0.1, 0.5), (0.1, 1.0, 0.5), (0.1, 3.0, 0.7), (0.3, 3.0, 0.7))
-#: ... and (slow, fast, onset) with a settle of one period, which misses no peak that
-#: comes within five periods of the switch.
+#: ... and (slow, fast, onset) with a settle of one period, so that a peak one to five
+#: periods after the switch is searched too.
 ADAPTIVE_SHORT_SETTLE = ((0.03, 0.3, 0.5), (0.1, 0.5, 0.5), (0.1, 0.5, 0.7), (0.1, 0.7, 0.5),
                          (0.1, 1.0, 0.5), (0.3, 1.0, 0.5), (0.3, 3.0, 0.5))
 SHORT_SETTLE = 1.0
