@@ -19,22 +19,12 @@ import fdem
 from studies import stability
 
 REDUCED = stability.REDUCED
-#: The 1 m particle meshed on its own: ``fdem.mesh_contour`` gives another mesh than the
-#: 1 mm particle's scaled (round-off in the resampled boundary moves gmsh's frontal
-#: mesher), and the strength moves with the mesh (docs/stability/README.md).
-REMESHED = "size_scaled_1m_remeshed"
-
-
 @pytest.fixture(scope="module")
 def suite() -> dict[str, dict]:
     return {row["case"]: row for row in stability.run_suite("reduced")}
 
 
-@pytest.mark.parametrize("name", [
-    pytest.param(name, marks=pytest.mark.xfail(
-        strict=True, reason="separately meshed sizes are different meshes"))
-    if name == REMESHED else name
-    for name in stability.CASE_NAMES])
+@pytest.mark.parametrize("name", stability.CASE_NAMES)
 def test_case_meets_the_pass_rule(suite, name):
     row = suite[name]
     print(f"\n{name}: {row['outcome']}; energy error {row['energy_error']}; {row['note']}")
@@ -96,6 +86,22 @@ def test_similar_particles_of_1_mm_and_1_m_have_one_strength(suite):
             stability.characteristic_length(fdem.SANDSTONE) / stability.REFERENCE_DIAMETER)
         assert rock.cohesive.kn * h == pytest.approx(
             fdem.SANDSTONE.cohesive.kn * stability.REFERENCE_DIAMETER / REDUCED.pair_ratio)
+
+
+def test_the_remeshed_1_m_particle_is_another_mesh_with_its_ratio_reported(suite):
+    """Meshed on its own, the 1 m particle is not the 1 mm mesh scaled (round-off in the
+    resampled boundary moves gmsh's frontal mesher), so its strength ratio holds mesh
+    noise; it is reported, not held to 1 % (it fell either side of 1 % on two gmsh
+    builds at this coarse mesh)."""
+    small, large = stability.PAIR_DIAMETERS
+    own = stability._mesh("disc", large, large / REDUCED.pair_ratio)
+    scaled = stability._mesh("disc", small, small / REDUCED.pair_ratio)
+    assert not (own.triangles.shape == scaled.triangles.shape
+                and np.allclose(own.points, scaled.points * (large / small)))
+    row = suite["size_scaled_1m_remeshed"]
+    ratio = row["crushing_strength"] / suite["size_scaled_1mm"]["crushing_strength"]
+    assert np.isfinite(ratio)
+    assert f"own mesh: strength ratio 1 m / 1 mm = {ratio:.5f}" in row["note"]
 
 
 @pytest.mark.parametrize("law", ["table1", "alpha"])
