@@ -610,29 +610,27 @@ def _csv_cell(value) -> str:
 
 
 def _label(r) -> str:
+    """The speed (or the adaptive loading) in words, and the damping and safety where they
+    differ from the defaults."""
     if r["loading"] is not None:
         fast, onset = r["loading"][:2]
         settle = f" (settle {r['loading'][2]:g} P)" if len(r["loading"]) > 2 else ""
         return f"{fast:g} m/s to QUADS {onset:g}, then {r['platen_speed']:g} m/s{settle}"
-    if r["family"] == "damping":
-        return f"{r['platen_speed']:g} m/s, damping {r['damping']:g}"
-    if r["family"] == "safety":
-        return f"{r['platen_speed']:g} m/s, safety {r['safety']:g}"
-    return f"{r['platen_speed']:g} m/s"
+    parts = [f"{r['platen_speed']:g} m/s"]
+    if r["damping"] != DEFAULT.damping:
+        parts.append(f"damping {r['damping']:g}")
+    if r["safety"] != DEFAULT.safety:
+        parts.append(f"safety {r['safety']:g}")
+    return ", ".join(parts)
 
 
 def _setting_label(r) -> str:
-    """A setting in words, from its fields: the speed (or the adaptive loading) and what
-    differs from the defaults."""
-    defaults = DEFAULT
-    parts = [_label({**r, "family": ""})]
-    if r["damping"] != defaults.damping:
-        parts.append(f"damping {r['damping']:g}")
-    if r["safety"] != defaults.safety:
-        parts.append(f"safety {r['safety']:g}")
-    if r["mesh_size"] != defaults.mesh_size:
+    """A setting in words, from its fields: :func:`_label` and the mesh and penalty where
+    they differ from the defaults."""
+    parts = [_label(r)]
+    if r["mesh_size"] != DEFAULT.mesh_size:
         parts.append(f"h {r['mesh_size'] * 1e3:g} mm")
-    if r["penalty"] != defaults.penalty:
+    if r["penalty"] != DEFAULT.penalty:
         parts.append(f"kn {r['penalty']} E/h")
     return ", ".join(parts)
 
@@ -706,7 +704,8 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
              "'fast m/s to QUADS onset, then slow m/s'.", ""]
     main = [r for r in rows if r["mesh_size"] == 1e-3 and r["penalty"] == "table"
             and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
-    twins = {s["key"]: s for s in spreads(rows) if s["family"] == "perturbed"}
+    spread = spreads(rows)
+    twins = {s["key"]: s for s in spread if s["family"] == "perturbed"}
 
     def fragments(r):  # this mesh's count, and the mean and sd over its perturbed twins
         twin = twins.get(setting_key(r))
@@ -816,7 +815,6 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
                       f"steps {r['steps']} and {twin['steps']}, dt {r['dt']:.4g} and "
                       f"{twin['dt']:.4g} s: the same run, so mass scaling by s buys nothing "
                       f"a speed times sqrt(s) does not."]
-    spread = spreads(rows)
     if spread:
         lines += ["", "## Spread over perturbed meshes", "",
                   f"Each setting is also run on {PERTURBED_RUNS} meshes whose interior nodes "

@@ -19,6 +19,8 @@ import fdem
 from studies import stability
 
 REDUCED = stability.REDUCED
+
+
 @pytest.fixture(scope="module")
 def suite() -> dict[str, dict]:
     return {row["case"]: row for row in stability.run_suite("reduced")}
