@@ -109,8 +109,8 @@ class Setting:
                  f"c{self.damping:g}", f"s{self.safety:g}"]
         if self.loading is not None:
             parts.append(f"a{self.loading[0]:g}-{self.loading[1]:g}")
-            if len(self.loading) > 2:
-                parts.append(f"t{self.loading[2]:g}")
+            if loading_settle(self.loading) is not None:
+                parts.append(f"t{loading_settle(self.loading):g}")
         if self.perturbation:
             parts.append(f"p{self.perturbation:g}-{self.seed}")
         if self.density_scale != 1.0:
@@ -122,6 +122,12 @@ class Setting:
 
 #: The defaults of a run's numerical settings.
 DEFAULT = Setting("", "", 0.0)
+
+
+def loading_settle(loading) -> float | None:
+    """The settle (periods) a ``Setting.loading`` gives, or None where it leaves
+    :class:`fdem.AdaptiveLoading`'s default."""
+    return loading[2] if loading is not None and len(loading) > 2 else None
 
 
 def _disc(diameter: float, n: int = 4000) -> np.ndarray:
@@ -169,9 +175,9 @@ def run_setting(setting: Setting, contour: np.ndarray) -> dict:
     mesh = fdem.mesh_contour(contour, setting.mesh_size)
     if setting.perturbation:
         mesh = perturbed_mesh(mesh, setting.perturbation, setting.seed, setting.mesh_size)
+    settle = loading_settle(setting.loading)
     loading = None if setting.loading is None else fdem.AdaptiveLoading(
-        *setting.loading[:2], **({"settle": setting.loading[2]} if len(setting.loading) > 2
-                                 else {}))
+        *setting.loading[:2], **({} if settle is None else {"settle": settle}))
     penalty = setting.penalty if setting.penalty == "table" else float(setting.penalty)
     result = fdem.crush(mesh, material, setting.mesh_size, platen_speed=setting.platen_speed,
                         damping=setting.damping, safety=setting.safety, loading=loading,
@@ -425,7 +431,7 @@ def shared_front(rows: list[dict]) -> list[dict]:
     particles = {r["particle"] for r in runs}
     groups: dict = {}
     for r in runs:
-        groups.setdefault(setting_key(r)[1:], []).append(r)
+        groups.setdefault(setting_key(r, _ACROSS_PARTICLES), []).append(r)
     out = []
     for group in groups.values():
         if {r["particle"] for r in group} != particles:
@@ -524,10 +530,14 @@ _SETTING_FIELDS = ("particle", "platen_speed", "mesh_size", "penalty", "damping"
                    "loading", "density_scale", "diameter")
 
 
-def setting_key(r: dict) -> tuple:
-    """What a run's setting is, its mesh realisation left out: a run and its perturbed
-    twins share it."""
-    return tuple(tuple(r[k]) if isinstance(r[k], list) else r[k] for k in _SETTING_FIELDS)
+#: A setting's fields without the particle: the same setting on every particle.
+_ACROSS_PARTICLES = tuple(k for k in _SETTING_FIELDS if k != "particle")
+
+
+def setting_key(r: dict, fields: tuple = _SETTING_FIELDS) -> tuple:
+    """What a run's setting is (its ``fields``), its mesh realisation left out: a run and
+    its perturbed twins share it."""
+    return tuple(tuple(r[k]) if isinstance(r[k], list) else r[k] for k in fields)
 
 
 def spreads(rows: list[dict]) -> list[dict]:
@@ -614,7 +624,8 @@ def _label(r) -> str:
     differ from the defaults."""
     if r["loading"] is not None:
         fast, onset = r["loading"][:2]
-        settle = f" (settle {r['loading'][2]:g} P)" if len(r["loading"]) > 2 else ""
+        settle = loading_settle(r["loading"])
+        settle = "" if settle is None else f" (settle {settle:g} P)"
         return f"{fast:g} m/s to QUADS {onset:g}, then {r['platen_speed']:g} m/s{settle}"
     parts = [f"{r['platen_speed']:g} m/s"]
     if r["damping"] != DEFAULT.damping:
