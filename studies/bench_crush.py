@@ -6,8 +6,16 @@ penalty and platen choice asked for, and prints the first major peak, crushing a
 Brazilian strengths, the displacement at the peak, the failed faces at the stop and how
 many of them lie within 5 mm of a platen (local crushing) or not (a split), the energy
 balance error, the steps, the wall time and how it splits between the numba step driver
-and the Python side (history, guards, stop checks). ``--shear-friction`` gives the law
-a Mohr-Coulomb onset (``CohesiveLaw.shear_friction``) and ``--post-peak`` another stop
+and the Python side (history, guards, stop checks), and the driver's cost in ns per
+element (triangle or cohesive element) per step. Beside each run, a baseline timed in the
+same process on the same scene from its intact state: ``--baseline-steps`` numba steps
+(scaled as h^2 from 1 mm: the same work) and the vectorised numpy twin of the step
+(:mod:`studies.numpy_step`), in ns per element per step. The numpy twin's cost tells how
+fast the machine runs today (its load varies by several times from day to day), so a
+wall time is read against it, not against another day's; the ratio run / intact numba is
+what fracture, fragment contact and the Python side cost on top of the elastic step. The
+process's peak resident set closes the table. ``--shear-friction`` gives the law a
+Mohr-Coulomb onset (``CohesiveLaw.shear_friction``) and ``--post-peak`` another stop
 fraction. Figures, no assertions.
 """
 
@@ -15,11 +23,15 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import os
+import resource
 import time
 
 import numpy as np
 
 import fdem
+
+from .bench_solver import scaled_steps, time_numba, time_numpy
 
 
 def disc(radius: float = 0.025, n: int = 4000) -> np.ndarray:
@@ -70,7 +82,13 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--post-peak", type=float, default=None,
                    help="stop when the force has fallen to this fraction of the peak "
                         "(default: the package default)")
+    p.add_argument("--baseline-steps", type=int, default=2000,
+                   help="numba steps of the same-process baseline at 1 mm (h^2 scaled; the "
+                        "numpy twin runs 1/40 of them); 0 leaves the baseline out")
     args = p.parse_args(argv)
+    if args.baseline_steps < 0:
+        p.error(f"--baseline-steps must be 0 (no baseline) or positive, not "
+                f"{args.baseline_steps}")
     options = {} if args.speed is None else {"platen_speed": args.speed}
     if args.post_peak is not None:
         options["stop"] = dataclasses.replace(fdem.scene.DEFAULT_STOP, post_peak=args.post_peak)
@@ -79,7 +97,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'platens':>7} {'h mm':>5} {'penalty':>8} {'F peak kN/m':>11} {'sigma_f MPa':>11} "
           f"{'sigma_t/tn0':>11} {'d_peak mm':>9} {'failed (near platen)':>20} "
           f"{'parts >10%':>10} {'crack deg, mm':>13} {'E err':>8} {'steps':>7} "
-          f"{'wall s':>7} {'driver s':>8} {'search s':>8}")
+          f"{'wall s':>7} {'driver s':>8} {'search s':>8} {'ns/el-st':>8} "
+          f"{'intact ns':>9} {'numpy ns':>8} {'run/intact':>10}")
     shape = disc(args.radius)
     for platens in args.platens:
         for h in args.sizes:
@@ -88,7 +107,10 @@ def main(argv: list[str] | None = None) -> int:
                 choice = "table" if penalty == "table" else float(penalty)
                 scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=choice,
                                                platens=platens, **options)
+                intact, numpy_cost = baseline(scene, h, args.baseline_steps)
                 result, spent = _timed_run(scene)
+                elements = scene.n_triangles + scene.n_cohesive
+                cost = 1e9 * spent["driver"] / (result.steps * elements)
                 m = scene.mesh
                 mid_y = 0.5 * (m.points[m.cohesive_side_a[:, 0], 1]
                                + m.points[m.cohesive_side_a[:, 1], 1])[result.failed]
@@ -105,8 +127,27 @@ def main(argv: list[str] | None = None) -> int:
                       f"{result.displacement_at_peak * 1e3:>9.4f} {failed:>20} {parts:>10} "
                       f"{where:>13} {result.energy_balance_error:>8.1e} {result.steps:>7} "
                       f"{result.wall_time:>7.2f} {spent['driver']:>8.2f} "
-                      f"{spent['search']:>8.2f}", flush=True)
+                      f"{spent['search']:>8.2f} {cost:>8.1f} {intact:>9.1f} "
+                      f"{numpy_cost:>8.1f} {cost / intact:>10.2f}", flush=True)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    print(f"peak resident set {peak:.0f} MB; load {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     return 0
+
+
+def baseline(scene, h: float, steps_at_1mm: int) -> tuple[float, float]:
+    """ns per element per step of ``scene`` from its intact state: numba on all threads
+    (best of 2; ``steps_at_1mm`` scaled as h^2) and the numpy twin (1/40 of them); NaN if
+    ``steps_at_1mm`` is 0."""
+    if steps_at_1mm == 0:
+        return float("nan"), float("nan")
+    import numba
+
+    elements = scene.n_triangles + scene.n_cohesive
+    n_numba = scaled_steps(steps_at_1mm, h)
+    n_numpy = scaled_steps(max(steps_at_1mm // 40, 1), h, minimum=5)
+    numba_time, _ = time_numba(scene, n_numba, numba.config.NUMBA_NUM_THREADS, 2)
+    numpy_time, _ = time_numpy(scene, n_numpy, 1)
+    return 1e9 * numba_time / (n_numba * elements), 1e9 * numpy_time / (n_numpy * elements)
 
 
 if __name__ == "__main__":

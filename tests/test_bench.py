@@ -1,5 +1,7 @@
 """The solver benchmark runs at a small size and prints its table (figures, no timing asserts)."""
 
+import pytest
+
 from studies.cli import main
 
 
@@ -21,5 +23,20 @@ def test_penalty_report_runs(capsys):
 def test_crushing_benchmark_runs(capsys):
     from studies.bench_crush import main as bench_crush
 
-    assert bench_crush(["--sizes", "1e-3", "--radius", "2.5e-3", "--penalties", "table"]) == 0
-    assert "F peak" in capsys.readouterr().out
+    assert bench_crush(["--sizes", "1e-3", "--radius", "2.5e-3", "--penalties", "table",
+                        "--baseline-steps", "200"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert "F peak" in lines[0] and lines[-1].startswith("peak resident set")
+    # the last four columns: the run's driver cost, the same-process baselines (intact
+    # numba, numpy twin) in ns per element-step, and run / intact
+    run, intact, numpy_cost, ratio = (float(v) for v in lines[1].split()[-4:])
+    assert run > 0 and 0 < intact < numpy_cost
+    assert ratio == pytest.approx(run / intact, rel=0.05)
+
+
+def test_crushing_benchmark_refuses_a_negative_baseline(capsys):
+    from studies.bench_crush import main as bench_crush
+
+    with pytest.raises(SystemExit):
+        bench_crush(["--baseline-steps", "-1"])
+    assert "--baseline-steps must be 0 (no baseline) or positive" in capsys.readouterr().err
