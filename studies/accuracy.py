@@ -109,8 +109,9 @@ class Setting:
                  f"c{self.damping:g}", f"s{self.safety:g}"]
         if self.loading is not None:
             parts.append(f"a{self.loading[0]:g}-{self.loading[1]:g}")
-            if loading_settle(self.loading) is not None:
-                parts.append(f"t{loading_settle(self.loading):g}")
+            settle = loading_settle(self.loading)
+            if settle is not None:
+                parts.append(f"t{settle:g}")
         if self.perturbation:
             parts.append(f"p{self.perturbation:g}-{self.seed}")
         if self.density_scale != 1.0:

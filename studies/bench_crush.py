@@ -27,16 +27,12 @@ import os
 import resource
 import time
 
+import numba
 import numpy as np
 
 import fdem
 
-from .bench_solver import scaled_steps, time_numba, time_numpy
-
-
-def disc(radius: float = 0.025, n: int = 4000) -> np.ndarray:
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+from .bench_solver import disc, scaled_steps, time_numba, time_numpy
 
 
 def _timed_run(scene):
@@ -140,8 +136,6 @@ def baseline(scene, h: float, steps_at_1mm: int) -> tuple[float, float]:
     ``steps_at_1mm`` is 0."""
     if steps_at_1mm == 0:
         return float("nan"), float("nan")
-    import numba
-
     elements = scene.n_triangles + scene.n_cohesive
     n_numba = scaled_steps(steps_at_1mm, h)
     n_numpy = scaled_steps(max(steps_at_1mm // 40, 1), h, minimum=5)

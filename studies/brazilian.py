@@ -32,7 +32,7 @@ import numpy as np
 
 import fdem
 
-from .bench_crush import disc
+from .bench_solver import disc
 
 
 def centre_face_onset(mesh, centre, law, reach: float) -> tuple[float, float]:
