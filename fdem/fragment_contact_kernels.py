@@ -58,6 +58,24 @@ spring and the little energy left in it, counted as dissipated. A stuck pair is 
 (static friction), a sliding one carries ``mu F_n``. The pair of forces acts at one
 point, so momentum and angular momentum are kept.
 
+Corners. A contactor corner that enters a target's face by ``d`` overlaps it by an area
+of order ``d^2``, so the potential above pushes it back with a force of order
+``k_t d^2 / h_t`` only, and a corner pressed hard sinks (5.6 % of the mesh size past the
+peak in a disc crushed between flat platens at 0.1 m/s). Each contactor node ``P``
+inside the target therefore also stores ``V = k_v d(P)^2 / 2``, ``k_v = gamma k_t``
+(``gamma`` the scene's ``corner_penalty``), with ``d`` its depth
+(:func:`vertex_depth`): the harmonic sum ``1 / d = sum_j 1 / d_j`` of its distances
+``d_j`` from the target's three edge lines. Near one edge, away from the corners, ``d``
+is the distance from it (``d_j (1 - O(d_j / d_k))``); it is 0 on the boundary and, unlike
+the nearest distance, smooth inside, so the forces do not jump where the nearest edge
+changes. With ``d_j = e x (P - t_j) / |e|`` (``e = t_(j+1) - t_j``) and ``s_j`` the
+parameter of ``P``'s foot on that line, ``dd_j/dP = n_j`` (the edge's inward unit
+normal), ``dd_j/dt_j = -(1 - s_j) n_j`` and ``dd_j/dt_(j+1) = -s_j n_j``, and
+``dd/dd_j = (d / d_j)^2``: each edge's share of the force acts along its normal through
+``P`` and its foot, so momentum and angular momentum are kept. ``V`` is weighted by the
+pair's handover ``W`` like ``U_ct``.
+Friction's normal force ``F_n`` is that of the faces (the area term) only.
+
 Two bodies interpenetrating by ``d`` along a straight face meet each other's potential
 from both sides: the normal force per unit length is ``(k_t / h_t + k_c / h_c) d`` with
 ``h = 2 A / (3 L_e)`` the distance from the face to the centroid. ``k_t = kn hbar_t / 2``
@@ -75,7 +93,7 @@ import numpy as np
 from .config import kernel, outlined
 
 __all__ = ["candidate_pairs", "edge_in_triangle", "fragment_contact", "fragment_energy",
-           "handover", "overlap_energy", "spring_energy"]
+           "handover", "overlap_energy", "spring_energy", "vertex_depth"]
 
 
 @kernel
@@ -131,6 +149,44 @@ def _bary(px, py, x1, y1, x2, y2, x3, y3, inverse_area2):
 @kernel
 def _min3(a, b, c):
     return min(a, min(b, c))
+
+
+@kernel
+def _edge_distance(px, py, t, j):
+    """Signed distance ``d_j = e x (P - t_j) / |e|`` of ``P`` from the line of edge ``j``
+    (``e = t_(j+1) - t_j``, positive inside a counter-clockwise ``t``), the parameter
+    ``s`` of its foot ``t_j + s e``, and the edge's inward unit normal."""
+    m = (j + 1) % 3
+    ex = t[m, 0] - t[j, 0]
+    ey = t[m, 1] - t[j, 1]
+    length2 = ex * ex + ey * ey
+    length = math.sqrt(length2)
+    rx = px - t[j, 0]
+    ry = py - t[j, 1]
+    return (ex * ry - ey * rx) / length, (rx * ex + ry * ey) / length2, -ey / length, ex / length
+
+
+@kernel
+def vertex_depth(px, py, t):
+    """Depth of ``P`` in the counter-clockwise triangle ``t`` (3, 2): the harmonic sum
+    ``d = 1 / sum_j (1 / d_j)`` of its distances from the three edge lines, 0 outside."""
+    total = 0.0
+    for j in range(3):
+        dj = _edge_distance(px, py, t, j)[0]
+        if dj <= 0.0:
+            return 0.0
+        total += 1.0 / dj
+    return 1.0 / total
+
+
+@kernel
+def _vertex_energy(c, t):
+    """``sum over the nodes P of c of d(P)^2 / 2`` (:func:`vertex_depth`)."""
+    total = 0.0
+    for a in range(3):
+        d = vertex_depth(c[a, 0], c[a, 1], t)
+        total += 0.5 * d * d
+    return total
 
 
 @kernel
@@ -359,7 +415,8 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
                      springs, friction):
     """Add the forces of the contact ``pairs`` (contactor, target) to ``force`` (n, 2).
 
-    ``corners[t]`` are the original-mesh nodes of triangle ``t`` and ``window`` the
+    ``stiffness[t]`` holds the target's ``(k_t, k_v)``, ``corners[t]`` the original-mesh
+    nodes of triangle ``t`` and ``window`` the
     handover windows ``(s0, s1, c0, c1)`` (module notes). With ``mu > 0`` the tangential
     springs ``springs`` (pairs, 6: the tensions ``T`` of the three contactor faces, then
     their stiffnesses ``k_s``) are updated (module notes; ``v`` the half-step velocities,
@@ -383,7 +440,7 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
             continue
         _corners(x, triangles, t, tc)
         _corners(x, triangles, c, cc)
-        k = weight * stiffness[t]
+        k = weight * stiffness[t, 0]
         fx0 = 0.0
         fy0 = 0.0
         fx1 = 0.0
@@ -425,14 +482,37 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
                     springs, p, e, friction)
         if not touched:
             continue
+        # the vertex term: E = k_v d^2 / 2 for each contactor node inside the target
+        vertex = 0.0
+        kv = weight * stiffness[t, 1]
+        if kv > 0.0:
+            for a in range(3):
+                d = vertex_depth(cc[a, 0], cc[a, 1], tc)
+                if d <= 0.0:
+                    continue
+                vertex += 0.5 * stiffness[t, 1] * d * d
+                na = triangles[c, a]
+                for j in range(3):
+                    dj, s, nx, ny = _edge_distance(cc[a, 0], cc[a, 1], tc, j)
+                    # dd/dd_j = (d / d_j)^2; dd_j/dP = n, dd_j/dt_j = -(1 - s) n and
+                    # dd_j/dt_(j+1) = -s n
+                    f = kv * d * (d / dj) ** 2
+                    nj = triangles[t, j]
+                    nm = triangles[t, (j + 1) % 3]
+                    force[na, 0] -= f * nx
+                    force[na, 1] -= f * ny
+                    force[nj, 0] += (1.0 - s) * f * nx
+                    force[nj, 1] += (1.0 - s) * f * ny
+                    force[nm, 0] += s * f * nx
+                    force[nm, 1] += s * f * ny
         # the area term of the target's derivative: -(U / A) dA / dx_j
         area2 = ((tc[1, 0] - tc[0, 0]) * (tc[2, 1] - tc[0, 1])
                  - (tc[2, 0] - tc[0, 0]) * (tc[1, 1] - tc[0, 1]))
         overlap = overlap_energy(cc, tc)
         scale = -k * overlap / area2
         if slope != 0.0:
-            # -d(W U)/dx through W(s): s is the distance between the copies ni and no
-            push = slope * stiffness[t] * overlap / far
+            # -d(W E)/dx through W(s): s is the distance between the copies ni and no
+            push = slope * (stiffness[t, 0] * overlap + vertex) / far
             ux = x[ni, 0] - x[no, 0]
             uy = x[ni, 1] - x[no, 1]
             force[ni, 0] -= push * ux
@@ -454,7 +534,8 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
 
 @outlined
 def fragment_energy(x, pairs, triangles, corners, stiffness, window):
-    """``sum over pairs of W U_ct`` (J per unit thickness)."""
+    """``sum over pairs of W (U_ct + V_ct)`` (J per unit thickness; ``stiffness`` (n, 2)
+    holds ``k_t`` and ``k_v`` per target, module notes)."""
     total = 0.0
     tc = np.empty((3, 2))
     cc = np.empty((3, 2))
@@ -466,7 +547,8 @@ def fragment_energy(x, pairs, triangles, corners, stiffness, window):
             continue
         _corners(x, triangles, t, tc)
         _corners(x, triangles, c, cc)
-        total += weight * stiffness[t] * overlap_energy(cc, tc)
+        total += weight * (stiffness[t, 0] * overlap_energy(cc, tc)
+                           + stiffness[t, 1] * _vertex_energy(cc, tc))
     return total
 
 

@@ -420,6 +420,8 @@ def load_result(path) -> Result:
                 corner_window=tuple(p.get("corner_window",
                                           p.get("handover_window", (0.2, 0.5)))),
                 fragment_penalty=p.get("fragment_penalty", 1.0),
+                # files written before the vertex term had none
+                corner_penalty=p.get("corner_penalty", 0.0),
                 loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
                 info=p["info"])
             state = {name.split("/", 1)[1]: arrays[name] for name in arrays

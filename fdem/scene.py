@@ -215,6 +215,18 @@ class Scene:
         at a quarter of its peak; with 1.5 (4.8 % of h on the flat disc) the
         Mohr-Coulomb disc's separating crack lies 0.2 d from the centre
         (``tests/test_crushing.py``, README).
+    corner_penalty : float
+        Factor ``gamma`` of the corner term, ``k_v = gamma k_t``
+        (:attr:`fragment_vertex_stiffness`): each node inside a contact target stores
+        ``k_v d^2 / 2``, ``d`` its depth, so that a corner pressed into a face meets a
+        force that grows with its depth, not with the overlap's area
+        (:mod:`fdem.fragment_contact_kernels`). 0 (the default) leaves it out, as in the
+        studies under ``docs/``. On the 50 mm disc between flat platens at 0.1 m/s and
+        1 mm the deepest overlap is 5.6 % of h with 0, 4.7 % with 0.5, 4.6 % with 1 and
+        3.5 % with 2 (4, 8 and 8 % more steps, the peak within 1e-4); it also stiffens a
+        straight face (1.2, 1.5 and 2.0 times ``kn d`` with 0.5, 1 and 2, depending on
+        where the nodes fall). Between jaws the crack path after the peak changes with
+        it (README).
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
@@ -253,6 +265,7 @@ class Scene:
     handover_window: tuple[float, float] = (0.2, 0.5)
     corner_window: tuple[float, float] = (0.02, 0.1)
     fragment_penalty: float = 1.0
+    corner_penalty: float = 0.0
     elastic_zone: float = 0.0
     loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
@@ -314,6 +327,8 @@ class Scene:
              _finite("elastic_zone", self.elastic_zone, nonnegative=True))
         set_(self, "fragment_penalty",
              _finite("fragment_penalty", self.fragment_penalty, positive=True))
+        set_(self, "corner_penalty",
+             _finite("corner_penalty", self.corner_penalty, nonnegative=True))
         for name in ("handover_window", "corner_window"):
             window = tuple(getattr(self, name))
             if (len(window) != 2 or not all(np.isfinite(window))
@@ -528,6 +543,12 @@ class Scene:
         return self.fragment_penalty * 0.5 * self.law.kn * self._edge_heights.mean(axis=1)
 
     @cached_property
+    def fragment_vertex_stiffness(self) -> np.ndarray:
+        """``k_v = gamma k_t`` per triangle (``gamma`` the :attr:`corner_penalty`), Pa: a
+        contactor node at depth ``d`` inside the triangle meets the force ``k_v d``."""
+        return self.corner_penalty * self.fragment_contact_stiffness
+
+    @cached_property
     def fragment_contact_penalty(self) -> np.ndarray:
         """Largest normal penalty per unit length ``k_t / h`` of each triangle's edges."""
         return self.fragment_contact_stiffness / self._edge_heights.min(axis=1)
@@ -683,6 +704,7 @@ class Scene:
             "handover_window": list(self.handover_window),
             "corner_window": list(self.corner_window),
             "fragment_penalty": self.fragment_penalty,
+            "corner_penalty": self.corner_penalty,
             "elastic_zone": self.elastic_zone,
             "loading": None if self.loading is None else self.loading.describe(),
             "info": self.info,
@@ -716,6 +738,7 @@ def compression_scene(
     handover_window: tuple[float, float] = (0.2, 0.5),
     corner_window: tuple[float, float] = (0.02, 0.1),
     fragment_penalty: float = 1.0,
+    corner_penalty: float = 0.0,
     elastic_zone: float = 0.0,
     loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,
@@ -770,6 +793,7 @@ def compression_scene(
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
         snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
         handover_window=handover_window, corner_window=corner_window,
-        fragment_penalty=fragment_penalty, elastic_zone=elastic_zone, loading=loading,
+        fragment_penalty=fragment_penalty, corner_penalty=corner_penalty,
+        elastic_zone=elastic_zone, loading=loading,
         info={"mesh_size": h, "cohesive_penalty": cohesive_penalty},
     )

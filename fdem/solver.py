@@ -132,8 +132,10 @@ class _State:
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
         self.fragments = scene.has_fragment_contact
-        self.contact_stiffness = (scene.fragment_contact_stiffness if self.fragments
-                                  else np.zeros(0))
+        # (k_t, k_v) per target triangle (fdem.fragment_contact_kernels)
+        self.contact_stiffness = (
+            np.column_stack([scene.fragment_contact_stiffness, scene.fragment_vertex_stiffness])
+            if self.fragments else np.zeros((0, 2)))
 
     def rebuild_contact(self, scene: Scene) -> None:
         """Candidate pairs of the triangles with a free face and the triangles near them,

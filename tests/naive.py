@@ -430,7 +430,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     account["fragment_contact"] = sum(
         pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]),
                     float(law[CORNER0]), float(law[CORNER1]))
-        * float(contact_stiffness[t]) * overlap_energy(x[triangles[c]], x[triangles[t]])
+        * (float(contact_stiffness[t][0]) * overlap_energy(x[triangles[c]], x[triangles[t]])
+           + float(contact_stiffness[t][1]) * vertex_energy(x[triangles[c]], x[triangles[t]]))
         for c, t in pairs)
     # the tangential springs of the pairs' faces: T^2 / (2 k_s), tensions then stiffnesses
     account["fragment_contact"] += sum(
@@ -600,6 +601,33 @@ def overlap_energy(contactor, target):
         lam = ((p[0] - cx) * (q[1] - cy) - (q[0] - cx) * (p[1] - cy)) / area2
         total += area * 3.0 * lam
     return float(total)
+
+
+def vertex_distances(point, target):
+    """Distances of ``point`` from the three edge lines of ``target`` (its foot on each
+    line by projection), or None if it is not inside."""
+    target = np.asarray(target, dtype=float)
+    a, b, c = target
+    l23 = np.linalg.solve(np.column_stack([b - a, c - a]), np.asarray(point, float) - a)
+    if min(1.0 - l23.sum(), *l23) <= 0.0:
+        return None
+    distances = []
+    for j in range(3):
+        p, q = target[j], target[(j + 1) % 3]
+        foot = p + (point - p) @ (q - p) / ((q - p) @ (q - p)) * (q - p)
+        distances.append(float(np.hypot(*(point - foot))))
+    return np.array(distances)
+
+
+def vertex_energy(contactor, target):
+    """sum over the contactor's corners inside the target of d^2 / 2, with d the harmonic
+    sum 1 / (sum_j 1 / d_j) of the corner's distances from the target's edge lines."""
+    total = 0.0
+    for point in np.asarray(contactor, dtype=float):
+        distances = vertex_distances(point, target)
+        if distances is not None:
+            total += 0.5 / (1.0 / distances).sum() ** 2
+    return total
 
 
 def handover(s, s0, s1):

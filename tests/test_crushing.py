@@ -217,3 +217,33 @@ def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_fragment_pe
     assert stiff.energy_balance_error < 0.02
     print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (fragment_penalty 1), "
           f"{_deepest_overlaps(stiff) / H:.3f} h (2)")
+
+
+def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_the_corner_term(flat):
+    """The same disc with the corner term ``corner_penalty=2`` (a node inside a target
+    meets ``k_v d``, :mod:`fdem.fragment_contact_kernels`): the deepest overlap of any
+    kind falls from 5.6 % to 3.5 % of h, the peak moves by 2e-5 and the disc still splits
+    in two, with 8 % more steps."""
+    corner = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, corner_penalty=2.0)
+    assert corner.scene.corner_penalty == 2.0 and flat.scene.corner_penalty == 0.0
+    assert _deepest_overlaps(corner) < 0.05 * H
+    assert _deepest_overlaps(corner) < 0.75 * _deepest_overlaps(flat)
+    assert corner.peak_force == pytest.approx(flat.peak_force, rel=1e-3)
+    assert (corner.fragments.mass_fractions >= 0.1).sum() == 2
+    assert corner.energy_balance_error < 0.02
+    print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (corner_penalty 0), "
+          f"{_deepest_overlaps(corner) / H:.3f} h (2); steps {flat.steps}, {corner.steps}")
+
+
+def test_disc_between_flat_platens_at_the_default_settings_overlaps_less_than_5_percent():
+    """At the package's defaults (0.03 m/s, no corner term) the flat disc's deepest
+    overlap of any kind stays below 5 % of h to the stop (1.7 %) and the balance closes.
+    At that stop, the force 20 % below its first major peak, it is one main piece (0.99 of
+    its area) with chips under the platens; at 0.1 m/s it has split in two by then."""
+    result = fdem.crush(_disc(RADIUS), mesh_size=H)
+    assert result.scene.platen_speed == 0.03 and result.scene.corner_penalty == 0.0
+    assert result.stop_reason == "post_peak"
+    assert result.failed.any()
+    assert _deepest_overlaps(result) < 0.05 * H
+    assert result.energy_balance_error < 0.02
+    print(f"deepest overlap {_deepest_overlaps(result) / H:.3f} h, {result.steps} steps")

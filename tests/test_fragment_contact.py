@@ -12,6 +12,7 @@ from fdem.fragment_contact_kernels import (
     fragment_contact,
     overlap_energy,
     spring_energy,
+    vertex_depth,
 )
 from fdem.scene import CORNER_COMPRESSION
 
@@ -69,17 +70,19 @@ CORNER = (0.03e-3, 0.15e-3)  # triangles sharing one corner only
 WINDOWS = np.array([*WINDOW, *CORNER])
 
 
-def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, springs=None):
+def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, springs=None,
+                 kv=0.0):
     """Forces of the pair (contactor 0, target 1) on the six nodes (and with ``mu > 0``
-    their friction forces, the pair's updated springs and the energy they dissipated)."""
+    their friction forces, the pair's updated springs and the energy they dissipated);
+    ``k`` the area penalty ``k_t``, ``kv`` the corner penalty ``k_v``."""
     x = np.vstack([contactor, target])
     force = np.zeros_like(x)
     friction = np.zeros_like(x)
     v = np.zeros_like(x) if v is None else v
     springs = np.zeros((1, 6)) if springs is None else np.array(springs, dtype=float)
     depth, dissipated = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
-                                         np.array([k, k]), WINDOWS, force, v, dt, mu, springs,
-                                         friction)
+                                         np.array([[k, kv], [k, kv]]), WINDOWS, force, v, dt,
+                                         mu, springs, friction)
     if mu > 0.0:
         return force, depth, friction, springs[0], dissipated
     return force, depth
@@ -104,21 +107,117 @@ def assert_forces_are_minus_gradient(force, energy, x, step):
                                                 abs=1e-6 * abs(force).max())
 
 
+def _pair_energy(y, k, kv):
+    """``k U + kv V`` of the pair (contactor ``y[:3]``, target ``y[3:]``) from tests/naive.py."""
+    return k * naive.overlap_energy(y[:3], y[3:]) + kv * naive.vertex_energy(y[:3], y[3:])
+
+
+@pytest.mark.parametrize("kv", [0.0, 1e9])
 @pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3e-3, 0.1e-3), (-0.1e-3, 0.45e-3)])
-def test_pair_forces_are_the_gradient_of_the_overlap_energy(shift):
-    """On every node of both triangles (the target deforming too): f = -dU/dx, with U from
-    the independent clipping in tests/naive.py, by central differences."""
+def test_pair_forces_are_the_gradient_of_the_overlap_energy(shift, kv):
+    """On every node of both triangles (the target deforming too): f = -dE/dx, with
+    ``E = k U + k_v V`` from the independent clipping and projections in tests/naive.py,
+    by central differences."""
     k = 1e9
     contactor = CONTACTOR + shift
-    force, depth = _pair_forces(contactor, TRIANGLE, k)
+    force, depth = _pair_forces(contactor, TRIANGLE, k, kv=kv)
     assert depth > 0
     x = np.vstack([contactor, TRIANGLE])
-    assert_forces_are_minus_gradient(
-        force, lambda y: k * naive.overlap_energy(y[:3], y[3:]), x, 1e-10)
+    assert naive.vertex_energy(contactor, TRIANGLE) > 0  # a corner is inside
+    assert_forces_are_minus_gradient(force, lambda y: _pair_energy(y, k, kv), x, 1e-10)
+
+
+def test_vertex_depth_is_the_harmonic_sum_of_the_edge_distances():
+    rng = np.random.default_rng(11)
+    inside = 0
+    for point in rng.uniform(-0.2e-3, 1.1e-3, (200, 2)):
+        depth = vertex_depth(*point, TRIANGLE)
+        distances = naive.vertex_distances(point, TRIANGLE)
+        if distances is None:
+            assert depth == 0.0
+        else:
+            inside += 1
+            assert depth == pytest.approx(1.0 / (1.0 / distances).sum(), rel=1e-12)
+            assert depth < distances.min()
+    assert 20 < inside < 180
+
+
+def test_a_corner_in_a_face_meets_the_vertex_force_kv_d():
+    """A thin contactor whose corner pierces the target's lowest edge by ``d``: with the
+    vertex term the corner node carries ``-k_v d`` (2.7 % less here: the depth, the
+    harmonic sum of the distances, is 0.9 % below ``d``, and its slope ``(d_h / d)^2``
+    1.8 % below 1) along the edge's inward normal on top
+    of the area term's force, which is of order ``k d^2 / h``; the edge's ends carry the
+    reaction in proportion to the foot's position."""
+    k = kv = 1e9
+    d = 2e-6
+    # the edge (0, 0) -> (1 mm, 0.1 mm) and a corner d inside it, at s = 0.5
+    e = TRIANGLE[1] - TRIANGLE[0]
+    normal = np.array([-e[1], e[0]]) / np.hypot(*e)
+    tip = TRIANGLE[0] + 0.5 * e + d * normal
+    contactor = np.array([tip, tip - 0.4e-3 * normal + [0.05e-3, 0.0],
+                          tip - 0.4e-3 * normal - [0.05e-3, 0.0]])
+    side = contactor[1:] - contactor[0]
+    if side[0, 0] * side[1, 1] - side[0, 1] * side[1, 0] < 0:
+        contactor = contactor[[0, 2, 1]]
+    area_only, _ = _pair_forces(contactor, TRIANGLE, k)
+    both, depth = _pair_forces(contactor, TRIANGLE, k, kv=kv)
+    vertex = both - area_only
+    assert depth == pytest.approx(d, rel=1e-9)
+    distances = naive.vertex_distances(tip, TRIANGLE)
+    harmonic = 1.0 / (1.0 / distances).sum()
+    normals = [np.array([-(q - p)[1], (q - p)[0]]) / np.hypot(*(q - p))
+               for p, q in zip(TRIANGLE, np.roll(TRIANGLE, -1, axis=0), strict=True)]
+    expected = -kv * harmonic * sum((harmonic / dj) ** 2 * n
+                                    for dj, n in zip(distances, normals, strict=True))
+    np.testing.assert_allclose(vertex[0], expected, rtol=1e-9)
+    np.testing.assert_allclose(vertex[0], -kv * d * normal, rtol=0.03)
+    np.testing.assert_allclose(vertex[3] + vertex[4], kv * d * normal, rtol=0.03)
+    np.testing.assert_allclose(vertex[3], vertex[4], rtol=0.03)
+    assert np.hypot(*area_only[0]) < 0.1 * kv * d
+
+
+@pytest.mark.parametrize("target", [
+    TRIANGLE, np.array([[0.0, 0.0], [1e-3, 0.0], [0.5e-3, 0.866e-3]]),
+    np.array([[0.0, 0.0], [1e-3, 0.0], [0.2e-3, 0.4e-3]])], ids=["skew", "equilateral", "flat"])
+def test_the_vertex_hessian_rows_stay_within_the_time_step_bound(target):
+    """``fdem.timestep`` takes ``(1 + sqrt 2) k_v`` as the largest row sum of the corner
+    term's Hessian (the corner and the target's three nodes): the finite-difference
+    Hessian of ``k_v V`` for corners anywhere inside the target, most of them near an edge
+    or a corner, stays within it (2.40 k_v at most, measured over 900 corners)."""
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    for _ in range(100):
+        point = rng.dirichlet([0.3, 0.3, 0.3]) @ target
+        x = np.vstack([point, target]).ravel()
+
+        def energy(y):
+            return naive.vertex_energy(y[:2].reshape(1, 2), y[2:].reshape(3, 2))
+
+        step = 1e-9
+        hessian = np.empty((8, 8))
+        for i in range(8):
+            plus, minus = x.copy(), x.copy()
+            plus[i] += step
+            minus[i] -= step
+            hessian[i] = (_gradient(energy, plus, step) - _gradient(energy, minus, step)) / (
+                2 * step)
+        worst = max(worst, np.abs(hessian).sum(axis=1).max())
+    assert 1.0 < worst <= (1 + np.sqrt(2)) * (1 + 1e-3)
+
+
+def _gradient(energy, x, step):
+    out = np.empty_like(x)
+    for i in range(len(x)):
+        plus, minus = x.copy(), x.copy()
+        plus[i] += step
+        minus[i] -= step
+        out[i] = (energy(plus) - energy(minus)) / (2 * step)
+    return out
 
 
 def test_contact_conserves_linear_and_angular_momentum():
-    force, _ = _pair_forces(CONTACTOR, TRIANGLE, 1e9)
+    force, _ = _pair_forces(CONTACTOR, TRIANGLE, 1e9, kv=1e9)
     x = np.vstack([CONTACTOR, TRIANGLE])
     assert abs(force.sum(axis=0)).max() < 1e-12 * abs(force).max()
     r = x - x.mean(axis=0)
@@ -139,13 +238,12 @@ def test_a_deforming_pair_returns_its_work():
     for s0, s1 in zip(path[:-1], path[1:], strict=True):
         x0 = start + np.sin(s0) * modes + (1 - np.cos(s0)) * modes[::-1]
         x1 = start + np.sin(s1) * modes + (1 - np.cos(s1)) * modes[::-1]
-        f0 = _pair_forces(x0[:3], x0[3:], k)[0]
-        f1 = _pair_forces(x1[:3], x1[3:], k)[0]
+        f0 = _pair_forces(x0[:3], x0[3:], k, kv=k)[0]
+        f1 = _pair_forces(x1[:3], x1[3:], k, kv=k)[0]
         work += 0.5 * np.sum((f0 + f1) * (x1 - x0))
-        energies.append(k * overlap_energy(x1[:3], x1[3:]))
+        energies.append(_pair_energy(x1, k, k))
         if len(energies) == 700:
-            assert work == pytest.approx(-(energies[-1] - k * overlap_energy(start[:3],
-                                                                              start[3:])),
+            assert work == pytest.approx(-(energies[-1] - _pair_energy(start, k, k)),
                                          rel=1e-4)
     assert max(energies) > 0
     assert abs(work) < 1e-5 * max(energies)
@@ -273,6 +371,36 @@ def test_fragment_penalty_scales_the_contact_and_its_time_step():
         fdem.compression_scene(mesh, mesh_size=size, fragment_penalty=0.0)
 
 
+def test_corner_penalty_enters_the_time_step_and_keeps_the_balance():
+    """``corner_penalty=gamma`` sets ``k_v = gamma k_t``; its rows ``(1 + sqrt 2) (max k_v +
+    k_v)`` add to the fragment term's, so that term's limit shrinks, and the pressed
+    blocks keep their energy balance; a negative gamma is refused."""
+    size = 0.5e-3
+    mesh = _two_blocks(size)
+    stop = fdem.Stop(strain=2e-3)
+    plain, corner = (fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
+                                corner_penalty=gamma) for gamma in (0.0, 2.0))
+    np.testing.assert_array_equal(corner.scene.fragment_vertex_stiffness,
+                                  2.0 * corner.scene.fragment_contact_stiffness)
+    assert not plain.scene.fragment_vertex_stiffness.any()
+    # the fragment rows: the faces' part plus the corner term's, on the critical node
+    faces = fdem.timestep.row_sums(plain.scene)["fragment"]
+    both = fdem.timestep.row_sums(corner.scene)["fragment"]
+    vertex = corner.scene.fragment_vertex_stiffness
+    added = np.broadcast_to((1 + np.sqrt(2)) * (vertex.max() + vertex[:, None]),
+                            corner.scene.triangles.shape)
+    rows = np.zeros_like(faces)
+    np.add.at(rows, corner.scene.triangles, np.repeat(added[:, :, None], 2, axis=2))
+    np.testing.assert_allclose(both, faces + rows, rtol=1e-12)
+    assert corner.scene.time_step.fragment < plain.scene.time_step.fragment
+    assert corner.dt <= plain.dt
+    assert corner.energy_balance_error < 1e-3
+    assert corner.history["force_bottom"][-1] == pytest.approx(
+        plain.history["force_bottom"][-1], rel=0.1)
+    with pytest.raises(fdem.InvalidInputError, match="corner_penalty"):
+        fdem.compression_scene(mesh, mesh_size=size, corner_penalty=-1.0)
+
+
 def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     """The two blocks of different widths spread apart differently under the load, so
     their faces would slide: with friction 0.5 the interface holds (the work done against
@@ -299,8 +427,7 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
 
 
 def _energy(x, k, corners):
-    return k * naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW, *CORNER) * naive.overlap_energy(
-        x[:3], x[3:])
+    return naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW, *CORNER) * _pair_energy(x, k, k)
 
 
 @pytest.mark.parametrize("shared", [1, 2])
@@ -318,11 +445,11 @@ def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap, shared):
                           target[2] + [gap, 0.0]])
     corners = np.array([[5, 6 if shared == 1 else 4, 7], [3, 4, 7]])
     x = np.vstack([contactor, target])
-    force, _ = _pair_forces(contactor, target, k, corners)
+    force, _ = _pair_forces(contactor, target, k, corners, kv=k)
     window = CORNER if shared == 1 else WINDOW
     weight = naive.handover(gap if shared == 1 else max(gap, 0.25e-3), *window)[0]
     energy = fdem.fragment_contact_kernels.fragment_energy(
-        x, np.array([[0, 1]]), TWO, corners, np.array([k, k]), WINDOWS)
+        x, np.array([[0, 1]]), TWO, corners, np.full((2, 2), k), WINDOWS)
     assert energy == pytest.approx(_energy(x, k, corners), rel=1e-10, abs=1e-30)
     if weight == 0.0:
         assert not force.any()

@@ -806,7 +806,8 @@ def system(square):
 def NO_FRAGMENT_CONTACT(n):
     """The fragment-contact arguments of ``advance`` for a scene without free faces."""
     return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
-            np.zeros(0), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0,
+            np.zeros((0, 2)), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
+            1.0,
             np.zeros((0, 6)), np.zeros((n, 2)))
 
 
@@ -950,7 +951,8 @@ def test_energies_match_naive_in_every_column(system):
                    if naive.overlap_energy(args["x"][args["triangles"][c]],
                                            args["x"][args["triangles"][t]]) > 0]
     pairs = np.array(overlapping[:4], dtype=np.int64).reshape(-1, 2)
-    stiffness = np.full(len(args["triangles"]), 1e9)
+    # (k_t, k_v) per triangle
+    stiffness = np.full((len(args["triangles"]), 2), 1e9)
     # corners as if no two triangles shared one (the handover weight is tested elsewhere)
     corners = np.arange(3 * len(args["triangles"])).reshape(-1, 3)
     # tangential springs on the pairs' faces, one of them unloaded (stiffness 0)
