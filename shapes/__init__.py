@@ -15,6 +15,7 @@ from .fractal import box_counting_dimension, fractal_dimension
 from .indices import Indices, measure
 from .library import ParticleLibrary, generate_library, load_library, seed_from_name
 from .plot import plot_library
+from .polygon import disc
 from .table2 import TABLE2_GROUPS, TargetGroup
 
 __all__ = [
@@ -26,6 +27,7 @@ __all__ = [
     "amplitudes_from_controls",
     "box_counting_dimension",
     "control_amplitudes",
+    "disc",
     "fractal_dimension",
     "generate_library",
     "load_library",

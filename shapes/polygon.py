@@ -17,6 +17,7 @@ __all__ = [
     "InvalidContourError",
     "area_centroid",
     "cross",
+    "disc",
     "intersecting_segments",
     "normalized_contour",
     "polygon_area",
@@ -35,6 +36,23 @@ _PAIRS_PER_CHUNK = 1 << 18
 
 class InvalidContourError(ValueError):
     """A contour is not a closed simple polygon (open, self-intersecting, non-finite, ...)."""
+
+
+def disc(diameter: float, n_vertices: int = 4000) -> np.ndarray:
+    """The disc-shaped particle: the regular ``n_vertices``-gon of circumscribed diameter
+    ``diameter`` (m), counter-clockwise from ``(diameter / 2, 0)``,
+    ``x_k = (d / 2) (cos 2 pi k / n, sin 2 pi k / n)``.
+
+    Its chords lie within ``(d / 2) (1 - cos(pi / n))`` of the circle: 7.7 nm for the
+    default 4000 vertices at 50 mm, far below any mesh size.
+    """
+    d = float(diameter)
+    if not (math.isfinite(d) and d > 0):
+        raise ValueError(f"diameter must be a positive finite length (m), got {diameter!r}")
+    if int(n_vertices) != n_vertices or n_vertices < 3:
+        raise ValueError(f"n_vertices must be an integer of at least 3, got {n_vertices!r}")
+    theta = np.linspace(0.0, 2.0 * np.pi, int(n_vertices), endpoint=False)
+    return 0.5 * d * np.column_stack([np.cos(theta), np.sin(theta)])
 
 
 def polygon_area(points: np.ndarray) -> float:

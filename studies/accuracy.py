@@ -54,6 +54,7 @@ from pathlib import Path
 import numpy as np
 
 import fdem
+import shapes
 
 log = logging.getLogger(__name__)
 
@@ -131,16 +132,11 @@ def loading_settle(loading) -> float | None:
     return loading[2] if loading is not None and len(loading) > 2 else None
 
 
-def _disc(diameter: float, n: int = 4000) -> np.ndarray:
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return 0.5 * diameter * np.column_stack([np.cos(theta), np.sin(theta)])
-
-
 def particle_contour(name: str, folder: Path | None = None, diameter: float = 0.05):
     """The contour (m) of a study particle: "disc" or "<Table 2 group>/<index>" (its
     library generated in ``folder``, or reused from it)."""
     if name == "disc":
-        return _disc(diameter)
+        return shapes.disc(diameter)
     from shapes.table2 import PARTICLES_PER_GROUP, TABLE2_GROUPS
 
     from .libraries import write_libraries

@@ -10,9 +10,11 @@ and the Python side (history, guards, stop checks), and the driver's cost in ns 
 element (triangle or cohesive element) per step. Beside each run, a baseline timed in the
 same process on the same scene from its intact state: ``--baseline-steps`` numba steps
 (scaled as h^2 from 1 mm: the same work) and the vectorised numpy twin of the step
-(:mod:`studies.numpy_step`), in ns per element per step. The numpy twin's cost tells how
-fast the machine runs today (its load varies by several times from day to day), so a
-wall time is read against it, not against another day's; the ratio run / intact numba is
+(:mod:`studies.numpy_step`), in ns per element per step. The two baselines tell how fast
+the machine runs today (its load varies by several times from day to day), so a wall
+time is read against them, not against another day's; they do not slow by the same
+factor (numba 1.6 times and numpy 2.3 times on one slow day against a fast one), so they
+give a range, not one calibration factor. The ratio run / intact numba is
 what fracture, fragment contact and the Python side cost on top of the elastic step. The
 process's peak resident set closes the table. ``--shear-friction`` gives the law a
 Mohr-Coulomb onset (``CohesiveLaw.shear_friction``) and ``--post-peak`` another stop

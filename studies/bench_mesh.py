@@ -35,14 +35,8 @@ def table2_contours(total: int) -> list[tuple[str, np.ndarray]]:
     return particles
 
 
-def disc(diameter: float = DISC_DIAMETER, n: int = 2000) -> np.ndarray:
-    """A disc contour of ``n`` vertices."""
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return 0.5 * diameter * np.column_stack([np.cos(theta), np.sin(theta)])
-
-
 def bench_disc(size: float, runs: int) -> None:
-    contour = disc()
+    contour = shapes.disc(DISC_DIAMETER, 2000)
     mesh_times, insert_times = [], []
     for _ in range(runs):
         start = time.perf_counter()

@@ -53,6 +53,7 @@ import numba
 import numpy as np
 
 import fdem
+import shapes
 from fdem.explicit_kernels import advance
 from fdem.solver import _State
 
@@ -71,9 +72,8 @@ STATE_ARRAYS = ("x", "v", "a", "state", "clock", "friction_state", "friction_wor
 
 
 def disc(radius: float = DISC_RADIUS, n: int = DISC_VERTICES) -> np.ndarray:
-    """The disc contour of the benchmark."""
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+    """The disc contour of the benchmark (:func:`shapes.disc` of diameter ``2 radius``)."""
+    return shapes.disc(2.0 * radius, n)
 
 
 def table_scene(size: float, contour: np.ndarray | None = None) -> fdem.Scene:

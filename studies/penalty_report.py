@@ -13,14 +13,8 @@ from __future__ import annotations
 import argparse
 import time
 
-import numpy as np
-
 import fdem
-
-
-def disc(radius: float = 0.025, n: int = 4000) -> np.ndarray:
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return radius * np.column_stack([np.cos(theta), np.sin(theta)])
+import shapes
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -33,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{'h (mm)':>7} {'penalty':>12} {'kn (Pa/m)':>10} {'1D est':>7} {'kept':>6} "
           f"{'dt limit (s)':>12} {'vs intact':>9} {'limited by':>10} {'solve (s)':>9}")
     for h in args.sizes:
-        mesh = fdem.mesh_contour(disc(args.radius), h)
+        mesh = fdem.mesh_contour(shapes.disc(2.0 * args.radius), h)
         intact = fdem.compression_scene(mesh, mesh_size=h, cohesive=False, damping=0.0)
         for penalty in ["table", *args.alpha]:
             scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=penalty,

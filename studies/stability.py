@@ -150,12 +150,6 @@ class Case:
 
 
 # --- particles --------------------------------------------------------------------------
-def disc(diameter: float, n: int = 1024) -> np.ndarray:
-    """Regular ``n``-gon of radius ``diameter / 2`` (counter-clockwise)."""
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return 0.5 * diameter * np.column_stack([np.cos(theta), np.sin(theta)])
-
-
 def _scaled_to_diameter(contour: np.ndarray, diameter: float) -> np.ndarray:
     """``contour`` centred on its area centroid and scaled to the area-equivalent
     ``diameter``."""
@@ -250,7 +244,7 @@ def _contour(kind: str, diameter: float) -> np.ndarray:
 
 def _built_contour(kind: str, diameter: float) -> np.ndarray:
     if kind == "disc":
-        return disc(diameter)
+        return shapes.disc(diameter, 1024)
     if kind == "ellipse":
         return ellipse(diameter, 0.3)
     if kind == "rounded":

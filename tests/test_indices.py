@@ -47,6 +47,22 @@ def test_circle():
     assert m.Rd == 1.0
 
 
+def test_disc_is_the_regular_polygon_of_its_diameter():
+    """``shapes.disc``: n vertices on the circle of the diameter, counter-clockwise, the
+    area of the regular n-gon ``n r^2 sin(2 pi / n) / 2`` and the indices of a circle."""
+    contour = shapes.disc(0.05, 1000)
+    assert contour.shape == (1000, 2)
+    np.testing.assert_allclose(np.hypot(*contour.T), 0.025, rtol=1e-15)
+    assert shapes.polygon.polygon_area(contour) == pytest.approx(
+        0.5 * 1000 * 0.025 ** 2 * np.sin(2 * np.pi / 1000), rel=1e-12)
+    m = shapes.measure(contour)
+    assert m.EI == pytest.approx(np.cos(np.pi / 1000), rel=1e-12) and m.Rd == 1.0
+    for bad, match in (((0.0, 100), "diameter"), ((np.nan, 100), "diameter"),
+                       ((0.05, 2), "n_vertices"), ((0.05, 10.5), "n_vertices")):
+        with pytest.raises(ValueError, match=match):
+            shapes.disc(*bad)
+
+
 @pytest.mark.parametrize("ratio", [0.5, 0.75])
 def test_ellipse_elongation(ratio):
     c = np.column_stack([np.cos(THETA), ratio * np.sin(THETA)]) @ rotation(0.3).T
