@@ -204,35 +204,26 @@ def test_disc_between_flat_platens_fails_locally_then_splits(flat):
     assert result.energy_balance_error < 0.02
 
 
-def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_fragment_penalty_2(flat):
-    """At the default fragment penalty two corners in the crushed zone over the bottom
-    platen sink 5.7 % of h into their neighbours past the peak (README); with
-    ``fragment_penalty=2`` the deepest overlap of any kind is 4.4 % of h, the peak moves by
-    2e-4 and the disc still splits in two."""
-    stiff = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, fragment_penalty=2.0)
+@pytest.mark.parametrize(("option", "ratio"), [("fragment_penalty", 0.9),
+                                               ("corner_penalty", 0.75)])
+def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_a_stiffer_contact(
+        flat, option, ratio):
+    """At the default contact two corners in the crushed zone over the bottom platen sink
+    5.6 % of h into their neighbours past the peak (README). ``fragment_penalty=2``: the
+    deepest overlap of any kind is 4.3 % of h, the peak moves by 2e-4. The corner term
+    ``corner_penalty=2`` (a node inside a target meets ``k_v d``,
+    :mod:`fdem.fragment_contact_kernels`): 3.5 % of h, the peak moves by 2e-5, with 8 %
+    more steps. Either way the disc still splits in two."""
+    stiff = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, **{option: 2.0})
+    assert getattr(stiff.scene, option) == 2.0 and flat.scene.corner_penalty == 0.0
     assert _deepest_overlaps(stiff) < 0.05 * H
-    assert _deepest_overlaps(stiff) < 0.9 * _deepest_overlaps(flat)
+    assert _deepest_overlaps(stiff) < ratio * _deepest_overlaps(flat)
     assert stiff.peak_force == pytest.approx(flat.peak_force, rel=1e-3)
     assert (stiff.fragments.mass_fractions >= 0.1).sum() == 2
     assert stiff.energy_balance_error < 0.02
-    print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (fragment_penalty 1), "
-          f"{_deepest_overlaps(stiff) / H:.3f} h (2)")
-
-
-def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_the_corner_term(flat):
-    """The same disc with the corner term ``corner_penalty=2`` (a node inside a target
-    meets ``k_v d``, :mod:`fdem.fragment_contact_kernels`): the deepest overlap of any
-    kind falls from 5.6 % to 3.5 % of h, the peak moves by 2e-5 and the disc still splits
-    in two, with 8 % more steps."""
-    corner = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, corner_penalty=2.0)
-    assert corner.scene.corner_penalty == 2.0 and flat.scene.corner_penalty == 0.0
-    assert _deepest_overlaps(corner) < 0.05 * H
-    assert _deepest_overlaps(corner) < 0.75 * _deepest_overlaps(flat)
-    assert corner.peak_force == pytest.approx(flat.peak_force, rel=1e-3)
-    assert (corner.fragments.mass_fractions >= 0.1).sum() == 2
-    assert corner.energy_balance_error < 0.02
-    print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (corner_penalty 0), "
-          f"{_deepest_overlaps(corner) / H:.3f} h (2); steps {flat.steps}, {corner.steps}")
+    print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (default), "
+          f"{_deepest_overlaps(stiff) / H:.3f} h ({option} 2); steps {flat.steps}, "
+          f"{stiff.steps}")
 
 
 def test_disc_between_flat_platens_at_the_default_settings_overlaps_less_than_5_percent():

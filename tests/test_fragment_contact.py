@@ -95,16 +95,26 @@ def test_overlap_energy_equals_an_independent_clipping(shift):
         naive.overlap_energy(contactor, TRIANGLE), rel=1e-12, abs=1e-30)
 
 
+def central_difference(function, x, step):
+    """``d function / dx`` by central differences, shaped ``x.shape + function(x).shape``."""
+    out = None
+    for index in np.ndindex(x.shape):
+        plus, minus = x.copy(), x.copy()
+        plus[index] += step
+        minus[index] -= step
+        slope = (np.asarray(function(plus)) - np.asarray(function(minus))) / (2 * step)
+        if out is None:
+            out = np.empty(x.shape + slope.shape)
+        out[index] = slope
+    return out
+
+
 def assert_forces_are_minus_gradient(force, energy, x, step):
     """``force == -d energy / dx`` on every coordinate, by central differences."""
-    for i in range(len(x)):
-        for d in range(2):
-            plus, minus = x.copy(), x.copy()
-            plus[i, d] += step
-            minus[i, d] -= step
-            gradient = (energy(plus) - energy(minus)) / (2 * step)
-            assert force[i, d] == pytest.approx(-gradient, rel=1e-5,
-                                                abs=1e-6 * abs(force).max())
+    gradient = central_difference(energy, x, step)
+    for index in np.ndindex(x.shape):
+        assert force[index] == pytest.approx(-gradient[index], rel=1e-5,
+                                             abs=1e-6 * abs(force).max())
 
 
 def _pair_energy(y, k, kv):
@@ -185,35 +195,20 @@ def test_the_vertex_hessian_rows_stay_within_the_time_step_bound(target):
     term's Hessian (the corner and the target's three nodes): the finite-difference
     Hessian of ``k_v V`` for corners anywhere inside the target, most of them near an edge
     or a corner, stays within it (2.40 k_v at most, measured over 900 corners)."""
+    def energy(y):
+        return naive.vertex_energy(y[:2].reshape(1, 2), y[2:].reshape(3, 2))
+
+    def gradient(y):
+        return central_difference(energy, y, 1e-9)
+
     rng = np.random.default_rng(3)
     worst = 0.0
     for _ in range(100):
         point = rng.dirichlet([0.3, 0.3, 0.3]) @ target
         x = np.vstack([point, target]).ravel()
-
-        def energy(y):
-            return naive.vertex_energy(y[:2].reshape(1, 2), y[2:].reshape(3, 2))
-
-        step = 1e-9
-        hessian = np.empty((8, 8))
-        for i in range(8):
-            plus, minus = x.copy(), x.copy()
-            plus[i] += step
-            minus[i] -= step
-            hessian[i] = (_gradient(energy, plus, step) - _gradient(energy, minus, step)) / (
-                2 * step)
+        hessian = central_difference(gradient, x, 1e-9)
         worst = max(worst, np.abs(hessian).sum(axis=1).max())
     assert 1.0 < worst <= (1 + np.sqrt(2)) * (1 + 1e-3)
-
-
-def _gradient(energy, x, step):
-    out = np.empty_like(x)
-    for i in range(len(x)):
-        plus, minus = x.copy(), x.copy()
-        plus[i] += step
-        minus[i] -= step
-        out[i] = (energy(plus) - energy(minus)) / (2 * step)
-    return out
 
 
 def test_contact_conserves_linear_and_angular_momentum():
