@@ -20,6 +20,8 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 
 from .errors import InvalidInputError, InvalidMeshError
 from .mesh import TriMesh, _frozen
@@ -193,6 +195,20 @@ class CohesiveMesh:
     def solid(self) -> TriMesh:
         """The triangles on their own (duplicated) nodes, as a :class:`TriMesh`."""
         return TriMesh(self.points, self.triangles)
+
+    def node_clusters(self, failed: np.ndarray | None = None) -> np.ndarray:
+        """(n,) int64 label of each node's cluster: the nodes joined through the node pairs
+        of the cohesive elements not ``failed`` ((k,) bool; none failed by default).
+
+        With every element intact the clusters are the original nodes (the copies of a
+        corner are joined around its fan of triangles); a corner whose fan has failed
+        between two of its triangles splits into clusters."""
+        keep = (np.ones(self.n_cohesive, dtype=bool) if failed is None
+                else ~np.asarray(failed, dtype=bool))
+        a = self.cohesive_side_a[keep].ravel()
+        b = self.cohesive_side_b[keep].ravel()
+        graph = sp.coo_matrix((np.ones(len(a)), (a, b)), shape=(self.n_nodes, self.n_nodes))
+        return connected_components(graph, directed=False)[1].astype(np.int64)
 
     def merged(self) -> TriMesh:
         """The original mesh, rebuilt by merging duplicated nodes through ``original_node``."""

@@ -67,7 +67,15 @@ Law (seed 003):
   is continuous when the face frees. With fragment contact the penalty of a pair fades
   out as the pair's separation ``|d|`` grows through the handover window ``(s0, s1)``
   while fragment contact between the two triangles fades in with the same weight
-  (:func:`fdem.fragment_contact_kernels.handover`): the energy stays continuous;
+  (:func:`fdem.fragment_contact_kernels.handover`): the energy stays continuous. The
+  penalty also fades out, over ``0.5 L_0 > |m| > 0.25 L_0`` of the midline's length
+  (factor ``H``, :func:`midline_guard`), once the faces cross: the frame follows the
+  midline, which vanishes when the faces have turned over each other, and a pair still
+  inside its window would read its separation in a frame turned by any angle (a failed
+  element whose pairs had parted by 1.1 and 0.26 mm shrank its midline to 2e-6 of its
+  length; the frame flipped and the pair read a compression with a frame-rotation
+  factor ``ds / (2 |m|)`` of 5000: a node went from 4 m/s to 2e5 m/s in one step). Faces
+  that face each other keep ``|m|`` near ``L_0`` and ``H = 1``;
 - friction between fragments (law column ``friction``, ``mu > 0``): each node pair of a
   failed element also stores ``w ks (ds - p)^2 / 2`` (faded by the same ``1 - W``), with
   ``p`` the pair's slip (set to ``ds`` at failure, so the tangential force starts from
@@ -91,8 +99,8 @@ from .config import kernel, outlined
 from .fragment_contact_kernels import handover
 
 __all__ = ["STATE_COLUMNS", "cohesive_block", "cohesive_element", "cohesive_elements",
-           "cohesive_energy", "failed_face_gaps", "law_array", "onset_measure",
-           "quads"]
+           "cohesive_energy", "failed_face_gaps", "law_array", "midline_guard",
+           "onset_measure", "quads"]
 
 #: Columns of the per-element state array.
 STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
@@ -247,28 +255,40 @@ def _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty, length, w, kn, ks, re
 
 
 @kernel
-def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, law, out,
-                 own_a, own_b, other_a, other_b):
-    """Add the forces of one node pair of a failed element to ``out`` rows; return the
-    pair's slip and the friction energy it dissipated in this update.
+def midline_guard(length, reference):
+    """``H`` of a failed element's penalty and ``dH/d|m|``: 0 below a midline of
+    ``0.25 L_0`` (``reference``), 1 above ``0.5 L_0`` (module notes)."""
+    return handover(length, 0.25 * reference, 0.5 * reference)
 
-    The pair stores ``E = (1 - W(|d|)) E_0``, ``E_0 = w kn <-dn>^2 / 2`` (plus
+
+@kernel
+def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, law, guard,
+                 out, own_a, own_b, other_a, other_b):
+    """Add the forces of one node pair of a failed element to ``out`` rows; return the
+    pair's slip, the friction energy it dissipated in this update and ``(1 - W) E_0``.
+
+    The pair stores ``E = H (1 - W(|d|)) E_0``, ``E_0 = w kn <-dn>^2 / 2`` (plus
     ``w ks (ds - p)^2 / 2`` with friction, ``p`` the slip after the Coulomb return), with
     ``W`` the handover weight of its separation
-    (:func:`fdem.fragment_contact_kernels.handover`). The forces are ``-dE/dx`` exactly:
+    (:func:`fdem.fragment_contact_kernels.handover`) and ``H`` the element's midline guard
+    ``guard`` (:func:`midline_guard`). The forces at fixed ``H`` are ``-dE/dx`` exactly:
     ``dn = d . n`` and ``ds = d . t`` with the frame turning with the element's midline
     ``m``, so ``d dn / dm = -ds n / |m|`` and ``d ds / dm = dn n / |m|``, which puts
     ``+- ds / (2 |m|)`` of the normal force (``-+ dn / (2 |m|)`` of the tangential one,
     along ``n``) on all four nodes (``sign`` is +1 for pair a, -1 for pair b, whose nodes
-    move ``m`` the other way); the fade adds ``-W' E_0`` along ``d`` on the pair.
+    move ``m`` the other way); the fade adds ``-H W' E_0`` along ``d`` on the pair. The
+    guard's own force, through ``|m|``, is the caller's.
     """
     mu = law[FRICTION]
-    if dn >= 0.0 and mu == 0.0:
-        return slip, 0.0
+    if (dn >= 0.0 and mu == 0.0) or guard == 0.0:
+        return slip, 0.0, 0.0
     distance = math.sqrt(dn * dn + ds * ds)
     weight, slope = handover(distance, law[FADE0], law[FADE1])
+    slope *= guard
+    held = 0.0
     if dn < 0.0:
-        c = -(1.0 - weight) * w * kn * dn
+        held = (1.0 - weight) * 0.5 * w * kn * dn * dn
+        c = -guard * (1.0 - weight) * w * kn * dn
         r = sign * ds / twice_length
         out[own_a, 0] += c * (r - 1.0) * nx
         out[own_a, 1] += c * (r - 1.0) * ny
@@ -286,7 +306,7 @@ def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, la
             out[own_b, 0] += push * (dn * nx + ds * tx)
             out[own_b, 1] += push * (dn * ny + ds * ty)
     if mu == 0.0:
-        return slip, 0.0
+        return slip, 0.0, held
     # Coulomb return: the trial traction ks (ds - p) back onto the cone of radius
     # mu kn <-dn>
     trial = ks * (ds - slip)
@@ -294,13 +314,14 @@ def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, la
     dissipated = 0.0
     if abs(trial) > cap:
         limited = math.copysign(cap, trial)
-        # plastic work: the cap times the slip increment (1 - W of it, as E)
-        dissipated = (1.0 - weight) * w * cap * (abs(trial) - cap) / ks
+        # plastic work: the cap times the slip increment (H (1 - W) of it, as E)
+        dissipated = guard * (1.0 - weight) * w * cap * (abs(trial) - cap) / ks
         slip = ds - limited / ks
         trial = limited
     if trial == 0.0:
-        return slip, dissipated
-    c = -(1.0 - weight) * w * trial
+        return slip, dissipated, held
+    held += (1.0 - weight) * 0.5 * w * trial * trial / ks
+    c = -guard * (1.0 - weight) * w * trial
     q = sign * dn / twice_length
     out[own_a, 0] -= c * (tx + q * nx)
     out[own_a, 1] -= c * (ty + q * ny)
@@ -316,7 +337,7 @@ def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, la
         out[own_a, 1] -= push * (dn * ny + ds * ty)
         out[own_b, 0] += push * (dn * nx + ds * tx)
         out[own_b, 1] += push * (dn * ny + ds * ty)
-    return slip, dissipated
+    return slip, dissipated, held
 
 
 @kernel
@@ -413,14 +434,23 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
         for r in range(4):
             out[base + r * stride, 0] = 0.0
             out[base + r * stride, 1] = 0.0
-        state[k, SLIP_A], lost_a = _failed_pair(
+        guard, guard_slope = midline_guard(length, 2.0 * w)
+        state[k, SLIP_A], lost_a, held_a = _failed_pair(
             dn_a, ds_a, 1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_A], 2.0 * length, law,
-            out, base, base + 2 * stride, base + stride, base + 3 * stride)
-        state[k, SLIP_B], lost_b = _failed_pair(
+            guard, out, base, base + 2 * stride, base + stride, base + 3 * stride)
+        state[k, SLIP_B], lost_b, held_b = _failed_pair(
             dn_b, ds_b, -1.0, nx, ny, tx, ty, w, kn, ks, state[k, SLIP_B], 2.0 * length, law,
-            out, base + stride, base + 3 * stride, base, base + 2 * stride)
+            guard, out, base + stride, base + 3 * stride, base, base + 2 * stride)
         if law[FRICTION] != 0.0:
             state[k, W_F] += lost_a + lost_b
+        if guard_slope != 0.0 and held_a + held_b > 0.0:
+            # E = H(|m|) (held_a + held_b): -H' (held_a + held_b) d|m|/dx, with
+            # m = (x_bA + x_bB - x_aA - x_aB) / 2, so d|m|/dx is -t/2 on pair a's nodes
+            # and t/2 on pair b's
+            f = 0.5 * guard_slope * (held_a + held_b)
+            for r, sign in ((0, 1.0), (2, 1.0), (1, -1.0), (3, -1.0)):
+                out[base + r * stride, 0] += sign * f * tx
+                out[base + r * stride, 1] += sign * f * ty
     else:
         fax, fay, fbx, fby, cx, cy = _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty,
                                                     length, w, kn, ks, remaining)
@@ -534,21 +564,22 @@ def cohesive_element(k, x, side_a, side_b, weights, law, state, out, row):
 @kernel
 def cohesive_energy(k, x, side_a, side_b, weights, law, state):
     """Elastic energy stored in element ``k``: ``w sum_p psi_p`` (see module notes)."""
-    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, _ = _element_frame(k, x, side_a, side_b)
+    tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, length = _element_frame(k, x, side_a, side_b)
     kn = law[KN]
     ks = law[KS]
     remaining = 1.0 - state[k, DAMAGE]
     broken = state[k, FAILED] != 0.0
+    guard = midline_guard(length, 2.0 * weights[k])[0] if broken else 1.0
     energy = 0.0
     for dn, ds, slip in ((dn_a, ds_a, state[k, SLIP_A]), (dn_b, ds_b, state[k, SLIP_B])):
         if broken:
             if dn < 0.0 or law[FRICTION] != 0.0:
                 weight = handover(math.sqrt(dn * dn + ds * ds), law[FADE0], law[FADE1])[0]
                 if dn < 0.0:
-                    energy += (1.0 - weight) * 0.5 * kn * dn * dn
+                    energy += guard * (1.0 - weight) * 0.5 * kn * dn * dn
                 if law[FRICTION] != 0.0:
                     # the tangential spring of friction
-                    energy += (1.0 - weight) * 0.5 * ks * (ds - slip) * (ds - slip)
+                    energy += guard * (1.0 - weight) * 0.5 * ks * (ds - slip) * (ds - slip)
         elif dn >= 0.0:
             energy += remaining * (0.5 * kn * dn * dn + 0.5 * ks * ds * ds)
         else:
@@ -574,20 +605,21 @@ def onset_measure(x, side_a, side_b, law, state):
 @kernel
 def failed_face_gaps(x, side_a, side_b, weights, state, reach):
     """Deepest overlap ``max <-dn>`` of the node pairs of failed elements that still face
-    (``|ds| < L_0 / 2``) and that the penalty holds (``|d| < reach``, the end of the
-    handover window: beyond it the faces are fragment contact's, and ``dn`` in the frame of
-    a far-apart pair measures no overlap), and their largest slip ``max |ds| / L_0``
-    (0, 0 if none failed)."""
+    (``|ds| < L_0 / 2``) and that the penalty alone holds (``|d| < reach``, the start of
+    the handover window, and a midline guard above 0: beyond them fragment contact is on
+    and measures the overlap itself, and ``dn`` in the frame of a far-apart pair measures
+    no overlap), and their largest slip ``max |ds| / L_0`` (0, 0 if none failed)."""
     overlap = 0.0
     slip = 0.0
     for k in range(len(side_a)):
         if state[k, FAILED] == 0.0:
             continue
-        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, _ = _element_frame(k, x, side_a, side_b)
-        if abs(ds_a) < weights[k] and dn_a * dn_a + ds_a * ds_a < reach * reach:
-            overlap = max(overlap, -dn_a)
-        if abs(ds_b) < weights[k] and dn_b * dn_b + ds_b * ds_b < reach * reach:
-            overlap = max(overlap, -dn_b)
+        tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, length = _element_frame(k, x, side_a, side_b)
+        if midline_guard(length, 2.0 * weights[k])[0] > 0.0:
+            if abs(ds_a) < weights[k] and dn_a * dn_a + ds_a * ds_a < reach * reach:
+                overlap = max(overlap, -dn_a)
+            if abs(ds_b) < weights[k] and dn_b * dn_b + ds_b * ds_b < reach * reach:
+                overlap = max(overlap, -dn_b)
         slip = max(slip, max(abs(ds_a), abs(ds_b)) / (2.0 * weights[k]))
     return overlap, slip
 

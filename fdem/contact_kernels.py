@@ -3,7 +3,8 @@
 Notes
 -----
 Flat platens: the bottom one is the line ``y = y_b`` (fixed), the top one ``y = y_t(t)``
-moving down at constant speed. Curved jaws (``jaw_radius > 0``, the ISRM Brazilian
+moving down at constant speed, both of half-width ``half_width`` about ``x_c``: a node
+beyond their edges touches neither. Curved jaws (``jaw_radius > 0``, the ISRM Brazilian
 arrangement): concave circular arcs of radius ``R_j`` wrapped around the particle, whose
 innermost point (the highest of the top jaw's arc, the lowest of the bottom one's) is at
 ``y_t(t)`` or ``y_b`` above ``x_c``; a node in the jaw's half plane penetrates by
@@ -21,19 +22,27 @@ friction dissipation. Platens do not move sideways: on a flat platen the slip is
 along ``t``. The platen forces are the vertical components of the normal and the friction
 forces together, so that the external work ``F_top speed dt`` is what the top platen
 does.
+
+Contact ``j`` may carry an offset ``g0_j`` per platen (``contact_offsets``, 0 for the
+boundary's nodes): its spring acts on ``g - g0`` only. A face that a failure frees while
+its node lies in a platen (a copy of a corner under a loaded platen, pressed in with the
+boundary beside it) starts its contact at the penetration it has, so that freeing it adds
+no energy (one such node 1.9 % of h deep holds 1.6 J/m, a third of the work to the
+peak); the offset is dropped once the node is out of that platen.
 """
 
 from __future__ import annotations
 
 import math
 
-from .config import kernel
+from .config import kernel, outlined
 
-__all__ = ["PLATEN_COLUMNS", "platen_contact"]
+__all__ = ["PLATEN_COLUMNS", "penetrations", "platen_contact", "platen_energy"]
 
 #: Entries of the platen parameter array.
-PLATEN_COLUMNS = ("y_bottom", "y_top0", "speed", "kp", "kt", "mu", "jaw_radius", "x_centre")
-Y_BOTTOM, Y_TOP0, SPEED, KP, KT, MU, JAW_RADIUS, X_CENTRE = range(8)
+PLATEN_COLUMNS = ("y_bottom", "y_top0", "speed", "kp", "kt", "mu", "jaw_radius", "x_centre",
+                  "half_width")
+Y_BOTTOM, Y_TOP0, SPEED, KP, KT, MU, JAW_RADIUS, X_CENTRE, HALF_WIDTH = range(9)
 
 
 @kernel
@@ -42,6 +51,8 @@ def _penetration(px, py, side, y_surface, platen):
     direction of the force on the node."""
     radius = platen[JAW_RADIUS]
     if radius <= 0.0:
+        if abs(px - platen[X_CENTRE]) > platen[HALF_WIDTH]:
+            return -1.0, 0.0, 0.0  # beyond the platen's edge
         if side == 0:
             return y_surface - py, 0.0, 1.0
         return py - y_surface, 0.0, -1.0
@@ -72,12 +83,14 @@ def _friction(j, side, slip, normal_force, kt_w, mu, friction_state, friction_wo
 
 
 @kernel
-def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
-                   friction_state, friction_work, out, row):
+def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, contact_offsets,
+                   platen, friction_state, friction_work, out, row):
     """Write platen contact forces of every contact node to ``out[row + j]``.
 
     Returns ``(F_top, F_bottom)``, the compressive normal forces per unit thickness that
     the top and the bottom platen exert on the particle (both positive in compression).
+    ``contact_offsets`` (nc, 2) holds each contact's offset into the bottom and the top
+    platen (module notes); an offset is set to 0 once its node is out of that platen.
 
     The friction dissipation of a step is the capped force ``mu f_n`` times the plastic
     slip ``(|trial| - mu f_n) / (kt w)``.
@@ -96,6 +109,9 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
         for side in range(2):
             surface = y_bottom if side == 0 else y_top
             gap, ux, uy = _penetration(x[i, 0], x[i, 1], side, surface, platen)
+            if gap <= 0.0:
+                contact_offsets[j, side] = 0.0
+            gap -= contact_offsets[j, side]
             if gap > 0.0:
                 fn = kp * w * gap
                 fx += fn * ux
@@ -126,10 +142,23 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
     return force_top, force_bottom
 
 
+@outlined
+def penetrations(x, nodes, y_top, platen, out):
+    """``out[j] = (g_bottom, g_top)``: how far node ``nodes[j]`` lies in each platen (<= 0
+    outside)."""
+    for j in range(len(nodes)):
+        for side in range(2):
+            surface = platen[Y_BOTTOM] if side == 0 else y_top
+            out[j, side] = _penetration(x[nodes[j], 0], x[nodes[j], 1], side, surface,
+                                        platen)[0]
+
+
 @kernel
-def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_state):
-    """Energy of the normal and tangential contact springs, the deepest penetration, and
-    the half-widths ``max |x - x_c|`` of the top and bottom contact sets (0 if none)."""
+def platen_energy(x, y_top, contact_nodes, contact_weights, contact_offsets, platen,
+                  friction_state):
+    """Energy of the normal and tangential contact springs (``kp w <g - g0>^2 / 2``), the
+    deepest penetration ``g``, and the half-widths ``max |x - x_c|`` of the top and bottom
+    contact sets (0 if none)."""
     kp = platen[KP]
     kt = platen[KT]
     energy = 0.0
@@ -142,9 +171,10 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
         for side in range(2):
             surface = platen[Y_BOTTOM] if side == 0 else y_top
             gap, ux, uy = _penetration(x[i, 0], x[i, 1], side, surface, platen)
+            deepest = max(deepest, gap)
+            gap -= contact_offsets[j, side]
             if gap > 0.0:
                 energy += 0.5 * kp * w * gap * gap
-                deepest = max(deepest, gap)
                 half = abs(x[i, 0] - platen[X_CENTRE])
                 if side == 0:
                     half_bottom = max(half_bottom, half)

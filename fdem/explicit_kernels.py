@@ -259,10 +259,11 @@ def _point_cohesive_rows(side_b, state, slot_table, row):
 
 @driver
 def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
-            side_a, side_b, weights, law, state, contact_nodes, contact_weights, platen,
+            side_a, side_b, weights, law, state, contact_nodes, contact_weights,
+            contact_offsets, platen,
             friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
-            slot_table, buffer, stop_on_failure, fragments, pairs, corners, contact_stiffness,
-            contact_force, fragment_nodes, built_at, half_skin, pair_springs, friction_force,
+            slot_table, buffer, stop_on_failure, fragments, pairs, copies, contact_stiffness,
+            contact_force, fragment_nodes, built_at, half_skin, pair_state, friction_force,
             threads=1):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
@@ -277,11 +278,18 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     state is not finite.
 
     Fragment contact (``fragments``): the forces of the candidate pairs
-    (:func:`fdem.fragment_contact_kernels.fragment_contact`) go to ``contact_force``;
+    (:func:`fdem.fragment_contact_kernels.fragment_contact`, ``copies`` the copies of the
+    corners each pair shares, ``pair_state`` (pairs, 7) the pairs' state rows) go to
+    ``contact_force``;
     with friction between fragments (``law[friction] > 0``) the tangential springs of the
-    pairs' faces (``pair_springs``, (pairs, 6)) are updated, their forces go to
+    pairs' faces (in ``pair_state``) are updated, their forces go to
     ``friction_force`` too, and the energy their returns onto the Coulomb cone dissipate
     is added to the clock's ``fragment_sliding``.
+    The platen contacts (``contact_nodes``, their tributary lengths ``contact_weights``,
+    offsets ``contact_offsets``, friction springs and work) are the boundary's, whose forces
+    have buffer rows, then, with fragment contact, one per end of each face that a failure
+    freed, whose forces go to ``contact_force`` (set there before the fragment contact's
+    are added).
     ``slot_table`` (:attr:`fdem.Scene.force_table`) is updated in place: the entries of the
     side-B nodes of cohesive elements past onset are pointed at their own rows.
     ``threads`` is the number of threads the parallel loops run on
@@ -301,6 +309,11 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     cohesive_blocks = (n_cohesive + BLOCK - 1) // BLOCK
     speed = platen[SPEED]
     y_bottom = platen[Y_BOTTOM]
+    # the boundary's platen contacts have rows in the buffer; those after them, of faces
+    # that failures freed, write to contact_force (with fragment contact only)
+    n_boundary = buffer.shape[1] - 1 - contact_row
+    n_freed = len(contact_nodes) - n_boundary
+    freed_force = np.empty((max(n_freed, 0), 2))
     status = OK
     done = 0
     xc = np.empty((2, n_nodes))
@@ -349,6 +362,11 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     # (n, 2) views of the component-major arrays for the kernels that index by node
     nodes_x = xc.T
     nodes_v = vc.T
+    # ... and node-major copies for fragment contact, which reads the nodes of its pairs
+    # in no order: in a view a node's two coordinates lie 8 n bytes apart, two cache
+    # misses instead of one (the contact of a crushed particle ran twice as slowly)
+    positions = np.empty((n_nodes if fragments else 0, 2))
+    velocities = np.empty((n_nodes if fragments else 0, 2))
     rows = buffer.T
     for b in prange(node_blocks):
         for c in range(segments):
@@ -374,12 +392,16 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                                                 active, buffer, n_resisting, _work(scratch))
             failed += failed_b
             onsets += onsets_b
-        force_top, force_bottom = platen_contact(nodes_x, nodes_v, dt, y_top, contact_nodes,
-                                                 contact_weights, platen, friction_state,
-                                                 friction_work, rows, contact_row)
+        force_top, force_bottom = platen_contact(
+            nodes_x, nodes_v, dt, y_top, contact_nodes[:n_boundary],
+            contact_weights[:n_boundary], contact_offsets[:n_boundary], platen,
+            friction_state[:n_boundary], friction_work[:n_boundary], rows, contact_row)
         moved = False
         if fragments:
             coulomb = law[FRICTION]
+            _from_components(xc, positions)
+            if coulomb > 0.0 or n_freed > 0:
+                _from_components(vc, velocities)
             for j in range(len(fragment_nodes)):
                 i = fragment_nodes[j]
                 contact_force[i, 0] = 0.0
@@ -387,9 +409,26 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                 if coulomb > 0.0:
                     friction_force[i, 0] = 0.0
                     friction_force[i, 1] = 0.0
-            depth, lost = fragment_contact(nodes_x, pairs, triangles, corners,
-                                           contact_stiffness, window, contact_force, nodes_v,
-                                           dt, coulomb, pair_springs, friction_force)
+            if n_freed > 0:
+                # the platen contacts of freed faces go with the fragment contact's forces
+                top, bottom = platen_contact(
+                    positions, velocities, dt, y_top, contact_nodes[n_boundary:],
+                    contact_weights[n_boundary:], contact_offsets[n_boundary:], platen,
+                    friction_state[n_boundary:], friction_work[n_boundary:], freed_force, 0)
+                force_top += top
+                force_bottom += bottom
+                # a node may have several such contacts (one per end of a freed face)
+                for j in range(n_freed):
+                    i = contact_nodes[n_boundary + j]
+                    contact_force[i, 0] = 0.0
+                    contact_force[i, 1] = 0.0
+                for j in range(n_freed):
+                    i = contact_nodes[n_boundary + j]
+                    contact_force[i, 0] += freed_force[j, 0]
+                    contact_force[i, 1] += freed_force[j, 1]
+            depth, lost = fragment_contact(positions, pairs, triangles, copies,
+                                           contact_stiffness, window, contact_force, velocities,
+                                           dt, coulomb, pair_state, friction_force)
             clock[FRAGMENT_DEPTH] = max(clock[FRAGMENT_DEPTH], depth)
             if coulomb > 0.0:
                 for j in range(len(fragment_nodes)):
@@ -397,7 +436,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
                     contact_force[i, 0] += friction_force[i, 0]
                     contact_force[i, 1] += friction_force[i, 1]
                 clock[FRAGMENT_SLIDING] += lost
-            moved = moved_beyond(nodes_x, built_at, fragment_nodes, half_skin)
+            moved = moved_beyond(positions, built_at, fragment_nodes, half_skin)
         if failed > 0 or onsets > 0:
             # the side-B nodes of the elements past onset now read their own rows
             _point_cohesive_rows(side_b, state, slot_table, n_resisting)
@@ -448,8 +487,9 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 
 @kernel
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
-             state, contact_nodes, contact_weights, platen, friction_state, friction_work,
-             damping_work, y_top, pairs, corners, contact_stiffness, springs, sliding=0.0):
+             state, contact_nodes, contact_weights, contact_offsets, platen, friction_state,
+             friction_work, damping_work, y_top, pairs, copies, contact_stiffness, pair_state,
+             sliding=0.0):
     """The energy account of the current state (J per unit thickness), in a fixed order.
 
     Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
@@ -461,10 +501,11 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     platen penetration, the number of failed elements and the largest damage, the
     half-widths of the platen contacts; ``fragment_contact`` is the energy of the
     fragment-contact ``pairs`` (:func:`fdem.fragment_contact_kernels.fragment_energy`)
-    and of their tangential ``springs``
+    and of the tangential springs in their state rows ``pair_state``
     (:func:`fdem.fragment_contact_kernels.spring_energy`),
-    ``failed_overlap`` the deepest overlap
-    of the faces of a failed cohesive element (its compression penalty), ``failed_slip``
+    ``failed_overlap`` the deepest overlap of the faces of a failed cohesive element that
+    its compression penalty alone holds (closer than the handover window's start, where
+    fragment contact, which measures its own, is off), ``failed_slip``
     their largest tangential slip over the reference face length, ``fragment_friction``
     the energy friction between fragments dissipated: on the faces of failed elements
     (state column ``W_f``) and, ``sliding``, between contact pairs.
@@ -500,7 +541,7 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     for i in range(len(x)):
         damping += damping_work[i]
     contact, deepest, half_top, half_bottom = platen_energy(
-        x, y_top, contact_nodes, contact_weights, platen, friction_state)
+        x, y_top, contact_nodes, contact_weights, contact_offsets, platen, friction_state)
     friction = 0.0
     for j in range(len(friction_work)):
         friction += friction_work[j]
@@ -519,9 +560,9 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     result[12] = max_damage
     result[13] = half_top
     result[14] = half_bottom
-    result[15] = (fragment_energy(x, pairs, triangles, corners, contact_stiffness,
-                                  _window(law))
-                  + spring_energy(springs))
-    result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state, law[FADE1])
+    result[15] = (fragment_energy(x, pairs, triangles, copies, contact_stiffness,
+                                  _window(law), pair_state)
+                  + spring_energy(pair_state))
+    result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state, law[FADE0])
     result[18] = sliding_faces + sliding
     return result

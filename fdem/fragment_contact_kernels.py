@@ -40,6 +40,34 @@ corner only have no failed pair between them to hand over from: their window
 compression, and closes early, so that the triangles around an opening corner do not
 overlap while their contact is only partly on.
 
+That window stands for the intact fan of triangles around the corner, which holds the
+two apart, and it is right only while the fan still joins them: while the two copies of
+the corner lie in one cluster of nodes joined through intact cohesive elements
+(:meth:`fdem.CohesiveMesh.node_clusters`). Once the fan has failed on both sides of them,
+they can turn about the shared corner with its copies together, which the window reads as
+closed: a chip whose other faces have failed folds over its neighbour with no contact,
+and when the copies part the whole overlap enters at once (an energy balance error of
+0.92 in a particle crushed to 10 % strain). Switching such a pair to full contact when
+its fan splits would be as wrong the other way: under a platen the fan is compressed and
+the pair overlaps elastically by then, and the switch would create that overlap's energy
+at every split (1.6e-3 J/m at one split among the first failures of the same run). So a
+pair whose fan has split stores, from then on,
+
+    E = W Phi + (1 - W) B(Phi),   Phi = k_t U_ct + k_v V_ct,
+
+with ``B = Phi_0 b(Phi / Phi_0)``, ``b(r) = 0`` up to 1, ``(r - 1)^2 / 2`` up to 2 and
+``r - 3/2`` beyond (:func:`beyond`), ``Phi_0`` its potential when the fan split
+(``OFFSET`` of the pair's state row, set by the solver; infinite for every other pair,
+whose energy is ``W Phi``; 0 gives ``B = Phi``). The energy is continuous when the fan
+splits, and the overlap the pair had then is left to it, but an overlap beyond it, a
+fold, meets the full penalty while the window is closed. ``b`` ramps the force in over
+one ``Phi_0`` of potential: with ``<Phi - Phi_0>`` the force would jump from 0 to
+``-dPhi/dx`` where the potential crosses ``Phi_0``, which is large when a corner is
+inside (the corner term's ``k_v d``), and a pair squeezed across it at every vibration
+gained energy at each crossing (a balance error of 1.5 % at 0.7 % strain with
+``corner_penalty`` 2, 0.05 % without offsets). The forces are
+``-dE/dx = -(W + (1 - W) B') dPhi/dx - W' (Phi - B) ds/dx``.
+
 Friction (``mu > 0``): each contactor face in a target carries the normal force
 ``F_n = k_t L (I_1 + I_2)``, applied at the points of the face inside ``t``, which the
 contactor's nodes carry with the weights ``w_a = I_a / (I_1 + I_2)`` and the target's
@@ -50,7 +78,8 @@ velocities), loads a tangential spring of the face, ``T <- T + k_s v_t dt`` with
 F_n / depth`` (the face's secant normal stiffness, so the time step that holds the normal
 penalty holds it too), returned onto ``|T| <= mu F_n``; the contactor feels ``-T e`` and
 the target ``T e``, with the same weights. ``T`` and ``k_s`` are kept per pair and face
-(``springs``, carried through the rebuilds of the candidate list); the spring holds
+(in the pair's state row, carried through the rebuilds of the candidate list); the spring
+holds
 ``T^2 / (2 k_s)`` (:func:`spring_energy`), and a return onto the cone dissipates the cap
 times the slip it cancels, ``mu F_n (|T_trial| - mu F_n) / k_s``, as at the platens. A
 face that leaves the target (where ``F_n``, and so the cap, have gone to 0) drops its
@@ -92,8 +121,14 @@ import numpy as np
 
 from .config import kernel, outlined
 
-__all__ = ["candidate_pairs", "edge_in_triangle", "fragment_contact", "fragment_energy",
-           "handover", "overlap_energy", "spring_energy", "vertex_depth"]
+__all__ = ["OFFSET", "PAIR_COLUMNS", "beyond", "candidate_pairs", "edge_in_triangle",
+           "fragment_contact", "fragment_energy", "handover", "overlap_energy",
+           "pair_potentials", "shared_copies", "spring_energy", "vertex_depth"]
+
+#: Columns of a contact pair's state row: the tensions of its contactor's three face
+#: springs, their stiffnesses, and ``Phi_0`` (module notes).
+PAIR_COLUMNS = 7
+OFFSET = 6
 
 
 @kernel
@@ -109,26 +144,31 @@ def handover(s, s0, s1):
 
 
 @kernel
-def _pair_weight(x, triangles, corners, c, t, window):
-    """Handover weight of the pair, its slope, and the copies (node of ``t``, node of
-    ``c``) of the shared corner farthest apart, with their distance (-1 nodes: none).
-    ``window`` is ``(s0, s1, c0, c1)``: pairs that share an edge fade in over ``(s0, s1)``,
-    those that share one corner only over ``(c0, c1)``."""
+def _pair_weight(x, copies, p, window):
+    """Handover weight of pair ``p``, its slope, and the copies (node of the target, node
+    of the contactor) of the shared corner farthest apart, with their distance (-1 nodes:
+    none). ``copies[p]`` holds the copies of the corners the two triangles share
+    (:func:`shared_copies`); ``window`` is ``(s0, s1, c0, c1)``: pairs that share an edge
+    fade in over ``(s0, s1)``, those that share one corner only over ``(c0, c1)``."""
     far = -1.0
     ni = -1
     no = -1
     shared = 0
-    for u in range(3):
-        for w in range(3):
-            if corners[t, u] == corners[c, w]:
-                shared += 1
-                i = triangles[t, u]
-                o = triangles[c, w]
-                d = math.hypot(x[i, 0] - x[o, 0], x[i, 1] - x[o, 1])
-                if d > far:
-                    far = d
-                    ni = i
-                    no = o
+    for q in range(2):
+        i = copies[p, 2 * q]
+        if i < 0:
+            break
+        o = copies[p, 2 * q + 1]
+        shared += 1
+        # a square root, not math.hypot: glibc's careful hypot costs as much as the rest
+        # of a held pair's visit
+        dx = x[i, 0] - x[o, 0]
+        dy = x[i, 1] - x[o, 1]
+        d = math.sqrt(dx * dx + dy * dy)
+        if d > far:
+            far = d
+            ni = i
+            no = o
     if ni < 0:
         return 1.0, 0.0, -1, -1, 0.0
     if shared == 1:
@@ -136,6 +176,33 @@ def _pair_weight(x, triangles, corners, c, t, window):
     else:
         weight, slope = handover(far, window[0], window[1])
     return weight, slope, ni, no, far
+
+
+def shared_copies(pairs: np.ndarray, triangles: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """(pairs, 4) int64 copies of the original corners each pair (contactor, target)
+    shares: the target's node and the contactor's of the first shared corner, then of the
+    second (an edge), -1 where none (the target's corners in order, then the
+    contactor's). ``corners`` (m, 3) holds each triangle corner's original-mesh node.
+
+    Found once per candidate list, so that a step reads a pair's copies in place of
+    comparing corners."""
+    copies = np.full((len(pairs), 4), -1, dtype=np.int64)
+    _shared_copies(np.ascontiguousarray(pairs, dtype=np.int64), triangles, corners, copies)
+    return copies
+
+
+@outlined
+def _shared_copies(pairs, triangles, corners, copies):
+    for p in range(len(pairs)):
+        c = pairs[p, 0]
+        t = pairs[p, 1]
+        q = 0
+        for u in range(3):
+            for w in range(3):
+                if corners[t, u] == corners[c, w] and q < 4:
+                    copies[p, q] = triangles[t, u]
+                    copies[p, q + 1] = triangles[c, w]
+                    q += 2
 
 
 @kernel
@@ -197,6 +264,13 @@ def edge_in_triangle(p1x, p1y, p2x, p2y, x1, y1, x2, y2, x3, y3):
     ``J_j = integral phi lambda_j ds`` over ``s`` in [0, 1], and the deepest distance of
     the face inside the triangle from the triangle's nearest edge (0 if it is outside).
     """
+    return _edge_integrals(p1x, p1y, p2x, p2y, x1, y1, x2, y2, x3, y3, np.empty(8))
+
+
+@kernel
+def _edge_integrals(p1x, p1y, p2x, p2y, x1, y1, x2, y2, x3, y3, points):
+    """:func:`edge_in_triangle` with the scratch ``points`` (8,) of the caller (an
+    allocation per face and step costs more than the integrals of most faces)."""
     area2 = (x2 - x1) * (y3 - y1) - (x3 - x1) * (y2 - y1)
     if area2 <= 0.0:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
@@ -216,11 +290,10 @@ def edge_in_triangle(p1x, p1y, p2x, p2y, x1, y1, x2, y2, x3, y3):
     if hi <= lo:
         return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     # altitudes onto the edge opposite each vertex: depth below that edge = lambda_j H_j
-    h1 = area2 / math.hypot(x3 - x2, y3 - y2)
-    h2 = area2 / math.hypot(x1 - x3, y1 - y3)
-    h3 = area2 / math.hypot(x2 - x1, y2 - y1)
+    h1 = area2 / math.sqrt((x3 - x2) ** 2 + (y3 - y2) ** 2)
+    h2 = area2 / math.sqrt((x1 - x3) ** 2 + (y1 - y3) ** 2)
+    h3 = area2 / math.sqrt((x2 - x1) ** 2 + (y2 - y1) ** 2)
     # break points of min lambda_j and of min lambda_j H_j inside (lo, hi)
-    points = np.empty(8)
     points[0] = lo
     points[1] = hi
     n = 2
@@ -236,7 +309,14 @@ def edge_in_triangle(p1x, p1y, p2x, p2y, x1, y1, x2, y2, x3, y3):
             if lo < s < hi:
                 points[n] = s
                 n += 1
-    points[:n].sort()
+    # insertion sort of the few break points
+    for m in range(1, n):
+        value = points[m]
+        j = m - 1
+        while j >= 0 and points[j] > value:
+            points[j + 1] = points[j]
+            j -= 1
+        points[j + 1] = value
     i1 = 0.0
     i2 = 0.0
     j1 = 0.0
@@ -298,15 +378,21 @@ def _clip(px, py, n, ax, ay, bx, by, qx, qy):
 def overlap_energy(c, t):
     """``integral over (c & t) of phi_t dA`` for triangles ``c`` and ``t`` ((3, 2) arrays,
     counter-clockwise), exactly."""
+    return _overlap(c, t, np.empty((4, 12)))
+
+
+@kernel
+def _overlap(c, t, scratch):
+    """:func:`overlap_energy` with the caller's polygon scratch (4, 12)."""
     area2 = (t[1, 0] - t[0, 0]) * (t[2, 1] - t[0, 1]) - (t[2, 0] - t[0, 0]) * (t[1, 1] - t[0, 1])
     if area2 <= 0.0:
         return 0.0
     gx = (t[0, 0] + t[1, 0] + t[2, 0]) / 3.0
     gy = (t[0, 1] + t[1, 1] + t[2, 1]) / 3.0
-    ax = np.empty(12)
-    ay = np.empty(12)
-    bx = np.empty(12)
-    by = np.empty(12)
+    ax = scratch[0]
+    ay = scratch[1]
+    bx = scratch[2]
+    by = scratch[3]
     total = 0.0
     for j in range(3):
         k = (j + 1) % 3
@@ -373,7 +459,7 @@ def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, 
     total = i1 + i2
     if total <= 0.0:
         return _drop_spring(springs, p, e)
-    length = math.hypot(bx - ax, by - ay)
+    length = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2)
     ex = (bx - ax) / length
     ey = (by - ay) / length
     normal = k * length * total
@@ -410,37 +496,89 @@ def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, 
     return dissipated
 
 
+@kernel
+def beyond(potential, offset):
+    """``B(Phi)`` and ``dB/dPhi`` of a pair with the offset ``Phi_0`` (module notes): 0
+    below the offset (and for an infinite one), ``Phi`` for a zero one."""
+    if offset <= 0.0:
+        return potential, 1.0
+    r = potential / offset
+    if r <= 1.0:
+        return 0.0, 0.0
+    if r < 2.0:
+        return 0.5 * offset * (r - 1.0) ** 2, r - 1.0
+    return potential - 1.5 * offset, 1.0
+
+
+@kernel
+def _apart(cc, tc):
+    """True if the boxes of the triangles ``cc`` and ``tc`` ((3, 2)) do not meet."""
+    for d in range(2):
+        if (max(cc[0, d], max(cc[1, d], cc[2, d])) < min(tc[0, d], min(tc[1, d], tc[2, d]))
+                or min(cc[0, d], min(cc[1, d], cc[2, d]))
+                > max(tc[0, d], max(tc[1, d], tc[2, d]))):
+            return True
+    return False
+
+
+@kernel
+def _potential(cc, tc, kt, kv, scratch):
+    """``Phi = k_t U + k_v V`` of the contactor ``cc`` in the target ``tc`` ((3, 2))."""
+    total = kt * _overlap(cc, tc, scratch)
+    if kv > 0.0:
+        total += kv * _vertex_energy(cc, tc)
+    return total
+
+
 @outlined
-def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, dt, mu,
-                     springs, friction):
+def fragment_contact(x, pairs, triangles, copies, stiffness, window, force, v, dt, mu,
+                     state, friction):
     """Add the forces of the contact ``pairs`` (contactor, target) to ``force`` (n, 2).
 
-    ``stiffness[t]`` holds the target's ``(k_t, k_v)``, ``corners[t]`` the original-mesh
-    nodes of triangle ``t`` and ``window`` the
-    handover windows ``(s0, s1, c0, c1)`` (module notes). With ``mu > 0`` the tangential
-    springs ``springs`` (pairs, 6: the tensions ``T`` of the three contactor faces, then
-    their stiffnesses ``k_s``) are updated (module notes; ``v`` the half-step velocities,
-    ``dt`` the step) and their forces added to ``friction`` (n, 2). Returns the deepest
-    penetration of a contactor edge into its target (distance from the target's nearest
-    edge) among pairs in contact, and the energy friction dissipated. Pairs are visited in
-    their stored order, so the sums do not depend on threads.
+    ``stiffness[t]`` holds the target's ``(k_t, k_v)``, ``copies[p]`` the copies of the
+    corners pair ``p`` shares (:func:`shared_copies`) and ``window`` the handover windows
+    ``(s0, s1, c0, c1)`` (module notes). ``state`` (pairs, 7) holds each pair's tangential
+    springs (the tensions ``T`` of its three contactor faces, then their stiffnesses
+    ``k_s``) and its ``OFFSET`` ``Phi_0`` (infinite unless the fan around its shared corner
+    has split, module notes). With ``mu > 0`` the springs are updated (module notes; ``v``
+    the half-step velocities, ``dt`` the step) and their forces added to ``friction``
+    (n, 2). Returns the deepest penetration of a contactor edge into its target (distance
+    from the target's nearest edge) among pairs in contact, and the energy friction
+    dissipated. Pairs are visited in their stored order, so the sums do not depend on
+    threads.
     """
     deepest = 0.0
     dissipated = 0.0
     tc = np.empty((3, 2))
     cc = np.empty((3, 2))
+    points = np.empty(8)
+    polygons = np.empty((4, 12))
     for p in range(len(pairs)):
         c = pairs[p, 0]
         t = pairs[p, 1]
-        weight, slope, ni, no, far = _pair_weight(x, triangles, corners, c, t, window)
-        if weight == 0.0:
+        # most candidates are held (a closed handover, no offset) or apart (their boxes
+        # do not meet): they are skipped before and after reading the corners
+        weight, slope, ni, no, far = _pair_weight(x, copies, p, window)
+        held = weight == 0.0 and state[p, OFFSET] == math.inf
+        apart = False
+        if not held:
+            _corners(x, triangles, t, tc)
+            _corners(x, triangles, c, cc)
+            apart = _apart(cc, tc)
+        # the multiplier of the potential's gradient, and what the fade's slope multiplies
+        gain = weight
+        faded = -1.0
+        if not (held or apart) and weight < 1.0 and state[p, OFFSET] < math.inf:
+            potential = _potential(cc, tc, stiffness[t, 0], stiffness[t, 1], polygons)
+            part, slope_b = beyond(potential, state[p, OFFSET])
+            gain = weight + (1.0 - weight) * slope_b
+            faded = potential - part
+        if held or apart or gain == 0.0:
             if mu > 0.0:
                 for e in range(3):
-                    dissipated += _drop_spring(springs, p, e)
+                    dissipated += _drop_spring(state, p, e)
             continue
-        _corners(x, triangles, t, tc)
-        _corners(x, triangles, c, cc)
-        k = weight * stiffness[t, 0]
+        k = gain * stiffness[t, 0]
         fx0 = 0.0
         fy0 = 0.0
         fx1 = 0.0
@@ -451,12 +589,12 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
         for e in range(3):
             a = e
             b = (e + 1) % 3
-            i1, i2, j1, j2, j3, depth = edge_in_triangle(
+            i1, i2, j1, j2, j3, depth = _edge_integrals(
                 cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], tc[0, 0], tc[0, 1], tc[1, 0],
-                tc[1, 1], tc[2, 0], tc[2, 1])
+                tc[1, 1], tc[2, 0], tc[2, 1], points)
             if depth <= 0.0:
                 if mu > 0.0:
-                    dissipated += _drop_spring(springs, p, e)
+                    dissipated += _drop_spring(state, p, e)
                 continue
             touched = True
             deepest = max(deepest, depth)
@@ -479,12 +617,12 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
                 dissipated += _face_friction(
                     v, dt, mu, k, cc[a, 0], cc[a, 1], cc[b, 0], cc[b, 1], depth, na, nb,
                     triangles[t, 0], triangles[t, 1], triangles[t, 2], i1, i2, j1, j2, j3,
-                    springs, p, e, friction)
+                    state, p, e, friction)
         if not touched:
             continue
         # the vertex term: E = k_v d^2 / 2 for each contactor node inside the target
         vertex = 0.0
-        kv = weight * stiffness[t, 1]
+        kv = gain * stiffness[t, 1]
         if kv > 0.0:
             for a in range(3):
                 d = vertex_depth(cc[a, 0], cc[a, 1], tc)
@@ -508,11 +646,13 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
         # the area term of the target's derivative: -(U / A) dA / dx_j
         area2 = ((tc[1, 0] - tc[0, 0]) * (tc[2, 1] - tc[0, 1])
                  - (tc[2, 0] - tc[0, 0]) * (tc[1, 1] - tc[0, 1]))
-        overlap = overlap_energy(cc, tc)
+        overlap = _overlap(cc, tc, polygons)
         scale = -k * overlap / area2
         if slope != 0.0:
-            # -d(W E)/dx through W(s): s is the distance between the copies ni and no
-            push = slope * (stiffness[t, 0] * overlap + vertex) / far
+            # -dE/dx through W(s): s is the distance between the copies ni and no
+            if faded < 0.0:
+                faded = stiffness[t, 0] * overlap + vertex
+            push = slope * faded / far
             ux = x[ni, 0] - x[no, 0]
             uy = x[ni, 1] - x[no, 1]
             force[ni, 0] -= push * ux
@@ -533,33 +673,52 @@ def fragment_contact(x, pairs, triangles, corners, stiffness, window, force, v, 
 
 
 @outlined
-def fragment_energy(x, pairs, triangles, corners, stiffness, window):
-    """``sum over pairs of W (U_ct + V_ct)`` (J per unit thickness; ``stiffness`` (n, 2)
-    holds ``k_t`` and ``k_v`` per target, module notes)."""
+def fragment_energy(x, pairs, triangles, copies, stiffness, window, state):
+    """``sum over pairs of W Phi + (1 - W) B(Phi)`` with ``Phi = k_t U_ct + k_v V_ct``
+    (J per unit thickness; ``stiffness`` (n, 2) holds ``k_t`` and ``k_v`` per target,
+    ``state[:, OFFSET]`` the pairs' ``Phi_0``; module notes)."""
     total = 0.0
     tc = np.empty((3, 2))
     cc = np.empty((3, 2))
+    polygons = np.empty((4, 12))
     for p in range(len(pairs)):
         c = pairs[p, 0]
         t = pairs[p, 1]
-        weight = _pair_weight(x, triangles, corners, c, t, window)[0]
-        if weight == 0.0:
+        weight = _pair_weight(x, copies, p, window)[0]
+        if weight == 0.0 and state[p, OFFSET] == math.inf:
             continue
         _corners(x, triangles, t, tc)
         _corners(x, triangles, c, cc)
-        total += weight * (stiffness[t, 0] * overlap_energy(cc, tc)
-                           + stiffness[t, 1] * _vertex_energy(cc, tc))
+        if _apart(cc, tc):
+            continue
+        potential = _potential(cc, tc, stiffness[t, 0], stiffness[t, 1], polygons)
+        total += weight * potential
+        if weight < 1.0 and state[p, OFFSET] < math.inf:
+            total += (1.0 - weight) * beyond(potential, state[p, OFFSET])[0]
     return total
 
 
 @outlined
-def spring_energy(springs):
-    """``sum T^2 / (2 k_s)`` over the loaded tangential springs (pairs, 6) of the pairs'
-    faces (J per unit thickness)."""
+def pair_potentials(x, pairs, triangles, stiffness, out):
+    """``out[p] = Phi = k_t U + k_v V`` of each pair, unweighted (module notes)."""
+    tc = np.empty((3, 2))
+    cc = np.empty((3, 2))
+    polygons = np.empty((4, 12))
+    for p in range(len(pairs)):
+        _corners(x, triangles, pairs[p, 1], tc)
+        _corners(x, triangles, pairs[p, 0], cc)
+        out[p] = _potential(cc, tc, stiffness[pairs[p, 1], 0], stiffness[pairs[p, 1], 1],
+                            polygons)
+
+
+@outlined
+def spring_energy(state):
+    """``sum T^2 / (2 k_s)`` over the loaded tangential springs of the pairs' faces (the
+    pairs' state (pairs, 7), :func:`fragment_contact`; J per unit thickness)."""
     total = 0.0
-    for p in range(len(springs)):
+    for p in range(len(state)):
         for e in range(3):
-            total += _held(springs, p, e)
+            total += _held(state, p, e)
     return total
 
 

@@ -53,7 +53,8 @@ from scipy.sparse.csgraph import connected_components
 from .errors import InvalidInputError
 
 __all__ = ["Crack", "Fragments", "Peak", "first_major_peak", "fragments",
-           "projection_dimension", "rasterize_triangles", "separating_crack"]
+           "projection_dimension", "rasterize_triangles", "scene_fragments",
+           "separating_crack"]
 
 #: Default relative drop after the first major peak.
 PEAK_DROP = 0.2
@@ -148,6 +149,17 @@ def fragments(cohesive_mesh, failed, min_fraction: float = 1e-3) -> Fragments:
     count = int(np.sum(areas >= min_fraction * areas.sum()))
     return Fragments(labels=rank[labels], areas=areas, n_fragments=count, n_pieces=n_pieces,
                      min_fraction=min_fraction)
+
+
+def scene_fragments(scene, failed, min_fraction: float = 1e-3) -> Fragments:
+    """:func:`fragments` of a scene's mesh (one piece for a mesh without cohesive
+    elements)."""
+    mesh = scene.mesh
+    if not scene.n_cohesive:
+        return Fragments(labels=np.zeros(mesh.n_triangles, dtype=np.int64),
+                         areas=np.array([float(scene.area)]), n_fragments=1, n_pieces=1,
+                         min_fraction=min_fraction)
+    return fragments(mesh, failed, min_fraction)
 
 
 def rasterize_triangles(points, triangles, resolution: int = 512) -> np.ndarray:

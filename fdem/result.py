@@ -17,6 +17,7 @@ NumPy ``.npz`` archive (read with ``allow_pickle=False``) holding
 from __future__ import annotations
 
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -34,13 +35,13 @@ from .measures import (
     Fragments,
     Peak,
     first_major_peak,
-    fragments,
     projection_dimension,
+    scene_fragments,
     separating_crack,
 )
 from .mesh import TriMesh
 
-__all__ = ["FORMAT", "HISTORY_COLUMNS", "Result", "load_result"]
+__all__ = ["FORMAT", "HISTORY_COLUMNS", "LIMITING_TERMS", "Result", "load_result"]
 
 FORMAT = "fdem-particles.result"
 VERSION = 2
@@ -57,7 +58,14 @@ INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
 HISTORY_COLUMNS = ("time", "displacement", "platen_speed", "speed_change_work", "force_top",
                    "force_bottom", "external_work",
                    *(name for name in ENERGY_COLUMNS if name not in INTERNAL_COLUMNS),
-                   "fragment_penetration", "fragment_created", "energy_error")
+                   "fragment_penetration", "fragment_created", "energy_error", "steps", "dt",
+                   "dt_limit",
+                   "dt_limiting", "n_fragments", "n_pieces", "largest_fragment",
+                   "median_fragment_diameter", "n_ejected", "ejected")
+
+#: The terms that may limit the time step, in the order of the history's ``dt_limiting``
+#: codes (:mod:`fdem.timestep`): the row sums' dominant term, or the platen resolution.
+LIMITING_TERMS = ("solid", "cohesive", "contact", "fragment", "platen resolution")
 
 _SCALARS = ("dt", "dt_limit", "dt_limiting", "steps", "wall_time", "energy_balance_error",
             "stop_reason", "stiffness_ratio", "max_penetration")
@@ -76,22 +84,31 @@ class Result:
         and bottom platens, external work of the platens, kinetic and strain energy,
         cohesive elastic energy, fracture dissipation by mode, damping work, contact energy
         (normal and tangential springs), friction dissipation at the platens and between
-        fragments (``fragment_friction``), relative energy balance
-        error, failed elements, largest damage, deepest platen penetration.
+        fragments (``fragment_friction``), the kinetic energy of the pieces that left the
+        platens (``ejected``, and their number ``n_ejected``), relative energy balance
+        error, failed elements, largest damage, deepest platen penetration; the step count
+        (``steps``), the time step, its stable limit and the limiting term (``dt``,
+        ``dt_limit``, ``dt_limiting``: an index into :data:`LIMITING_TERMS`), which fall
+        when failures free faces whose nodes may touch a platen; and the fragments
+        (``n_fragments`` of at least 0.1 % of the area, ``n_pieces``, the largest one's
+        area fraction ``largest_fragment`` and the fragments' median area-equivalent
+        diameter ``median_fragment_diameter``, m). :meth:`fragments_at` gives every piece
+        at any sample.
     energy_balance_error : float
         Largest relative energy balance error over the history,
-        ``|W_ext - (K' - K_0 + U + U_coh + G_I + G_II + W_damp + U_c + W_fric + U_f + W_ff)|
-        / max(W_ext, sum of the terms' magnitudes, E_floor)`` (``U_f`` the fragment-contact
-        energy, ``W_ff`` the friction between fragments; the energy of contact pairs a
-        rebuilt candidate list took in counts as error) with ``E_floor`` the strain energy of the
-        particle at a uniform strain of 1e-6 (so that round-off at the start is not
-        divided by zero). ``K'`` is the leapfrog kinetic energy
+        ``|W_ext - (K' - K_0 + U + U_coh + G_I + G_II + W_damp + U_c + W_fric + U_f + W_ff
+        + K_ej)| / max(W_ext, sum of the terms' magnitudes, E_floor)`` (``U_f`` the
+        fragment-contact energy, ``W_ff`` the friction between fragments, ``K_ej`` the
+        ejected; the contact energy a rebuilt candidate list took in counts as error) with
+        ``E_floor`` the strain energy of the particle at a uniform strain of 1e-6 (so that
+        round-off at the start is not divided by zero). ``K'`` is the leapfrog kinetic energy
         ``m v_{n-1/2} . v_{n+1/2} / 2``, which the central-difference scheme conserves
         exactly for a linear system; the history's ``kinetic`` is ``m v_n^2 / 2``. ``K_0``
         is the (leapfrog) kinetic energy of the start (by default the particle starts in
         the platens' affine velocity field, see :class:`Scene`).
     dt, dt_limit : float
-        Time step used and the stable limit estimated for the scene (s).
+        Time step the run started with and the stable limit estimated for the scene (s);
+        the history holds them at every sample.
     dt_limiting : str
         The term (solid, cohesive, contact, fragment) that dominates the critical row, or
         "platen resolution" when the step was cut below ``safety x dt_limit`` to keep
@@ -241,13 +258,18 @@ class Result:
     @cached_property
     def fragments(self) -> Fragments:
         """Fragments at the end of the run (:func:`fdem.measures.fragments`)."""
-        mesh = self.scene.mesh
-        if not isinstance(mesh, CohesiveMesh):
-            area = float(self.scene.area)
-            return Fragments(labels=np.zeros(mesh.n_triangles, dtype=np.int64),
-                             areas=np.array([area]), n_fragments=1, n_pieces=1,
-                             min_fraction=1e-3)
-        return fragments(mesh, self.failed)
+        return scene_fragments(self.scene, self.failed)
+
+    def fragments_at(self, sample: int) -> Fragments:
+        """Fragments at history sample ``sample``: the pieces over the elements that had
+        not failed by its time (``state["failure_time"]``, recorded at the step of each
+        failure with fragment contact, at the sample after it without)."""
+        if "failure_time" not in self.state:
+            raise InvalidInputError("this result has no failure times (a file written "
+                                    "before they were recorded): only its final fragments "
+                                    "are known")
+        time = self.history["time"][sample]
+        return scene_fragments(self.scene, self.state["failure_time"] <= time)
 
     @property
     def separating_crack(self) -> Crack:
@@ -256,6 +278,28 @@ class Result:
         if not isinstance(self.scene.mesh, CohesiveMesh):
             return Crack(False, float("nan"), float("nan"), 0.0, 0)
         return separating_crack(self.scene.mesh, self.failed, self.fragments.labels)
+
+    def parting_crack(self, fraction: float = 0.1) -> Crack:
+        """The crack that parted the particle: between its two largest fragments at the
+        first history sample at which both hold at least ``fraction`` of its area
+        (:func:`fdem.measures.separating_crack` over the elements failed by then, from
+        ``state["failure_time"]``). Past that moment the pieces go on breaking, and at the
+        end of a long run the two largest need not be the two halves (not found if the
+        particle never parted so)."""
+        if not 0.0 < fraction <= 0.5:
+            raise InvalidInputError(f"fraction must lie in (0, 0.5], got {fraction!r}")
+        missing = Crack(False, float("nan"), float("nan"), 0.0, 0)
+        if not isinstance(self.scene.mesh, CohesiveMesh):
+            return missing
+        n_pieces = self.history["n_pieces"]
+        # the pieces change only where a failure split one
+        changes = np.flatnonzero(np.diff(n_pieces, prepend=1.0) != 0)
+        for sample in changes:
+            pieces = self.fragments_at(int(sample))
+            if len(pieces.mass_fractions) > 1 and pieces.mass_fractions[1] >= fraction:
+                failed = self.state["failure_time"] <= self.history["time"][sample]
+                return separating_crack(self.scene.mesh, failed, pieces.labels)
+        return missing
 
     @cached_property
     def fractal_dimension_intact(self) -> float:
@@ -316,8 +360,7 @@ class Result:
                 for i, time_value in enumerate(self.state["snapshot_time"]):
                     positions = self.state["snapshot_positions"][i]
                     failed = self.state["snapshot_failed"][i].astype(bool)
-                    labels = (fragments(mesh, failed).labels if cohesive
-                              else np.zeros(m, dtype=np.int64))
+                    labels = scene_fragments(self.scene, failed).labels
                     zeros = np.zeros(len(positions))
                     velocities = self.state["snapshot_velocities"][i]
                     point_data = {
@@ -410,6 +453,8 @@ def load_result(path) -> Result:
                 energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
                 fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
                 history_strain=p["history_strain"], platens=p["platens"],
+                # files written before finite platens had infinite ones
+                platen_width=p.get("platen_width", math.inf),
                 snapshot_strain=p["snapshot_strain"],
                 initial_velocity=p["initial_velocity"],
                 damping_reference=p["damping_reference"],

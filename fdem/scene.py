@@ -37,11 +37,15 @@ __all__ = ["OUTPUTS", "Scene", "Stop", "compression_scene"]
 OUTPUTS = frozenset({"final_state", "snapshots"})
 
 
-def _finite(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
+def _number(name: str, value) -> float:
     try:
-        value = float(value)
+        return float(value)
     except (TypeError, ValueError):
         raise InvalidInputError(f"{name} must be a number, got {value!r}") from None
+
+
+def _finite(name: str, value, *, positive: bool = False, nonnegative: bool = False) -> float:
+    value = _number(name, value)
     if not math.isfinite(value) or (positive and value <= 0) or (nonnegative and value < 0):
         kind = "positive" if positive else "non-negative" if nonnegative else "finite"
         raise InvalidInputError(f"{name} must be a {kind} finite number, got {value!r}")
@@ -102,6 +106,14 @@ class Stop:
         return min(limits) if limits else math.inf
 
 
+#: Default factor on the fragment-contact penalty (:attr:`Scene.fragment_penalty`) and of
+#: the corner term (:attr:`Scene.corner_penalty`): chosen over the crushing-phase pilot
+#: (``docs/stability/crushing``), the cheapest pair that held every pilot run's deepest
+#: overlap below 5 % of h.
+FRAGMENT_PENALTY = 2.0
+CORNER_PENALTY = 2.0
+#: Default width of the flat platens, in widths of the particle (:attr:`Scene.platen_width`).
+PLATEN_WIDTH = 2.0
 #: Default stop: the force has fallen to half the first major peak, or 5 % platen strain.
 DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
 #: Compression, in units of ``tn0``, under which the copies of a corner may part
@@ -157,6 +169,13 @@ class Scene:
         Flat rigid platens (seed 003), or curved rigid jaws of radius 1.5 times the
         particle's half-height (the disc radius for a disc: the ISRM Brazilian test) centred
         on its area centroid's x.
+    platen_width : float, optional
+        Width (m) of the flat platens, centred on the particle's area centroid (``inf``:
+        endless platens, as in files written before this option): a node beyond their
+        edges touches neither, and a fragment wholly beyond them and clear of
+        the others has left the test (it is ejected, :mod:`fdem.solver`). Default
+        :data:`PLATEN_WIDTH` times the particle's width, so that a fragment pushed out
+        sideways by up to half a width stays between them.
     safety : float
         Time step over the stable limit, in (0, 1]. A stiff platen may cut the step
         further, to resolve its springs (:mod:`fdem.timestep`).
@@ -203,30 +222,20 @@ class Scene:
         (:attr:`handover`).
     fragment_penalty : float
         Factor ``f`` on the fragment-contact penalty, ``k_t = f kn hbar_t / 2``
-        (:attr:`fragment_contact_stiffness`). 1 (the default) makes a straight face meet
-        the cohesive ``kn``; a corner pressed into a face meets less, and the overlap
-        falls about as ``f^-0.4``, while the stable step shrinks (a fragment-limited
-        step goes as ``f^-1/2``). On the 50 mm disc between flat platens at 1 mm the
-        deepest overlap is 5.6 % of h with 1, 4.3 % with 2 (13 % more steps, the peak
-        moved by 2e-4), 3.6 % with 3. With 2 the full stability suite passes (its 30 m/s
-        case read 2.28 % before a candidate pair needed only one free triangle, 0.14 %
-        since), but the default stays 1: the penalty decides the crack path between
-        jaws at 1 mm. With 2 the Brazilian disc (``fdem.SANDSTONE``) is not in two parts
-        at a quarter of its peak; with 1.5 (4.8 % of h on the flat disc) the
-        Mohr-Coulomb disc's separating crack lies 0.2 d from the centre
-        (``tests/test_crushing.py``, README).
+        (:attr:`fragment_contact_stiffness`); 1 makes a straight face meet the cohesive
+        ``kn``. Default :data:`FRAGMENT_PENALTY`. A corner pressed into a face meets less
+        than a face, and the overlap falls about as ``f^-0.4``, while a fragment-limited
+        step goes as ``f^-1/2``; the crack path between jaws after the peak changes with
+        it (``docs/stability/crushing``).
     corner_penalty : float
         Factor ``gamma`` of the corner term, ``k_v = gamma k_t``
         (:attr:`fragment_vertex_stiffness`): each node inside a contact target stores
         ``k_v d^2 / 2``, ``d`` its depth, so that a corner pressed into a face meets a
         force that grows with its depth, not with the overlap's area
-        (:mod:`fdem.fragment_contact_kernels`). 0 (the default) leaves it out, as in the
-        studies under ``docs/``. On the 50 mm disc between flat platens at 0.1 m/s and
-        1 mm the deepest overlap is 5.6 % of h with 0, 4.7 % with 0.5, 4.6 % with 1 and
-        3.5 % with 2 (4, 8 and 8 % more steps, the peak within 1e-4); it also stiffens a
-        straight face (1.2, 1.5 and 2.0 times ``kn d`` with 0.5, 1 and 2, depending on
-        where the nodes fall). Between jaws the crack path after the peak changes with
-        it (README).
+        (:mod:`fdem.fragment_contact_kernels`). Default :data:`CORNER_PENALTY`; 0 leaves
+        it out. It also stiffens a straight face (about 2 times ``kn d`` with 2).
+        Why the defaults are what they are, with every candidate measured:
+        ``docs/stability/crushing``.
     elastic_zone : float
         Cohesive elements whose reference midpoint lies within this distance (m) of the
         particle's lowest or highest node (where the platens first touch) neither damage
@@ -259,13 +268,14 @@ class Scene:
     history_strain: float = 1e-5
     snapshot_strain: float = 2e-4
     platens: str = "flat"
+    platen_width: float | None = None
     initial_velocity: str = "affine"
     damping_reference: str = "mean"
     fragment_contact: bool = True
     handover_window: tuple[float, float] = (0.2, 0.5)
     corner_window: tuple[float, float] = (0.02, 0.1)
-    fragment_penalty: float = 1.0
-    corner_penalty: float = 0.0
+    fragment_penalty: float = FRAGMENT_PENALTY
+    corner_penalty: float = CORNER_PENALTY
     elastic_zone: float = 0.0
     loading: AdaptiveLoading | None = None
     info: dict = field(default_factory=dict)
@@ -314,6 +324,12 @@ class Scene:
              _finite("snapshot_strain", self.snapshot_strain, positive=True))
         if self.platens not in ("flat", "jaws"):
             raise InvalidInputError(f"platens must be 'flat' or 'jaws', got {self.platens!r}")
+        if self.platen_width is not None:
+            width = _number("platen_width", self.platen_width)
+            if not width > 0:
+                raise InvalidInputError(f"platen_width must be a positive width in m (inf for "
+                                        f"endless platens), got {self.platen_width!r}")
+            set_(self, "platen_width", width)
         if self.initial_velocity not in ("affine", "rest"):
             raise InvalidInputError(f"initial_velocity must be 'affine' or 'rest', got "
                                     f"{self.initial_velocity!r}")
@@ -411,6 +427,16 @@ class Scene:
         return self.y_top - self.y_bottom
 
     @property
+    def platen_half_width(self) -> float:
+        """Half the width of the flat platens (m; infinite for jaws)."""
+        if self.platens == "jaws":
+            return math.inf
+        if self.platen_width is not None:
+            return 0.5 * self.platen_width
+        x = self.points[:, 0]
+        return 0.5 * PLATEN_WIDTH * float(x.max() - x.min())
+
+    @property
     def jaw_radius(self) -> float:
         """Radius of the jaws (0 for flat platens): 1.5 x the half-height."""
         return 0.75 * self.height if self.platens == "jaws" else 0.0
@@ -484,6 +510,14 @@ class Scene:
     @property
     def has_fragment_contact(self) -> bool:
         return bool(self.fragment_contact) and self.n_cohesive > 0
+
+    @cached_property
+    def node_triangles(self) -> np.ndarray:
+        """(n,) the triangle each node is a corner of (a cohesive mesh gives every triangle
+        its own nodes; in a mesh without, a node's last triangle)."""
+        owner = np.empty(self.n_nodes, dtype=np.int64)
+        owner[self.triangles.ravel()] = np.repeat(np.arange(self.n_triangles), 3)
+        return owner
 
     @cached_property
     def n_parts(self) -> int:
@@ -698,6 +732,7 @@ class Scene:
             "history_strain": self.history_strain,
             "snapshot_strain": self.snapshot_strain,
             "platens": self.platens,
+            "platen_width": self.platen_width,
             "initial_velocity": self.initial_velocity,
             "damping_reference": self.damping_reference,
             "fragment_contact": self.fragment_contact,
@@ -732,13 +767,14 @@ def compression_scene(
     history_points: int = 1000,
     snapshot_strain: float = 2e-4,
     platens: str = "flat",
+    platen_width: float | None = None,
     initial_velocity: str = "affine",
     damping_reference: str = "mean",
     fragment_contact: bool = True,
     handover_window: tuple[float, float] = (0.2, 0.5),
     corner_window: tuple[float, float] = (0.02, 0.1),
-    fragment_penalty: float = 1.0,
-    corner_penalty: float = 0.0,
+    fragment_penalty: float = FRAGMENT_PENALTY,
+    corner_penalty: float = CORNER_PENALTY,
     elastic_zone: float = 0.0,
     loading: AdaptiveLoading | None = None,
     mesh_options: dict | None = None,
@@ -791,6 +827,7 @@ def compression_scene(
         force_dt=force_dt,
         energy_tolerance=energy_tolerance, outputs=outputs, history_points=history_points,
         initial_velocity=initial_velocity, damping_reference=damping_reference, platens=platens,
+        platen_width=platen_width,
         snapshot_strain=snapshot_strain, fragment_contact=fragment_contact,
         handover_window=handover_window, corner_window=corner_window,
         fragment_penalty=fragment_penalty, corner_penalty=corner_penalty,

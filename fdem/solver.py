@@ -1,5 +1,25 @@
 """Run a scene: chunks of explicit steps in numba, history, guards and stop checks in Python.
 
+Notes
+-----
+A failure ends a chunk of steps when the scene has fragment contact; the solver then
+rebuilds what the failure changed before the steps go on (:meth:`_State.rebuild_contact`):
+
+- the candidate pairs of fragment contact, with the clusters of nodes joined by intact
+  elements: a pair sharing one corner whose fan has split between its triangles gets the
+  offset of its potential (:mod:`fdem.fragment_contact_kernels`);
+- platen contacts at both ends of each freed face, starting at the penetration they have
+  (:mod:`fdem.contact_kernels`), and the stable step with their rows
+  (:func:`fdem.timestep.time_step_of`): the step falls if the limit does;
+- the pieces that have left the platens (wholly beyond their edges, clear of the others)
+  are held at rest from then on, their kinetic energy a term of the balance
+  (:meth:`_State.eject`).
+
+Every history sample records the fragments (their number, the pieces, the largest, the
+median size), the step, its limit and limiting term; each element's failure time is kept,
+so that the pieces at any sample can be rebuilt (:meth:`fdem.Result.fragments_at`). Once
+the first major peak is found, samples follow ``history_points`` only.
+
 Examples
 --------
 >>> import numpy as np
@@ -34,7 +54,7 @@ from .cohesive_kernels import (
     onset_measure,
 )
 from .config import PARALLEL_MIN_ELEMENTS
-from .contact_kernels import PLATEN_COLUMNS
+from .contact_kernels import PLATEN_COLUMNS, penetrations, platen_energy
 from .errors import InstabilityError, InvalidInputError
 from .explicit_kernels import (
     CLOCK_COLUMNS,
@@ -45,11 +65,19 @@ from .explicit_kernels import (
     advance,
     energies,
 )
-from .fragment_contact_kernels import candidate_pairs, fragment_energy
+from .fragment_contact_kernels import (
+    OFFSET,
+    PAIR_COLUMNS,
+    candidate_pairs,
+    fragment_energy,
+    pair_potentials,
+    shared_copies,
+)
 from .loading import APPROACH, PEAK, POST_PEAK, peak_search_start
-from .measures import PEAK_WINDOW, first_major_peak
-from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, Result
+from .measures import PEAK_WINDOW, first_major_peak, scene_fragments
+from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, LIMITING_TERMS, Result
 from .scene import Scene, compression_scene
+from .timestep import platen_rows, row_sums, time_step_of
 
 __all__ = ["crush", "run"]
 
@@ -57,7 +85,13 @@ logger = logging.getLogger(__name__)
 
 # Energy terms on the right-hand side of the balance W_ext = (K' - K_0) + sum of these.
 _BALANCE_TERMS = ("strain", "cohesive_elastic", "fracture_I", "fracture_II", "damping",
-                  "contact", "friction", "fragment_contact", "fragment_friction")
+                  "contact", "friction", "fragment_contact", "fragment_friction", "ejected")
+
+
+#: Margin, in contact skins, by which the copies of an edge-sharing pair's corners must
+#: be closer than the edge window's start to be left out of the list until the next
+#: rebuild (the copies part by at most two half skins and a step's motion till then).
+CLOSED_MARGIN = 1.2
 
 
 class _State:
@@ -109,7 +143,8 @@ class _State:
         platen.update(y_bottom=surface_bottom, y_top0=surface_top, speed=speed,
                       kp=scene.platen_penalty, mu=scene.friction,
                       kt=scene.platen_penalty if scene.friction > 0 else 0.0,
-                      jaw_radius=scene.jaw_radius, x_centre=scene.x_centre)
+                      jaw_radius=scene.jaw_radius, x_centre=scene.x_centre,
+                      half_width=scene.platen_half_width)
         self.platen = np.array([platen[c] for c in PLATEN_COLUMNS])
         self.friction_state = np.zeros((nc, 2))
         self.friction_work = np.zeros(nc)
@@ -122,13 +157,32 @@ class _State:
         # the solver points the table's rows of failed elements (see Scene.force_table)
         self.table = scene.force_table.copy()
         self.inverse_mass = scene.free / scene.masses[:, None]
+        # the platen contacts: the boundary's nodes (rows of the force buffer), then the
+        # ends of faces that failures freed, appended as they free (update_platen_contacts)
         self.contact_nodes = np.ascontiguousarray(scene.contact_nodes, dtype=np.int64)
         self.contact_weights = np.ascontiguousarray(scene.contact_weights)
+        self.contact_offsets = np.zeros((nc, 2))
+        self.faced = np.zeros(scene.n_cohesive, dtype=bool)  # elements whose faces have them
+        self.step = scene.time_step
+        self._terms = None  # the step's row sums, made when the first face frees
         self.triangles = np.ascontiguousarray(scene.triangles)
         self.contact_force = np.zeros((scene.n_nodes, 2))
         self.friction_force = np.zeros((scene.n_nodes, 2))
         self.pairs = np.zeros((0, 2), dtype=np.int64)
-        self.pair_springs = np.zeros((0, 6))
+        self.pair_copies = np.zeros((0, 4), dtype=np.int64)  # shared corners' copies
+        self.pair_state = np.zeros((0, PAIR_COLUMNS))
+        # clusters of the nodes joined by intact cohesive elements, and the failures they
+        # were made for: a corner-sharing pair whose corner's fan has split between them
+        # gets its offset (fdem.fragment_contact_kernels)
+        self.clusters = mesh.node_clusters() if k else np.arange(scene.n_nodes)
+        self.clustered_failures = 0
+        # when each element failed (nan: intact), and the fragments of the last failures
+        self.failure_time = np.full(k, np.nan)
+        self._pieces = None
+        # pieces that left the platens (eject): their triangles, and the kinetic energy
+        # they took
+        self.ejected = np.zeros(scene.n_triangles, dtype=bool)
+        self.ejected_energy = 0.0
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
         self.fragments = scene.has_fragment_contact
@@ -150,26 +204,197 @@ class _State:
         if not failed.any() and scene.n_parts == 1:
             return
         mesh = scene.mesh
+        split = int(failed.sum()) != self.clustered_failures
+        if split:
+            # a freed face's platen contacts start at the penetration they have: the
+            # energy changes by round-off only, counted all the same
+            before = self.platen_energy()
+            self.note_failures(failed)
+            self.clusters = mesh.node_clusters(failed)
+            self.clustered_failures = int(failed.sum())
+            self.update_platen_contacts(scene, failed)
+            self.clock[CLOCK_COLUMNS.index("fragment_created")] += (self.platen_energy()
+                                                                    - before)
+        self.eject(scene, failed)
         free = np.zeros(scene.n_triangles, dtype=np.bool_)
         free[mesh.boundary_triangles] = True
         free[mesh.cohesive_triangles[failed].ravel()] = True
-        before = self.fragment_energy(scene)
-        old, springs = self.pairs, self.pair_springs
-        self.pairs = candidate_pairs(self.x, free, self.triangles, scene.contact_skin)
-        # the friction springs of the pairs kept (both lists are sorted by this key)
-        self.pair_springs = np.zeros((len(self.pairs), 6))
+        free[self.ejected] = False
+        old, old_state, old_copies = self.pairs, self.pair_state, self.pair_copies
+        candidates = candidate_pairs(self.x, free, self.triangles, scene.contact_skin)
+        copies = shared_copies(candidates, self.triangles, scene.triangle_corners)
+        # a triangle in no candidate pair is farther than the skin from every free face;
+        # their nodes move less than half the skin before the next rebuild ...
+        near = np.zeros(scene.n_nodes, dtype=bool)
+        near[self.triangles[candidates[:, 0]]] = True
+        near[self.triangles[candidates[:, 1]]] = True
+        self.fragment_nodes = np.flatnonzero(near)
+        self.built_at = self.x[self.fragment_nodes].copy()
+        # ... so a pair that shares an edge whose corners' copies are closer than the
+        # start of the edge window by more than the skin (and some) stays out of contact
+        # until then (W = 0): it is left out of the list the steps go through
+        edge = copies[:, 2] >= 0
+        separation = np.maximum(
+            np.hypot(*(self.x[copies[edge, 0]] - self.x[copies[edge, 1]]).T),
+            np.hypot(*(self.x[copies[edge, 2]] - self.x[copies[edge, 3]]).T))
+        closed = np.zeros(len(candidates), dtype=bool)
+        closed[edge] = separation + CLOSED_MARGIN * scene.contact_skin <= scene.handover[0]
+        self.pairs = np.ascontiguousarray(candidates[~closed])
+        self.pair_copies = np.ascontiguousarray(copies[~closed])
+        # the state of the pairs kept (both lists are sorted by this key): their friction
+        # springs and offsets; a new pair has neither
+        self.pair_state = np.zeros((len(self.pairs), PAIR_COLUMNS))
+        self.pair_state[:, OFFSET] = math.inf
+        kept = np.zeros(len(self.pairs), dtype=bool)
+        dropped = np.ones(len(old), dtype=bool)
         if len(old) and len(self.pairs):
             key = scene.n_triangles
             old_keys = old[:, 0] * key + old[:, 1]
             new_keys = self.pairs[:, 0] * key + self.pairs[:, 1]
             at = np.minimum(np.searchsorted(old_keys, new_keys), len(old) - 1)
             kept = old_keys[at] == new_keys
-            self.pair_springs[kept] = springs[at[kept]]
-        after = self.fragment_energy(scene)
-        self.clock[CLOCK_COLUMNS.index("fragment_created")] += after - before
-        # a triangle in no pair is farther than the skin from every free face
-        self.fragment_nodes = np.unique(self.triangles[self.pairs].ravel())
-        self.built_at = self.x[self.fragment_nodes].copy()
+            self.pair_state[kept] = old_state[at[kept]]
+            dropped[at[kept]] = False
+        # pairs to look at for a split fan: all without an offset when the clusters
+        # changed, else only the new ones
+        self._offset_split_pairs(scene, ~kept if not split else
+                                 self.pair_state[:, OFFSET] == math.inf)
+        # the pairs kept hold what they held (an offset set now keeps it too): the rebuild
+        # creates the energy of the pairs it adds less that of those it drops
+        created = (self.fragment_energy(scene, ~kept)
+                   - fragment_energy(self.x, old[dropped], self.triangles, old_copies[dropped],
+                                     self.contact_stiffness, np.array(scene.handover),
+                                     old_state[dropped]))
+        self.clock[CLOCK_COLUMNS.index("fragment_created")] += created
+
+    def _offset_split_pairs(self, scene: Scene, candidates: np.ndarray) -> None:
+        """Give the ``candidates`` among the pairs that share one original corner whose
+        copies lie in different clusters (the fan around it has split between the two
+        triangles) the offset ``Phi_0``, their potential now
+        (:mod:`fdem.fragment_contact_kernels`): their energy stays what it was."""
+        copies = self.pair_copies
+        one = (copies[:, 0] >= 0) & (copies[:, 2] < 0)
+        rows = np.flatnonzero(candidates & one)
+        rows = rows[self.clusters[copies[rows, 0]] != self.clusters[copies[rows, 1]]]
+        if not len(rows):
+            return
+        potentials = np.zeros(len(rows))
+        pair_potentials(self.x, self.pairs[rows], self.triangles, self.contact_stiffness,
+                        potentials)
+        self.pair_state[rows, OFFSET] = potentials
+
+    def eject(self, scene: Scene, failed: np.ndarray) -> None:
+        """Take the pieces that have left the test out of the run: those wholly beyond the
+        platens' edges (:attr:`fdem.Scene.platen_width`) and in no candidate pair with
+        another piece. Their nodes are held at rest from now on, and the kinetic energy
+        they carried (leapfrog, ``m v^2 / 2 - dt^2 / 8 m a^2``) is the history's
+        ``ejected``, a term of the balance; their elastic energy stays in theirs. They keep
+        counting as fragments; they no longer touch anything."""
+        half_width = scene.platen_half_width
+        if not math.isfinite(half_width):
+            return
+        outside = np.abs(self.x[:, 0] - scene.x_centre) > half_width
+        if not (outside & ~self.ejected[scene.node_triangles]).any():
+            return
+        labels = self.pieces(scene, failed).labels
+        node_piece = labels[scene.node_triangles]
+        n_pieces = int(labels.max()) + 1
+        inside = np.bincount(node_piece, weights=~outside, minlength=n_pieces)
+        leaving = (inside == 0) & ~np.bincount(labels, weights=self.ejected,
+                                               minlength=n_pieces).astype(bool)
+        # a piece beyond the edges still pushed by (or pushing) another stays
+        c, t = labels[self.pairs[:, 0]], labels[self.pairs[:, 1]]
+        linked = np.zeros(n_pieces, dtype=bool)
+        linked[c[c != t]] = True
+        linked[t[c != t]] = True
+        leaving &= ~linked
+        if not leaving.any():
+            return
+        nodes = np.flatnonzero(leaving[node_piece])
+        m = scene.masses[nodes]
+        self.ejected_energy += float(0.5 * m @ (self.v[nodes] ** 2).sum(axis=1)
+                                     - 0.125 * self.dt ** 2 * m @ (self.a[nodes] ** 2).sum(axis=1))
+        for array in (self.v, self.a, self.reference, self.damping_force, self.inverse_mass):
+            array[nodes] = 0.0
+        self.ejected |= leaving[labels]
+        logger.info("%d pieces (%.3g of the area) left the platens at %.4g mm", leaving.sum(),
+                    scene.areas[leaving[labels]].sum() / scene.area, 1e3 * self.displacement)
+
+    def pieces(self, scene: Scene, failed: np.ndarray):
+        """Fragments over the elements ``failed`` (:func:`fdem.measures.scene_fragments`),
+        recomputed only when more have failed."""
+        count = int(failed.sum())
+        if self._pieces is None or count != self._pieces[0]:
+            self._pieces = (count, scene_fragments(scene, failed))
+        return self._pieces[1]
+
+    def note_failures(self, failed: np.ndarray) -> None:
+        """Record the time of the elements ``failed`` now that have none yet."""
+        new = failed & np.isnan(self.failure_time)
+        self.failure_time[new] = float(self.clock[CLOCK_COLUMNS.index("time")])
+
+    def fragment_measures(self, scene: Scene) -> dict[str, float]:
+        """Fragments now (:func:`fdem.measures.fragments`, recomputed only after new
+        failures): their number of at least ``min_fraction`` of the area, all pieces, the
+        largest one's area fraction and the median area-equivalent diameter of the
+        fragments (m)."""
+        failed = self.state[:, FAILED] != 0.0
+        self.note_failures(failed)
+        pieces = self.pieces(scene, failed)
+        return {"n_fragments": pieces.n_fragments, "n_pieces": pieces.n_pieces,
+                "largest_fragment": float(pieces.mass_fractions[0]),
+                "median_fragment_diameter": float(np.median(
+                    pieces.diameters[:pieces.n_fragments])),
+                "n_ejected": len(np.unique(pieces.labels[self.ejected]))}
+
+    def update_platen_contacts(self, scene: Scene, failed: np.ndarray) -> None:
+        """Give the ends of the faces that failures freed platen contacts, one per end
+        with half the face's reference length, starting at the penetration they have
+        (:mod:`fdem.contact_kernels`), and take the step the new rows allow
+        (:func:`fdem.timestep.time_step_of`).
+
+        A freed face is a surface like the boundary: a fragment turned onto a platen by its
+        crack face must not pass through it (in a particle crushed to 10 % strain 108 such
+        nodes had, up to 11.9 mm deep). Contacts are appended (faces only free), so the
+        friction springs and work of the others keep their rows."""
+        new = failed & ~self.faced
+        if not new.any():
+            return
+        self.faced |= new
+        mesh = scene.mesh
+        nodes = np.column_stack([mesh.cohesive_side_a[new], mesh.cohesive_side_b[new]]).ravel()
+        offsets = np.zeros((len(nodes), 2))
+        penetrations(self.x, nodes, float(self.clock[CLOCK_COLUMNS.index("y_top")]),
+                     self.platen, offsets)
+        np.maximum(offsets, 0.0, out=offsets)
+        self.contact_nodes = np.concatenate([self.contact_nodes, nodes])
+        self.contact_weights = np.concatenate(
+            [self.contact_weights, np.repeat(0.5 * mesh.cohesive_lengths[new], 4)])
+        self.contact_offsets = np.concatenate([self.contact_offsets, offsets])
+        self.friction_state = np.concatenate([self.friction_state, np.zeros((len(nodes), 2))])
+        self.friction_work = np.concatenate([self.friction_work, np.zeros(len(nodes))])
+        if self._terms is None:
+            self._terms = row_sums(scene)
+            self._boundary_rows = self._terms["contact"]
+        freed = slice(len(scene.contact_nodes), None)
+        self._terms["contact"] = self._boundary_rows + platen_rows(
+            scene, self.contact_nodes[freed], self.contact_weights[freed])
+        self.step = time_step_of(scene, self._terms)
+
+    def platen_energy(self) -> float:
+        """Energy of the platen contact springs (normal and tangential)."""
+        return float(platen_energy(self.x, float(self.clock[CLOCK_COLUMNS.index("y_top")]),
+                                   self.contact_nodes, self.contact_weights,
+                                   self.contact_offsets, self.platen, self.friction_state)[0])
+
+    def set_dt(self, scene: Scene, dt: float) -> None:
+        """Take the step ``dt`` from now on (between chunks, at a full step). The leapfrog
+        kinetic energy ``m v_n^2 / 2 - dt^2 / 8 m a_n^2`` that the scheme conserves
+        depends on the step: its change at this state is a change of what is conserved, not
+        energy, so the start's kinetic energy of the balance takes it up."""
+        accelerations = float(scene.masses @ (self.a ** 2).sum(axis=1))
+        self.initial_kinetic -= 0.125 * (dt * dt - self.dt * self.dt) * accelerations
+        self.dt = dt
 
     @property
     def speed(self) -> float:
@@ -210,9 +435,11 @@ class _State:
             return 0.0
         return float(onset_measure(self.x, self.side_a, self.side_b, self.law, self.state))
 
-    def fragment_energy(self, scene: Scene) -> float:
-        return fragment_energy(self.x, self.pairs, self.triangles, scene.triangle_corners,
-                               self.contact_stiffness, np.array(scene.handover))
+    def fragment_energy(self, scene: Scene, pairs=slice(None)) -> float:
+        """Energy of the fragment-contact pairs (those selected by ``pairs``)."""
+        return fragment_energy(self.x, self.pairs[pairs], self.triangles,
+                               self.pair_copies[pairs], self.contact_stiffness,
+                               np.array(scene.handover), self.pair_state[pairs])
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
         self.dt = dt
@@ -230,14 +457,14 @@ class _State:
             n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, self.inverse_mass,
             self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
             scene.solid.shear_modulus, self.side_a, self.side_b, self.weights, self.law,
-            self.state, self.contact_nodes, self.contact_weights, self.platen,
-            self.friction_state, self.friction_work, scene.damping_coefficient,
+            self.state, self.contact_nodes, self.contact_weights, self.contact_offsets,
+            self.platen, self.friction_state, self.friction_work, scene.damping_coefficient,
             scene.damping_time, self.reference, self.damping_force, self.damping_work,
             self.table, self.buffer,
-            stop_on_failure, self.fragments, self.pairs, scene.triangle_corners,
+            stop_on_failure, self.fragments, self.pairs, self.pair_copies,
             self.contact_stiffness,
             self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin,
-            self.pair_springs, self.friction_force, numba.get_num_threads())
+            self.pair_state, self.friction_force, numba.get_num_threads())
 
     def energies(self, scene: Scene) -> dict[str, float]:
         values = energies(
@@ -245,9 +472,10 @@ class _State:
             scene.areas,
             scene.solid.lame_lambda, scene.solid.shear_modulus, self.side_a, self.side_b,
             self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
-            self.platen, self.friction_state, self.friction_work, self.damping_work,
-            self.clock[CLOCK_COLUMNS.index("y_top")], self.pairs, scene.triangle_corners,
-            self.contact_stiffness, self.pair_springs,
+            self.contact_offsets, self.platen, self.friction_state, self.friction_work,
+            self.damping_work,
+            self.clock[CLOCK_COLUMNS.index("y_top")], self.pairs, self.pair_copies,
+            self.contact_stiffness, self.pair_state,
             self.clock[CLOCK_COLUMNS.index("fragment_sliding")])
         terms = dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
         # deepest fragment-contact penetration since the last sample
@@ -255,6 +483,7 @@ class _State:
         terms["fragment_penetration"] = float(self.clock[depth])
         self.clock[depth] = 0.0
         terms["fragment_created"] = float(self.clock[CLOCK_COLUMNS.index("fragment_created")])
+        terms["ejected"] = self.ejected_energy
         return terms
 
 
@@ -306,6 +535,11 @@ def _balance_error(work: float, terms: dict[str, float], initial_kinetic: float,
     return (abs(work + created - accounted) + abs(created)) / scale
 
 
+def _limiting(step) -> str:
+    """The term that limits ``step`` (:data:`fdem.result.LIMITING_TERMS`)."""
+    return "platen resolution" if step.resolved else step.limiting
+
+
 def _past_peak(history: dict, fraction: float, start: int) -> bool:
     """True once the smoothed mean force is down to ``fraction`` of the first major peak
     (searched from sample ``start``)."""
@@ -347,22 +581,31 @@ def run(scene: Scene, progress=None) -> Result:
     start = 0 if speeds is None else None
 
     def schedule(steps: int) -> tuple[int | None, int]:
-        """The step count at which the displacement limit is reached at the current speed,
-        and the chunk: about ``history_points`` samples up to the limit, and at least one
-        per ``history_strain`` of platen strain so that the peak is resolved even when the
-        limit is far beyond it."""
+        """The step count at which the displacement limit is reached at the current speed
+        and step, and the chunk: about ``history_points`` samples up to the limit, and,
+        until the first major peak is found, at least one per ``history_strain`` of platen
+        strain so that the peak is resolved even when the limit is far beyond it."""
+        nonlocal scheduled_dt
+        scheduled_dt = dt
         speed = state.speed
         target = None
         if math.isfinite(limit):
             target = steps + math.ceil((limit - state.displacement) / (speed * dt))
         if max_steps is not None:
             target = min(target or max_steps, max_steps)
-        fine = scene.history_strain * scene.height / (speed * dt)
         total = math.ceil(limit / (speed * dt)) if math.isfinite(limit) else target
         if max_steps is not None:
             total = min(total, max_steps)
-        return target, max(1, min(math.ceil(total / scene.history_points), math.ceil(fine)))
+        coarse = math.ceil(total / scene.history_points)
+        if peak_found:
+            return target, max(1, coarse)
+        fine = scene.history_strain * scene.height / (speed * dt)
+        return target, max(1, min(coarse, math.ceil(fine)))
 
+    scheduled_dt = dt
+    # once the first major peak is found the samples need not resolve it: history_points
+    # alone sets them (a crushing phase to 15 % strain is 15000 samples at 1e-5)
+    peak_found = False
     since = [0.0, 0.0, 0.0]  # time and platen impulses of the sample before
 
     def record() -> dict[str, float]:
@@ -382,7 +625,10 @@ def run(scene: Scene, progress=None) -> Result:
         sample = {"time": t, "displacement": state.displacement,
                   "platen_speed": state.speed, "speed_change_work": state.speed_change_work,
                   "force_top": top, "force_bottom": bottom,
-                  "external_work": work, **terms}
+                  "external_work": work, **terms, "steps": steps, "dt": dt,
+                  "dt_limit": state.step.limit,
+                  "dt_limiting": LIMITING_TERMS.index(_limiting(state.step)),
+                  **state.fragment_measures(scene)}
         for name, value in sample.items():
             history[name].append(value)
         return sample
@@ -393,10 +639,10 @@ def run(scene: Scene, progress=None) -> Result:
     state.dt = dt
     state.initial_kinetic = 0.5 * float(scene.masses @ (state.v**2).sum(axis=1)) - (
         0.125 * dt * dt * float(scene.masses @ (state.a**2).sum(axis=1)))
+    steps = 0
     record()
     if snapshots is not None:
         snapshots.take(force=True)
-    steps = 0
     target, chunk = schedule(steps)
     reason = None
     wall = time.perf_counter()
@@ -411,6 +657,13 @@ def run(scene: Scene, progress=None) -> Result:
         while status in (FAILURE_EVENT, REBUILD) and state.fragments and not (
                 status == FAILURE_EVENT and scene.stop.first_failure):
             state.rebuild_contact(scene)
+            if state.step.dt < dt:
+                # freed faces met the platens' rows: the stable step fell (a user's step
+                # stays as given, state.step.dt is that step then)
+                state.set_dt(scene, state.step.dt)
+                dt = state.step.dt
+                status = 0
+                break
             if done >= n:
                 status = 0
                 break
@@ -420,17 +673,22 @@ def run(scene: Scene, progress=None) -> Result:
         sample = record()
         if status == NOT_FINITE:
             raise InstabilityError("the state became non-finite", step=steps, dt=dt,
-                                   dt_limit=step.limit)
+                                   dt_limit=state.step.limit)
         if sample["min_jacobian"] <= 0.0:
             raise InstabilityError("a triangle inverted", step=steps, dt=dt,
-                                   dt_limit=step.limit,
+                                   dt_limit=state.step.limit,
                                    energy_balance_error=sample["energy_error"])
         if sample["energy_error"] > scene.energy_tolerance:
             raise InstabilityError(
                 f"the energy balance error exceeded {scene.energy_tolerance:g}", step=steps,
-                dt=dt, dt_limit=step.limit, energy_balance_error=sample["energy_error"])
+                dt=dt, dt_limit=state.step.limit, energy_balance_error=sample["energy_error"])
         if start is None:
             start = peak_search_start(history["time"], history["platen_speed"], scene)
+        if not peak_found and start is not None and first_major_peak(
+                0.5 * (np.asarray(history["force_top"]) + np.asarray(history["force_bottom"])),
+                start=start).found:
+            peak_found = True
+            target, chunk = schedule(steps)
         if status == FAILURE_EVENT:
             reason = "first_failure"
         elif (start is not None and scene.stop.post_peak is not None
@@ -441,12 +699,12 @@ def run(scene: Scene, progress=None) -> Result:
                       and state.displacement < limit * (1.0 - 1e-12) else "displacement")
         elif phase == APPROACH and state.onset_measure() >= scene.loading.onset:
             phase = PEAK
-        elif phase == PEAK and start is not None and speeds is not None and first_major_peak(
-                0.5 * (np.asarray(history["force_top"])
-                       + np.asarray(history["force_bottom"])), start=start).found:
+        elif phase == PEAK and speeds is not None and peak_found:
             phase = POST_PEAK
         if speeds is not None and reason is None and state.speed != speeds[phase]:
             state.set_speed(scene, speeds[phase])
+            target, chunk = schedule(steps)
+        elif reason is None and dt != scheduled_dt:
             target, chunk = schedule(steps)
         if snapshots is not None:
             snapshots.take(force=reason is not None)
@@ -457,17 +715,16 @@ def run(scene: Scene, progress=None) -> Result:
     arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
     for name in INTERNAL_COLUMNS:
         arrays.pop(name)
-    extra = {"final_positions": state.x.copy()}
+    extra = {"final_positions": state.x.copy(), "failure_time": state.failure_time}
     if "final_state" in scene.outputs:
-        extra = {"positions": state.x.copy(), "velocities": state.v.copy()}
+        extra.update(positions=state.x.copy(), velocities=state.v.copy())
     if snapshots is not None:
         extra.update(snapshots.arrays())
     logger.info("run: %d steps of %.3g s in %.3g s, energy error %.2g, stop %s", steps, dt,
                 wall, float(arrays["energy_error"].max()), reason)
     result = Result(
-        history=arrays, energy_balance_error=float(arrays["energy_error"].max()), dt=dt,
-        dt_limit=step.limit,
-        dt_limiting="platen resolution" if step.resolved else step.limiting, steps=steps,
+        history=arrays, energy_balance_error=float(arrays["energy_error"].max()), dt=step.dt,
+        dt_limit=step.limit, dt_limiting=_limiting(step), steps=steps,
         wall_time=wall,
         stop_reason=reason, damage=state.state[:, DAMAGE].copy(),
         failed=state.state[:, FAILED] != 0.0, stiffness_ratio=scene.stiffness_ratio,

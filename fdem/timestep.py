@@ -27,6 +27,12 @@ element failed on a 10 mm disc at 0.5 mm). So the step chosen also keeps
 there. It binds where the cohesive springs are soft against the solid or absent (the
 stability suite's 1 mm particle with the Table 1 law, ``kn h / E = 0.0127``: 0.675, so
 an 11 % smaller step; an intact 2 mm disc at 0.25 mm: 8 %).
+
+The faces that failures free touch the platens too (:mod:`fdem.solver`): each end of a
+freed face adds the platen row ``kp L / 2`` to its node. The solver adds these rows to the
+bound as the faces free (:func:`time_step_of`) and lowers the step when the limit falls
+(up to 7 % at 1 mm once every face has freed); the history records the step, the limit
+and the limiting term at every sample.
 """
 
 from __future__ import annotations
@@ -38,7 +44,8 @@ import numpy as np
 
 from .linear import cohesive_pair_blocks, triangle_stiffness
 
-__all__ = ["CONTACT_OMEGA_DT", "TimeStep", "stable_time_step"]
+__all__ = ["CONTACT_OMEGA_DT", "TimeStep", "platen_rows", "row_sums", "stable_time_step",
+           "time_step_of"]
 
 CONTACT_OMEGA_DT = 0.6
 """Largest ``omega_c dt`` of a node's platen spring in the step chosen (module notes)."""
@@ -84,10 +91,7 @@ def row_sums(scene) -> dict[str, np.ndarray]:
         per_row = 2.0 * np.abs(blocks).sum(axis=2)  # the block and its negative partner
         np.add.at(cohesive, pairs[:, 0], per_row)
         np.add.at(cohesive, pairs[:, 1], per_row)
-    contact = np.zeros((n, 2))
-    contact[scene.contact_nodes, 1] += scene.platen_penalty * scene.contact_weights
-    if scene.friction > 0:
-        contact[scene.contact_nodes, 0] += scene.platen_penalty * scene.contact_weights
+    contact = platen_rows(scene, scene.contact_nodes, scene.contact_weights)
     terms = {"solid": solid, "cohesive": cohesive, "contact": contact}
     if scene.has_fragment_contact:
         terms["fragment"] = _fragment_row_sums(scene)
@@ -123,6 +127,16 @@ def _fragment_row_sums(scene) -> np.ndarray:
     return rows
 
 
+def platen_rows(scene, nodes: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(n, 2) platen-contact row sums of ``nodes`` with tributary lengths ``weights``: the
+    penalty ``kp w`` on y and, with friction, the tangential spring ``kp w`` on x."""
+    rows = np.zeros((scene.n_nodes, 2))
+    np.add.at(rows[:, 1], nodes, scene.platen_penalty * weights)
+    if scene.friction > 0:
+        np.add.at(rows[:, 0], nodes, scene.platen_penalty * weights)
+    return rows
+
+
 def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
     """Estimate the stable step of ``scene`` and choose the step to use.
 
@@ -132,6 +146,12 @@ def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
     terms = row_sums(scene)
     if not contact:
         terms["contact"][:] = 0.0
+    return time_step_of(scene, terms)
+
+
+def time_step_of(scene, terms: dict[str, np.ndarray]) -> TimeStep:
+    """The stable limit of the row sums ``terms`` (:func:`row_sums`, with any platen rows
+    the run added since, :func:`platen_rows`) and the step chosen from it for ``scene``."""
     masses = scene.masses
     total = sum(terms.values())
     limit = _limit(total, masses)

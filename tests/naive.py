@@ -35,7 +35,17 @@ from fdem.cohesive_kernels import (
     TN0,
     TS0,
 )
-from fdem.contact_kernels import JAW_RADIUS, KP, KT, MU, SPEED, X_CENTRE, Y_BOTTOM, Y_TOP0
+from fdem.contact_kernels import (
+    HALF_WIDTH,
+    JAW_RADIUS,
+    KP,
+    KT,
+    MU,
+    SPEED,
+    X_CENTRE,
+    Y_BOTTOM,
+    Y_TOP0,
+)
 from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS
 
 __all__ = [
@@ -270,6 +280,17 @@ def cohesive_element(x, side_a, side_b, weights, law, state):
     return forces, new_state, failed_now
 
 
+def midline_guard(x, side_a, side_b, k, weights):
+    """Guard ``H`` of failed element ``k``'s penalty and ``dH/d|m|``: the smooth step of
+    its midline's length ``|m|`` from 0 at a quarter of its reference length to 1 at half
+    of it (``m`` joins the midpoints of its two node pairs)."""
+    a = [np.array(x[i], dtype=float) for i in side_a[k]]
+    b = [np.array(x[i], dtype=float) for i in side_b[k]]
+    midline = 0.5 * ((a[1] + b[1]) - (a[0] + b[0]))
+    length = 2.0 * float(weights[k])
+    return handover(float(np.hypot(*midline)), 0.25 * length, 0.5 * length)
+
+
 def cohesive_energy(x, side_a, side_b, weights, law, state):
     """Stored energy of every element, ``L_0 * mean over pairs of psi`` (k,)."""
     kn, ks = float(law[KN]), float(law[KS])
@@ -281,6 +302,7 @@ def cohesive_energy(x, side_a, side_b, weights, law, state):
         psi = []
         failed = state[k][columns["failed"]] != 0.0
         slips = (float(state[k][columns["slip_a"]]), float(state[k][columns["slip_b"]]))
+        guard = midline_guard(x, side_a, side_b, k, weights)[0] if failed else 1.0
         for (dn, ds), slip in zip(pairs, slips, strict=True):
             free_energy = intact * (0.5 * kn * max(dn, 0.0) ** 2 + 0.5 * ks * ds * ds)
             weight = 0.0
@@ -291,7 +313,7 @@ def cohesive_energy(x, side_a, side_b, weights, law, state):
                 if float(law[FRICTION]) != 0.0:
                     spring = 0.5 * ks * (ds - slip) ** 2  # friction's tangential spring
             psi.append(free_energy
-                       + (1.0 - weight) * (0.5 * kn * max(-dn, 0.0) ** 2 + spring))
+                       + guard * (1.0 - weight) * (0.5 * kn * max(-dn, 0.0) ** 2 + spring))
         length = 2.0 * float(weights[k])
         result[k] = length * 0.5 * (psi[0] + psi[1])
     return result
@@ -303,6 +325,8 @@ def _platen_gap(point, side, surface, platen):
     """(penetration, direction of the force on the node) for platen ``side`` (0 bottom)."""
     radius = float(platen[JAW_RADIUS])
     if radius <= 0.0:
+        if abs(point[0] - float(platen[X_CENTRE])) > float(platen[HALF_WIDTH]):
+            return -1.0, (0.0, 0.0)  # beyond the platens' edges
         return ((surface - point[1], (0.0, 1.0)) if side == 0
                 else (point[1] - surface, (0.0, -1.0)))
     centre = (float(platen[X_CENTRE]), surface + radius if side == 0 else surface - radius)
@@ -315,7 +339,7 @@ def _platen_gap(point, side, surface, platen):
 
 
 def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
-                   friction_state, friction_work):
+                   friction_state, friction_work, offsets=None):
     """Platen contact forces on every contact node.
 
     Returns ``(forces (nc, 2), force_top, force_bottom, friction_state, friction_work)``
@@ -336,6 +360,9 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
         point = (float(x[node][0]), float(x[node][1]))
         for side, name, surface in ((0, "bottom", y_bottom), (1, "top", y_top)):
             penetration, direction = _platen_gap(point, side, surface, platen)
+            # a contact's offset: its spring acts on the penetration beyond it
+            if offsets is not None:
+                penetration -= float(offsets[j][side])
             if penetration <= 0.0:
                 if mu > 0.0:
                     springs[j, side] = 0.0  # out of contact: the spring is released
@@ -367,9 +394,10 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
     return forces, totals["top"], totals["bottom"], springs, work
 
 
-def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_state):
+def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_state,
+                  offsets=None):
     """``(stored energy of the springs, deepest penetration, contact half-widths top and
-    bottom)``."""
+    bottom)``; a contact's spring holds the penetration beyond its offset."""
     kp, kt = float(platen[KP]), float(platen[KT])
     energy = 0.0
     deepest = 0.0
@@ -380,9 +408,11 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
         point = (float(x[node][0]), float(x[node][1]))
         for side, surface in ((0, float(platen[Y_BOTTOM])), (1, y_top)):
             penetration, _ = _platen_gap(point, side, surface, platen)
+            deepest = max(deepest, penetration)
+            if offsets is not None:
+                penetration -= float(offsets[j][side])
             if penetration > 0.0:
                 energy += 0.5 * kp * w * penetration ** 2
-                deepest = max(deepest, penetration)
                 half[side] = max(half[side], abs(point[0] - float(platen[X_CENTRE])))
         if kt > 0.0:
             for side in range(2):
@@ -393,7 +423,8 @@ def platen_energy(x, y_top, contact_nodes, contact_weights, platen, friction_sta
 # --- the whole system ----------------------------------------------------------------------
 
 def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b,
-             weights, law, state, contact_nodes, contact_weights, platen, friction_state,
+             weights, law, state, contact_nodes, contact_weights, contact_offsets, platen,
+             friction_state,
              friction_work, damping_work, y_top, pairs=(), corners=None, contact_stiffness=(),
              springs=(), sliding=0.0):
     """The energy account as an array in the order of ``ENERGY_COLUMNS``.
@@ -423,16 +454,14 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     account["damping"] = float(sum(float(value) for value in damping_work))
     (account["contact"], account["max_penetration"], account["contact_half_width_top"],
      account["contact_half_width_bottom"]) = platen_energy(
-        x, y_top, contact_nodes, contact_weights, platen, friction_state)
+        x, y_top, contact_nodes, contact_weights, platen, friction_state, contact_offsets)
     account["friction"] = float(sum(float(value) for value in friction_work))
     account["fragment_friction"] = sliding + sum(
         float(state[k][columns["W_f"]]) for k in range(len(side_a)))
     account["fragment_contact"] = sum(
-        pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]),
-                    float(law[CORNER0]), float(law[CORNER1]))
-        * (float(contact_stiffness[t][0]) * overlap_energy(x[triangles[c]], x[triangles[t]])
-           + float(contact_stiffness[t][1]) * vertex_energy(x[triangles[c]], x[triangles[t]]))
-        for c, t in pairs)
+        pair_energy(x, triangles, corners, c, t, law, contact_stiffness,
+                    float(springs[p][6]) if len(springs) and len(springs[p]) > 6 else np.inf)
+        for p, (c, t) in enumerate(pairs))
     # the tangential springs of the pairs' faces: T^2 / (2 k_s), tensions then stiffnesses
     account["fragment_contact"] += sum(
         0.5 * float(row[e]) ** 2 / float(row[3 + e]) for row in springs for e in range(3)
@@ -445,11 +474,12 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
         tangent = 0.5 * ((pa[1] + pb[1]) - (pa[0] + pb[0]))
         tangent /= np.hypot(*tangent)
         normal = np.array([tangent[1], -tangent[0]])
+        guarded = midline_guard(x, side_a, side_b, k, weights)[0] > 0.0
         for p in range(2):
             gap = pb[p] - pa[p]
             # faces that still face each other, held by the penalty (inside the window)
             if (abs(float(gap @ tangent)) < float(weights[k])
-                    and float(np.hypot(*gap)) < float(law[FADE1])):
+                    and float(np.hypot(*gap)) < float(law[FADE0]) and guarded):
                 account["failed_overlap"] = max(account["failed_overlap"], -float(gap @ normal))
             account["failed_slip"] = max(account["failed_slip"],
                                          abs(float(gap @ tangent)) / (2.0 * float(weights[k])))
@@ -640,6 +670,32 @@ def handover(s, s0, s1):
     return u * u * (3 - 2 * u), 6 * u * (1 - u) / (s1 - s0)
 
 
+def beyond(potential, offset):
+    """``Phi_0 b(Phi / Phi_0)``: 0 up to ``Phi_0``, ``(Phi - Phi_0)^2 / (2 Phi_0)`` up to
+    ``2 Phi_0``, ``Phi - 3 Phi_0 / 2`` beyond (``Phi`` for a zero offset, 0 for an infinite
+    one)."""
+    if np.isinf(offset):
+        return 0.0
+    if offset == 0.0:
+        return potential
+    if potential <= offset:
+        return 0.0
+    if potential <= 2.0 * offset:
+        return (potential - offset) ** 2 / (2.0 * offset)
+    return potential - 1.5 * offset
+
+
+def pair_energy(x, triangles, corners, c, t, law, contact_stiffness, offset=np.inf):
+    """``W Phi + (1 - W) B(Phi)`` of the pair (contactor c, target t), with
+    ``Phi = k_t U + k_v V`` and ``Phi_0`` its ``offset`` (:func:`beyond`)."""
+    weight = pair_weight(x, triangles, corners, c, t, float(law[FADE0]), float(law[FADE1]),
+                         float(law[CORNER0]), float(law[CORNER1]))
+    potential = (float(contact_stiffness[t][0]) * overlap_energy(x[triangles[c]], x[triangles[t]])
+                 + float(contact_stiffness[t][1]) * vertex_energy(x[triangles[c]],
+                                                                  x[triangles[t]]))
+    return weight * potential + (1.0 - weight) * beyond(potential, offset)
+
+
 def pair_weight(x, triangles, corners, c, t, s0, s1, c0=None, c1=None):
     """Handover weight of a contact pair: by the largest distance between the copies of
     a corner the two triangles share (1 if they share none), over ``(s0, s1)`` if they
@@ -705,15 +761,17 @@ def _failed_element_forces(x, side_a, side_b, w, law, slips):
     """Forces (4, 2) on (a_A, b_A, a_B, b_B) of a failed element, its pairs' slips after
     the Coulomb return, and the plastic work of the return (cap times slip increment).
 
-    The forces are minus the gradient of sum_p (1 - W(|d_p|)) w (kn <-dn_p>^2 / 2
+    The forces are minus the gradient of H(|m|) sum_p (1 - W(|d_p|)) w (kn <-dn_p>^2 / 2
     + ks (ds_p - p_p)^2 / 2) (the second term with friction only, p_p returned first onto
     ks |ds - p| <= mu kn <-dn>), by the chain rule in matrix form (n = R t,
-    t = m / |m|, dt/dm = (I - t t^T) / |m|, m the midline)."""
+    t = m / |m|, dt/dm = (I - t t^T) / |m|, m the midline, H its guard)."""
     kn, ks, friction = float(law[KN]), float(law[KS]), float(law[FRICTION])
     p, t, n, dt_dm, dn_dm, dm_dx = _frame_derivatives(x, side_a, side_b)
+    guard, guard_slope = midline_guard(p, [(0, 1)], [(2, 3)], 0, [w])
     forces = np.zeros((4, 2))
     new_slips = list(slips)
     lost = 0.0
+    energy = 0.0
     for pair, (a_node, b_node) in enumerate(((0, 2), (1, 3))):
         d = p[b_node] - p[a_node]
         dn, ds = float(d @ n), float(d @ t)
@@ -730,7 +788,8 @@ def _failed_element_forces(x, side_a, side_b, w, law, slips):
             cap = friction * kn * max(-dn, 0.0)
             if abs(ks * (ds - slip)) > cap:
                 returned = ds - math.copysign(cap / ks, ds - slip)
-                lost += (1.0 - weight) * w * cap * abs(returned - slip)  # plastic work
+                # plastic work
+                lost += guard * (1.0 - weight) * w * cap * abs(returned - slip)
                 slip = returned
             new_slips[pair] = slip
             e0 += 0.5 * w * ks * (ds - slip) ** 2
@@ -738,10 +797,14 @@ def _failed_element_forces(x, side_a, side_b, w, law, slips):
                 a_node, b_node, t, dt_dm @ d, dm_dx)
         if e0 == 0.0:
             continue
-        # E = (1 - W) E_0: dE/dx gets -W' E_0 d|d|/dx, d|d|/dx_A = -d / |d|
+        # (1 - W) E_0: its gradient gets -W' E_0 d|d|/dx, d|d|/dx_A = -d / |d|
         grad[a_node] += slope * e0 * d / distance
         grad[b_node] -= slope * e0 * d / distance
-        forces -= grad
+        energy += (1.0 - weight) * e0
+        forces -= guard * grad
+    # H(|m|): its gradient H' d|m|/dx = H' t dm/dx, dm/dx = -1/2 on pair a, +1/2 on pair b
+    for node in range(4):
+        forces[node] -= guard_slope * energy * dm_dx[node] * t
     return forces, tuple(new_slips), lost
 
 

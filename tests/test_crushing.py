@@ -48,7 +48,37 @@ def broken_small_disc():
     """A 10 mm disc broken to 3 % strain between platens of friction 0.5: its fragments
     fly and touch (fragment contact and friction both at work)."""
     return fdem.crush(_disc(5e-3, 400), mesh_size=H, platen_speed=0.1, friction=0.5,
-                      stop=fdem.Stop(strain=0.03))
+                      stop=fdem.Stop(strain=0.03), outputs=("snapshots",),
+                      snapshot_strain=1e-3)
+
+
+def test_fragments_at_any_sample_follow_from_the_failure_times(broken_small_disc):
+    """The failure time of each element (recorded at its step) rebuilds the fragments at
+    any sample: equal to those of the failed sets the snapshots stored, and to the counts
+    the history recorded during the run."""
+    result = broken_small_disc
+    times = result.state["failure_time"]
+    assert np.isnan(times[~result.failed]).all() and np.isfinite(times[result.failed]).all()
+    for moment, failed in zip(result.state["snapshot_time"], result.state["snapshot_failed"],
+                              strict=True):
+        np.testing.assert_array_equal(times <= moment, failed)
+    h = result.history
+    split = int(np.argmax(h["n_pieces"] > 1))
+    for sample in (0, split, split + 3, len(h["time"]) // 2, len(h["time"]) - 1):
+        pieces = result.fragments_at(sample)
+        assert pieces.n_fragments == h["n_fragments"][sample]
+        assert pieces.n_pieces == h["n_pieces"][sample]
+        assert pieces.mass_fractions[0] == pytest.approx(h["largest_fragment"][sample])
+    assert h["n_fragments"][-1] == result.n_fragments >= 2
+    # the crack that parted it: read at the first sample with two pieces of 0.1 or more
+    parted = np.flatnonzero([result.fragments_at(i).mass_fractions[1:2].sum() >= 0.1
+                             for i in range(len(h["time"]))])[0]
+    crack = result.parting_crack()
+    assert crack.found and crack.n_faces >= 2
+    assert crack == fdem.measures.separating_crack(
+        result.scene.mesh, times <= h["time"][parted], result.fragments_at(parted).labels)
+    with pytest.raises(fdem.InvalidInputError, match="fraction"):
+        result.parting_crack(0.6)
 
 
 def test_broken_disc_has_two_main_fragments_equal_to_a_flood_fill(broken_small_disc):
@@ -153,7 +183,8 @@ def test_brazilian_disc_with_mohr_coulomb_shear_strength_splits_from_the_centre_
     the contact zones no longer fail in shear, the first face fails near the centre, the
     crack that parts the disc runs along the loading axis through the centre, and the
     splitting stress (Brazilian formula corrected for the contact arc) is tn0 within
-    0.8-1.3. Seed 003's law as written (no friction) splits from a jaw at 0.58 tn0."""
+    0.8-1.3 (the crack read when the disc parts, :meth:`fdem.Result.parting_crack`). Seed
+    003's law as written (no friction) splits from a jaw at 0.58 tn0."""
     disc = _disc(RADIUS)
     law = fdem.SANDSTONE_MOHR_COULOMB.cohesive
     assert law == dataclasses.replace(fdem.SANDSTONE.cohesive, shear_friction=0.6)
@@ -168,7 +199,8 @@ def test_brazilian_disc_with_mohr_coulomb_shear_strength_splits_from_the_centre_
     assert 0.8 * tn0 < result.splitting_strength < 1.3 * tn0
     assert result.splitting_strength < result.brazilian_strength
     assert 0 < math.degrees(result.contact_half_angle) < 10
-    crack = result.separating_crack
+    # read when the disc parts: by the stop its halves go on breaking under the jaws
+    crack = result.parting_crack()
     assert crack.found and crack.angle < 15.0 and crack.offset < 0.15 * 2 * RADIUS
     assert (result.fragments.mass_fractions >= 0.1).sum() >= 2
     assert result.energy_balance_error < 0.02
@@ -204,35 +236,33 @@ def test_disc_between_flat_platens_fails_locally_then_splits(flat):
     assert result.energy_balance_error < 0.02
 
 
-@pytest.mark.parametrize(("option", "ratio"), [("fragment_penalty", 0.9),
-                                               ("corner_penalty", 0.75)])
-def test_disc_between_flat_platens_overlaps_less_than_5_percent_with_a_stiffer_contact(
-        flat, option, ratio):
-    """At the default contact two corners in the crushed zone over the bottom platen sink
-    5.6 % of h into their neighbours past the peak (README). ``fragment_penalty=2``: the
-    deepest overlap of any kind is 4.3 % of h, the peak moves by 2e-4. The corner term
-    ``corner_penalty=2`` (a node inside a target meets ``k_v d``,
-    :mod:`fdem.fragment_contact_kernels`): 3.5 % of h, the peak moves by 2e-5, with 8 %
-    more steps. Either way the disc still splits in two."""
-    stiff = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, **{option: 2.0})
-    assert getattr(stiff.scene, option) == 2.0 and flat.scene.corner_penalty == 0.0
-    assert _deepest_overlaps(stiff) < 0.05 * H
-    assert _deepest_overlaps(stiff) < ratio * _deepest_overlaps(flat)
-    assert stiff.peak_force == pytest.approx(flat.peak_force, rel=1e-3)
-    assert (stiff.fragments.mass_fractions >= 0.1).sum() == 2
-    assert stiff.energy_balance_error < 0.02
-    print(f"deepest overlap {_deepest_overlaps(flat) / H:.3f} h (default), "
-          f"{_deepest_overlaps(stiff) / H:.3f} h ({option} 2); steps {flat.steps}, "
-          f"{stiff.steps}")
+def test_disc_between_flat_platens_overlaps_less_than_5_percent_at_the_default_contact(flat):
+    """With crack faces held by the platens, corners of the crushed zone over a platen are
+    squeezed into their neighbours: the former contact (``fragment_penalty`` 1, no corner
+    term) lets them sink past 5 % of h, the defaults (2 and 2, chosen over the crushing
+    pilot, ``docs/stability/crushing``) hold the deepest overlap of any kind below it,
+    at the same peak, and the disc still splits in two."""
+    assert (flat.scene.fragment_penalty, flat.scene.corner_penalty) == (
+        fdem.scene.FRAGMENT_PENALTY, fdem.scene.CORNER_PENALTY) == (2.0, 2.0)
+    soft = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, fragment_penalty=1.0,
+                      corner_penalty=0.0)
+    assert _deepest_overlaps(flat) < 0.05 * H
+    assert _deepest_overlaps(flat) < 0.75 * _deepest_overlaps(soft)
+    assert flat.peak_force == pytest.approx(soft.peak_force, rel=1e-3)
+    assert (flat.fragments.mass_fractions >= 0.1).sum() == 2
+    assert flat.energy_balance_error < 0.02
+    print(f"deepest overlap {_deepest_overlaps(soft) / H:.3f} h (1, 0), "
+          f"{_deepest_overlaps(flat) / H:.3f} h (defaults); steps {soft.steps}, "
+          f"{flat.steps}")
 
 
 def test_disc_between_flat_platens_at_the_default_settings_overlaps_less_than_5_percent():
-    """At the package's defaults (0.03 m/s, no corner term) the flat disc's deepest
-    overlap of any kind stays below 5 % of h to the stop (1.7 %) and the balance closes.
+    """At the package's defaults (0.03 m/s) the flat disc's deepest overlap of any kind
+    stays below 5 % of h to the stop and the balance closes.
     At that stop, the force 20 % below its first major peak, it is one main piece (0.99 of
     its area) with chips under the platens; at 0.1 m/s it has split in two by then."""
     result = fdem.crush(_disc(RADIUS), mesh_size=H)
-    assert result.scene.platen_speed == 0.03 and result.scene.corner_penalty == 0.0
+    assert result.scene.platen_speed == 0.03
     assert result.stop_reason == "post_peak"
     assert result.failed.any()
     assert _deepest_overlaps(result) < 0.05 * H

@@ -1,16 +1,21 @@
 """Fragment contact: the potential's integrals, the pair energy, forces as its exact
 gradient, momentum, the candidate search, and two bodies in contact in a crushing scene."""
 
+import math
+
 import naive
 import numpy as np
 import pytest
 
 import fdem
 from fdem.fragment_contact_kernels import (
+    OFFSET,
+    PAIR_COLUMNS,
     candidate_pairs,
     edge_in_triangle,
     fragment_contact,
     overlap_energy,
+    shared_copies,
     spring_energy,
     vertex_depth,
 )
@@ -64,27 +69,38 @@ CONTACTOR = np.array([[0.2e-3, -0.3e-3], [0.9e-3, 0.25e-3], [0.25e-3, 0.3e-3]])
 
 
 TWO = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)
+PAIR = np.array([[0, 1]], dtype=np.int64)  # contactor 0 in target 1
 APART = np.array([[0, 1, 2], [3, 4, 5]], dtype=np.int64)   # no shared corner
 WINDOW = (0.1e-3, 0.4e-3)  # triangles sharing an edge
 CORNER = (0.03e-3, 0.15e-3)  # triangles sharing one corner only
 WINDOWS = np.array([*WINDOW, *CORNER])
 
 
+def pair_state(springs=None, offset=math.inf):
+    """One pair's state row: its face springs (tensions, stiffnesses) and its offset."""
+    row = np.zeros((1, PAIR_COLUMNS))
+    if springs is not None:
+        row[0, :6] = np.ravel(springs)
+    row[0, OFFSET] = offset
+    return row
+
+
 def _pair_forces(contactor, target, k, corners=APART, v=None, dt=1e-8, mu=0.0, springs=None,
-                 kv=0.0):
+                 kv=0.0, offset=math.inf):
     """Forces of the pair (contactor 0, target 1) on the six nodes (and with ``mu > 0``
     their friction forces, the pair's updated springs and the energy they dissipated);
-    ``k`` the area penalty ``k_t``, ``kv`` the corner penalty ``k_v``."""
+    ``k`` the area penalty ``k_t``, ``kv`` the corner penalty ``k_v``, ``offset`` the
+    pair's ``Phi_0``."""
     x = np.vstack([contactor, target])
     force = np.zeros_like(x)
     friction = np.zeros_like(x)
     v = np.zeros_like(x) if v is None else v
-    springs = np.zeros((1, 6)) if springs is None else np.array(springs, dtype=float)
-    depth, dissipated = fragment_contact(x, np.array([[0, 1]], dtype=np.int64), TWO, corners,
+    state = pair_state(springs, offset)
+    depth, dissipated = fragment_contact(x, PAIR, TWO, shared_copies(PAIR, TWO, corners),
                                          np.array([[k, kv], [k, kv]]), WINDOWS, force, v, dt,
-                                         mu, springs, friction)
+                                         mu, state, friction)
     if mu > 0.0:
-        return force, depth, friction, springs[0], dissipated
+        return force, depth, friction, state[0, :6], dissipated
     return force, depth
 
 
@@ -282,6 +298,36 @@ def _two_blocks(size):
     return fdem.insert_cohesive(fdem.TriMesh(points, triangles))
 
 
+def test_a_piece_beyond_the_platens_edges_leaves_the_test_with_its_kinetic_energy():
+    """A square between the platens and, clear of it, a smaller one wholly beyond the
+    platens' edges (platens 6.4 mm wide about the area centroid at x = 3.1 mm): the second
+    is ejected at the start. Its nodes stay where they are, the kinetic energy of its
+    start in the platens' affine field (sum m v^2 / 2, computed here) is the history's
+    ``ejected``, and the balance closes with it."""
+    size = 0.5e-3
+    kept = fdem.mesh_contour(np.array([[0, 0], [4e-3, 0], [4e-3, 4e-3], [0, 4e-3]]), size)
+    away = fdem.mesh_contour(np.array([[6.5e-3, 1e-3], [8.5e-3, 1e-3], [8.5e-3, 3e-3],
+                                       [6.5e-3, 3e-3]]), size)
+    mesh = fdem.insert_cohesive(fdem.TriMesh(
+        np.vstack([kept.points, away.points]),
+        np.vstack([kept.triangles, away.triangles + len(kept.points)])))
+    speed = 0.5
+    result = fdem.crush(mesh, mesh_size=size, stop=fdem.Stop(strain=2e-3),
+                        platen_speed=speed, platen_width=6.4e-3)
+    scene = result.scene
+    assert scene.x_centre == pytest.approx(3.1e-3, rel=1e-9)
+    leaving = mesh.points[:, 0] > 6e-3
+    velocity = speed * (mesh.points[leaving, 1] - scene.y_bottom) / scene.height
+    expected = 0.5 * float(scene.masses[leaving] @ velocity**2)
+    h = result.history
+    assert h["n_ejected"][-1] == 1 and h["n_fragments"][-1] == 2
+    assert h["ejected"][-1] == pytest.approx(expected, rel=1e-12)
+    np.testing.assert_array_equal(result.state["final_positions"][leaving],
+                                  mesh.points[leaving])
+    assert h["force_top"][-1] > 0
+    assert result.energy_balance_error < 1e-3
+
+
 def test_two_bodies_in_contact_carry_the_platen_load():
     """A block pressed on another: the bottom platen touches only the lower block, so its
     force comes through fragment contact; without it the upper block passes through."""
@@ -401,12 +447,16 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     their faces would slide: with friction 0.5 the interface holds (the work done against
     it goes to its springs, counted with the contact energy, and the little that slips is
     dissipated, a term that only grows), the balance stays closed, and the held interface
-    stiffens the pair."""
+    stiffens the pair. Run with the face penalty alone (``fragment_penalty`` 1, no corner
+    term): under the defaults the held pair's overlap energy falls by more than its
+    springs store (its contact energy ends 9.9e-5 J/m below the free pair's), so the
+    difference of the two would not read the springs."""
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
     runs = [fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
-                       fragment_friction=mu) for mu in (0.0, 0.5)]
+                       fragment_friction=mu, fragment_penalty=1.0, corner_penalty=0.0)
+            for mu in (0.0, 0.5)]
     free, held = (run.history for run in runs)
     assert free["fragment_friction"][-1] == 0.0
     dissipated = held["fragment_friction"]
@@ -444,13 +494,98 @@ def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap, shared):
     window = CORNER if shared == 1 else WINDOW
     weight = naive.handover(gap if shared == 1 else max(gap, 0.25e-3), *window)[0]
     energy = fdem.fragment_contact_kernels.fragment_energy(
-        x, np.array([[0, 1]]), TWO, corners, np.full((2, 2), k), WINDOWS)
+        x, PAIR, TWO, shared_copies(PAIR, TWO, corners), np.full((2, 2), k), WINDOWS,
+        pair_state())
     assert energy == pytest.approx(_energy(x, k, corners), rel=1e-10, abs=1e-30)
     if weight == 0.0:
         assert not force.any()
         return
     assert energy > 0
     assert_forces_are_minus_gradient(force, lambda y: _energy(y, k, corners), x, 1e-10)
+
+
+@pytest.mark.parametrize("angle", [-40.0, 15.0, 40.0])
+@pytest.mark.parametrize("share", [0.0, 0.3, 0.7])
+def test_a_pair_whose_fan_has_split_resists_a_fold_beyond_its_offset(angle, share):
+    """The contactor is the target turned by ``angle`` (degrees, less than its 60 degree
+    corner) about their shared corner (a chip folded over its neighbour, the copies of the
+    corner closer than the corner window). Held by the fan, the window keeps their contact
+    off. Once the fan has split, with the offset ``Phi_0 = share Phi`` (the potential when
+    it split), the energy is ``B(Phi)`` (tests/naive.py: all of it for a zero offset,
+    ramped in over one offset, then linear) and the forces are its exact gradient: the
+    penalty against the fold; at or below the offset the pair is off."""
+    k = 1e9
+    turn = math.radians(angle)
+    rotation = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+    pivot = TRIANGLE[2]
+    # the copies of the corner half the corner window's start apart (closed, not coincident)
+    contactor = (TRIANGLE - pivot) @ rotation.T + pivot + [0.5 * CORNER[0], 0.0]
+    corners = np.array([[5, 6, 7], [3, 4, 7]])
+    x = np.vstack([contactor, TRIANGLE])
+    potential = k * naive.overlap_energy(contactor, TRIANGLE)
+    assert potential > 0.05 * k * naive.overlap_energy(TRIANGLE, TRIANGLE)
+    assert naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW, *CORNER) == 0.0
+    force, _ = _pair_forces(contactor, TRIANGLE, k, corners)
+    assert not force.any()
+    offset = share * potential
+    force, depth = _pair_forces(contactor, TRIANGLE, k, corners, offset=offset)
+    energy = fdem.fragment_contact_kernels.fragment_energy(
+        x, PAIR, TWO, shared_copies(PAIR, TWO, corners), np.full((2, 2), k), WINDOWS,
+        pair_state(None, offset))
+    expected = naive.beyond(potential, offset)
+    assert expected > 0 and energy == pytest.approx(expected, rel=1e-10)
+    assert depth > 0
+    assert_forces_are_minus_gradient(
+        force, lambda y: naive.beyond(k * naive.overlap_energy(y[:3], y[3:]), offset), x,
+        1e-10)
+    force, _ = _pair_forces(contactor, TRIANGLE, k, corners, offset=1.01 * potential)
+    assert not force.any()
+
+
+def test_the_ramp_beyond_an_offset_is_continuous_with_its_slope():
+    """``B`` and ``dB/dPhi`` of the kernel equal tests/naive.py's and its central
+    difference, and are continuous where the ramp starts and ends."""
+    from fdem.fragment_contact_kernels import beyond
+
+    offset = 2.5e-3
+    for potential in (0.0, 0.5 * offset, offset, 1.3 * offset, 2 * offset, 5 * offset):
+        value, slope = beyond(potential, offset)
+        assert value == pytest.approx(naive.beyond(potential, offset), abs=1e-18)
+        step = 1e-9 * offset
+        difference = (naive.beyond(potential + step, offset)
+                      - naive.beyond(potential - step, offset)) / (2 * step)
+        assert slope == pytest.approx(difference, rel=1e-6, abs=1e-6)
+    assert beyond(1.0, 0.0) == (1.0, 1.0) and beyond(1.0, math.inf) == (0.0, 0.0)
+
+
+@pytest.mark.parametrize("gap", [0.05e-3, 0.1e-3, 0.13e-3])
+def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
+    """The fold of the test above with the copies of the corner ``gap`` apart (the corner
+    window half or fully open) and the offset half its potential: the energy is
+    ``W Phi + (1 - W) B(Phi)`` (tests/naive.py) and the forces, the fade's included, are
+    its exact gradient."""
+    k = 1e9
+    turn = math.radians(25.0)
+    rotation = np.array([[math.cos(turn), -math.sin(turn)], [math.sin(turn), math.cos(turn)]])
+    pivot = TRIANGLE[2]
+    contactor = (TRIANGLE - pivot) @ rotation.T + pivot + [gap, 0.0]
+    corners = np.array([[5, 6, 7], [3, 4, 7]])
+    x = np.vstack([contactor, TRIANGLE])
+    offset = 0.5 * k * naive.overlap_energy(contactor, TRIANGLE)
+    law = np.zeros(20)
+    from fdem.cohesive_kernels import CORNER0, CORNER1, FADE0, FADE1
+    law[[FADE0, FADE1, CORNER0, CORNER1]] = WINDOWS
+
+    def energy(y):
+        return naive.pair_energy(y, TWO, corners, 0, 1, law, np.full((2, 2), [k, 0.0]), offset)
+
+    weight = naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW, *CORNER)
+    assert 0.0 < weight < 1.0 or gap > CORNER[1]
+    force, _ = _pair_forces(contactor, TRIANGLE, k, corners, offset=offset)
+    assert fdem.fragment_contact_kernels.fragment_energy(
+        x, PAIR, TWO, shared_copies(PAIR, TWO, corners), np.full((2, 2), [k, 0.0]), WINDOWS,
+        pair_state(None, offset)) == pytest.approx(energy(x), rel=1e-10)
+    assert_forces_are_minus_gradient(force, energy, x, 1e-10)
 
 
 @pytest.mark.parametrize("slip", [0.05e-3, 0.2e-3, 0.3e-3])
@@ -487,6 +622,53 @@ def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
     assert energy > 0
     assert_forces_are_minus_gradient(
         got, lambda y: cohesive_energy(0, y, side_a, side_b, weights, faded, state), x, 1e-12)
+
+
+def test_failed_pair_of_crossing_faces_fades_out_with_its_midline():
+    """A failed element whose face B has turned over face A (the midline, joining the
+    midpoints of the two node pairs, 0.26 of the face's length): pair a, compressed inside
+    its window, carries its penalty times the midline guard H (between 0 and 1 here),
+    and the forces, H's own included, are minus the gradient of the stored energy; the
+    kernel equals the naive reference. The same element with its faces further crossed
+    (the midline below a quarter of the length) stores and exerts nothing."""
+    from fdem.cohesive_kernels import (
+        cohesive_element,
+        cohesive_energy,
+        initial_state,
+        law_array,
+        midline_guard,
+    )
+
+    faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
+    side_a = np.array([[0, 1]])
+    side_b = np.array([[2, 3]])
+    weights = np.array([0.5e-3])
+    state = initial_state(1)
+    state[0, 5] = 1.0   # damage
+    state[0, 10] = 1.0  # failed
+
+    def forces(y):
+        out = np.zeros((5, 2))
+        cohesive_element(0, y, side_a, side_b, weights, faded, state, out, 0)
+        return out[:4]
+
+    x = np.array([[0.0, 0.0], [1e-3, 0.0], [0.1e-3, 0.05e-3], [-0.4e-3, 0.2e-3]])
+    midline = 0.5 * ((x[1] + x[3]) - (x[0] + x[2]))
+    guard = midline_guard(float(np.hypot(*midline)), 1e-3)[0]
+    assert 0.0 < guard < 1.0
+    got = forces(x)
+    expected, _, _ = naive.cohesive_element(x, side_a, side_b, weights, faded, state)
+    np.testing.assert_allclose(got, expected[0], rtol=1e-11, atol=1e-12 * abs(got).max())
+    energy = cohesive_energy(0, x, side_a, side_b, weights, faded, state)
+    assert energy > 0
+    assert energy == pytest.approx(naive.cohesive_energy(x, side_a, side_b, weights, faded,
+                                                         state)[0], rel=1e-12)
+    assert_forces_are_minus_gradient(
+        got, lambda y: cohesive_energy(0, y, side_a, side_b, weights, faded, state), x, 1e-12)
+    crossed = x.copy()
+    crossed[3] = [-0.7e-3, 0.1e-3]
+    assert not forces(crossed).any()
+    assert cohesive_energy(0, crossed, side_a, side_b, weights, faded, state) == 0.0
 
 
 # --- friction between fragments -----------------------------------------------------------

@@ -30,6 +30,7 @@ from fdem.cohesive_kernels import (
 )
 from fdem.contact_kernels import PLATEN_COLUMNS, platen_contact, platen_energy
 from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS, advance, energies
+from fdem.fragment_contact_kernels import OFFSET, PAIR_COLUMNS, shared_copies
 from fdem.solver import _State
 from fdem.triangle_kernels import reference_gradients, triangle_internal_force, triangle_jacobian
 
@@ -551,8 +552,9 @@ def contact_case(rng, mu):
     y_bottom, y_top = 0.0, 2e-3
     kp = SANDSTONE.solid.plane_strain_modulus / SIZE
     platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
+    # platens 1.5 mm wide about x = 0: the nodes lie within -1 and 1 mm, some beyond
     platen.update(y_bottom=y_bottom, y_top0=y_top + 1e-6, speed=0.1, kp=kp,
-                  kt=kp if mu > 0 else 0.0, mu=mu)
+                  kt=kp if mu > 0 else 0.0, mu=mu, half_width=0.75e-3)
     platen = np.array([platen[c] for c in PLATEN_COLUMNS])
     where = np.array(["bottom"] * 14 + ["top"] * 14 + ["neither"] * 10 + ["touching"] * 2)
     depth = rng.uniform(0.05, 2.0, nc) * 1e-6
@@ -586,8 +588,8 @@ def test_platen_contact_matches_naive(seed, mu):
     expected = naive.platen_contact(x, v, dt, y_top, nodes, weights, platen, springs, work)
     got_springs, got_work = springs.copy(), work.copy()
     out = np.full((len(nodes) + 9, 2), np.nan)
-    top, bottom = platen_contact(x, v, dt, y_top, nodes, weights, platen, got_springs,
-                                 got_work, out, 4)
+    top, bottom = platen_contact(x, v, dt, y_top, nodes, weights, np.zeros((len(nodes), 2)),
+                                 platen, got_springs, got_work, out, 4)
     assert np.all(np.isnan(out[:4])) and np.all(np.isnan(out[-5:]))
     name = f"platen(mu={mu:g})"
     assert_matches(f"{name}.forces", out[4:-5], expected[0])
@@ -595,11 +597,15 @@ def test_platen_contact_matches_naive(seed, mu):
     assert_matches(f"{name}.force_bottom", bottom, expected[2])
     assert_matches(f"{name}.friction_state", got_springs, expected[3])
     assert_matches(f"{name}.friction_work", got_work, expected[4])
+    # nodes beyond the platens' edges touch neither
+    beyond = np.abs(x[nodes, 0]) > platen[PLATEN["half_width"]]
+    assert beyond.any() and not out[4:-5][beyond].any()
     # the case covers sticking and slipping contacts on both platens
     if mu > 0:
         new = expected[3]
         penetration = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1],
                                        x[nodes, 1] - y_top])
+        penetration[beyond] = -1.0
         cap = mu * platen[PLATEN["kp"]] * weights[:, None] * np.maximum(penetration, 0.0)
         touching = cap > 0
         slipping = touching & np.isclose(np.abs(new), cap, rtol=1e-14, atol=0)
@@ -614,10 +620,45 @@ def test_platen_contact_matches_naive(seed, mu):
 def test_platen_energy_matches_naive(mu):
     rng = np.random.default_rng(61)
     x, _, _, y_top, nodes, weights, platen, springs, _ = contact_case(rng, mu)
-    got = platen_energy(x, y_top, nodes, weights, platen, springs)
+    got = platen_energy(x, y_top, nodes, weights, np.zeros((len(nodes), 2)), platen, springs)
     expected = naive.platen_energy(x, y_top, nodes, weights, platen, springs)
     for i, name in enumerate(("energy", "deepest", "half_top", "half_bottom")):
         assert_matches(f"platen_energy(mu={mu:g}).{name}", got[i], expected[i])
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_platen_contacts_with_offsets_act_beyond_them_and_drop_them_outside(mu):
+    """Contacts with offsets into the platens (the ends of freed faces): forces, springs,
+    work and energy are the naive ones on the penetration beyond the offset; a contact
+    within its offset carries nothing, and a node out of a platen loses its offset there."""
+    rng = np.random.default_rng(62)
+    x, v, dt, y_top, nodes, weights, platen, springs, work = contact_case(rng, mu)
+    penetration = np.column_stack([platen[PLATEN["y_bottom"]] - x[nodes, 1],
+                                   x[nodes, 1] - y_top])
+    # offsets of 0-150 % of each penetration (some contacts within theirs), and on nodes
+    # out of a platen
+    offsets = np.abs(penetration) * rng.uniform(0.0, 1.5, penetration.shape)
+    penetration[np.abs(x[nodes, 0]) > platen[PLATEN["half_width"]]] = -1.0  # beyond the edge
+    expected = naive.platen_contact(x, v, dt, y_top, nodes, weights, platen, springs, work,
+                                    offsets)
+    got_offsets, got_springs, got_work = offsets.copy(), springs.copy(), work.copy()
+    out = np.zeros((len(nodes), 2))
+    top, bottom = platen_contact(x, v, dt, y_top, nodes, weights, got_offsets, platen,
+                                 got_springs, got_work, out, 0)
+    name = f"offsets(mu={mu:g})"
+    assert_matches(f"{name}.forces", out, expected[0])
+    assert_matches(f"{name}.force_top", top, expected[1])
+    assert_matches(f"{name}.force_bottom", bottom, expected[2])
+    assert_matches(f"{name}.friction_state", got_springs, expected[3])
+    assert_matches(f"{name}.friction_work", got_work, expected[4])
+    within = (penetration > 0) & (offsets >= penetration)
+    assert within.any() and ((penetration > 0) & ~within).any()
+    assert np.all(out[within.any(axis=1) & ~((penetration > 0) & ~within).any(axis=1)] == 0.0)
+    np.testing.assert_array_equal(got_offsets, np.where(penetration <= 0, 0.0, offsets))
+    got = platen_energy(x, y_top, nodes, weights, offsets, platen, springs)
+    want = naive.platen_energy(x, y_top, nodes, weights, platen, springs, offsets)
+    for i, column in enumerate(("energy", "deepest", "half_top", "half_bottom")):
+        assert_matches(f"{name}.{column}", got[i], want[i])
 
 
 def _jaw_platen(radius, mu, speed=0.1):
@@ -656,8 +697,8 @@ def test_jaw_contact_matches_naive_and_geometry(seed, mu):
     work = rng.uniform(0.0, 1e-9, nc)
     expected = naive.platen_contact(x, v, 5e-8, y_top, nodes, weights, platen, springs, work)
     out = np.zeros((nc, 2))
-    top, bottom = platen_contact(x, v, 5e-8, y_top, nodes, weights, platen, springs, work,
-                                 out, 0)
+    top, bottom = platen_contact(x, v, 5e-8, y_top, nodes, weights, np.zeros((nc, 2)), platen,
+                                 springs, work, out, 0)
     assert_matches(f"jaws(mu={mu:g}).forces", out, expected[0])
     assert_matches(f"jaws(mu={mu:g}).force_top", top, expected[1])
     assert_matches(f"jaws(mu={mu:g}).force_bottom", bottom, expected[2])
@@ -676,7 +717,7 @@ def test_jaw_contact_matches_naive_and_geometry(seed, mu):
         cross = out[j, 0] * towards[1] - out[j, 1] * towards[0]
         assert abs(cross) < 1e-9 * np.linalg.norm(out[j]) * np.linalg.norm(towards)
         assert out[j] @ towards > 0
-    got = platen_energy(x, y_top, nodes, weights, platen, springs)
+    got = platen_energy(x, y_top, nodes, weights, np.zeros((nc, 2)), platen, springs)
     want = naive.platen_energy(x, y_top, nodes, weights, platen, springs)
     for i, name in enumerate(("energy", "deepest", "half_top", "half_bottom")):
         assert_matches(f"jaws(mu={mu:g}).{name}", got[i], want[i])
@@ -709,7 +750,7 @@ def test_jaw_friction_slides_a_node_along_the_arc_at_mu_times_the_normal_force()
         point = centre + arm * np.array([np.sin(angle), np.cos(angle)])
         velocity = (point - previous) / dt
         top, _ = platen_contact(point[None], velocity[None], dt, y_top, nodes, np.array([w]),
-                                platen, springs, work, out, 0)
+                                np.zeros((1, 2)), platen, springs, work, out, 0)
         slid += arm * step
         previous = point
     inward = -np.array([np.sin(angle), np.cos(angle)])
@@ -724,7 +765,7 @@ def test_jaw_friction_slides_a_node_along_the_arc_at_mu_times_the_normal_force()
     moving = _jaw_platen(radius, mu, speed=0.5)
     before = springs.copy()
     platen_contact(point[None], np.array([[0.0, -0.5]]), dt, y_top, nodes, np.array([w]),
-                   moving, springs, work, out, 0)
+                   np.zeros((1, 2)), moving, springs, work, out, 0)
     assert np.array_equal(springs, before)
 
 
@@ -793,7 +834,8 @@ def system(square):
         "gradients": writeable(scene.gradients), "areas": writeable(scene.areas),
         "lam": LAM, "mu": MU, "side_a": s.side_a, "side_b": s.side_b, "weights": s.weights,
         "law": s.law, "state": state, "contact_nodes": nodes, "contact_weights": w,
-        "platen": platen, "friction_state": friction_state,
+        "contact_offsets": np.zeros((len(nodes), 2)), "platen": platen,
+        "friction_state": friction_state,
         "friction_work": rng.uniform(0.0, 1e-9, len(nodes)), "alpha": scene.damping_coefficient,
         "tau": 0.0, "reference": v + rng.normal(0.0, 1e-3, (n, 2)),
         "damping_force": rng.normal(0.0, 1.0, (n, 2)) * scene.damping_coefficient
@@ -807,8 +849,7 @@ def NO_FRAGMENT_CONTACT(n):
     """The fragment-contact arguments of ``advance`` for a scene without free faces."""
     return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
             np.zeros((0, 2)), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
-            1.0,
-            np.zeros((0, 6)), np.zeros((n, 2)))
+            1.0, np.zeros((0, PAIR_COLUMNS)), np.zeros((n, 2)))
 
 
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
@@ -831,7 +872,8 @@ def run_kernel(system, n_steps, stop_on_failure=False):
         arrays["gradients"],
         arrays["areas"], arrays["lam"], arrays["mu"], arrays["side_a"], arrays["side_b"],
         arrays["weights"], arrays["law"], arrays["state"], arrays["contact_nodes"],
-        arrays["contact_weights"], arrays["platen"], arrays["friction_state"],
+        arrays["contact_weights"], arrays["contact_offsets"], arrays["platen"],
+        arrays["friction_state"],
         arrays["friction_work"], arrays["alpha"], arrays["tau"], arrays["reference"],
         arrays["damping_force"],
         arrays["damping_work"], arrays["slot_table"], arrays["buffer"],
@@ -943,7 +985,8 @@ def test_energies_match_naive_in_every_column(system):
     _, _, after = run_kernel(system, 3)
     args = dict(system, **after)
     names = ("x", "v", "a", "dt", "mass", "triangles", "gradients", "areas", "lam", "mu", "side_a",
-             "side_b", "weights", "law", "state", "contact_nodes", "contact_weights", "platen",
+             "side_b", "weights", "law", "state", "contact_nodes", "contact_weights",
+             "contact_offsets", "platen",
              "friction_state", "friction_work", "damping_work")
     y_top = after["clock"][CLOCK_COLUMNS.index("y_top")]
     # two neighbouring triangles overlap after the random perturbation of the system
@@ -955,12 +998,15 @@ def test_energies_match_naive_in_every_column(system):
     stiffness = np.full((len(args["triangles"]), 2), 1e9)
     # corners as if no two triangles shared one (the handover weight is tested elsewhere)
     corners = np.arange(3 * len(args["triangles"])).reshape(-1, 3)
-    # tangential springs on the pairs' faces, one of them unloaded (stiffness 0)
-    springs = np.zeros((len(pairs), 6))
+    # tangential springs on the pairs' faces, one of them unloaded (stiffness 0), and no
+    # offsets
+    springs = np.zeros((len(pairs), PAIR_COLUMNS))
     springs[:, :3] = 1e3
-    springs[:, 3:] = 1e11
+    springs[:, 3:6] = 1e11
     springs[0, 4] = 0.0
-    got = energies(*(args[name] for name in names), y_top, pairs, corners, stiffness, springs,
+    springs[:, OFFSET] = np.inf
+    copies = shared_copies(pairs, args["triangles"], corners)
+    got = energies(*(args[name] for name in names), y_top, pairs, copies, stiffness, springs,
                    2e-9)
     expected = naive.energies(*(args[name] for name in names), y_top, pairs, corners,
                               stiffness, springs, 2e-9)

@@ -155,6 +155,9 @@ def test_result_round_trip(tmp_path, small_disc):
     np.testing.assert_array_equal(loaded.damage, result.damage)
     np.testing.assert_array_equal(loaded.failed, result.failed)
     np.testing.assert_array_equal(loaded.state["positions"], result.state["positions"])
+    # "final_state" adds to the final positions, which the broken outline needs
+    np.testing.assert_array_equal(loaded.state["final_positions"], result.state["positions"])
+    assert math.isfinite(loaded.fractal_dimension_broken)
     for name in ("dt", "dt_limit", "dt_limiting", "steps", "energy_balance_error",
                  "stop_reason", "stiffness_ratio"):
         assert getattr(loaded, name) == getattr(result, name)
@@ -194,11 +197,19 @@ def test_time_step_reports_its_terms(small_disc):
     scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1)
     step = scene.time_step
     assert step.limit <= min(step.solid, step.cohesive, step.contact)
+    stiff_rock = ROCK.with_cohesive(ROCK.cohesive.with_penalty(100 * ROCK.cohesive.kn))
     stiff = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                   material=ROCK.with_cohesive(ROCK.cohesive.with_penalty(
-                                       100 * ROCK.cohesive.kn)))
-    assert stiff.time_step.limiting == "cohesive"
+                                   material=stiff_rock)
+    # the cohesive term goes as kn^-1/2; the fragment contact's k_t = f kn hbar / 2 too,
+    # and at the default factors (2, corner term 2) its rows are the larger
+    assert stiff.time_step.cohesive == pytest.approx(0.1 * step.cohesive, rel=1e-9)
+    assert stiff.time_step.fragment == pytest.approx(0.1 * step.fragment, rel=1e-9)
+    assert stiff.time_step.limiting == "fragment"
     assert stiff.time_step.limit < 0.5 * step.limit
+    face_only = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
+                                       material=stiff_rock, fragment_penalty=1.0,
+                                       corner_penalty=0.0)
+    assert face_only.time_step.limiting == "cohesive"
     damped = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.5)
     assert damped.time_step.limit < step.limit
 
@@ -260,7 +271,9 @@ def test_instability_error_says_what_to_change(small_disc):
         fdem.run(forced)
     error = info.value
     assert error.dt == pytest.approx(3.0 * limit)
-    assert error.dt_limit == pytest.approx(limit)
+    # the limit of the state it failed in: the scene's, or below it once failures have
+    # freed faces whose nodes may touch a platen
+    assert 0.85 * limit < error.dt_limit <= limit
     assert error.step > 0
     assert "lower the time step" in str(error)
 

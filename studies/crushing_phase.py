@@ -1,0 +1,365 @@
+"""The crushing-phase family of the stability suite: runs past the peak, to large strain.
+
+``python -m studies.crushing_phase --out docs/stability/crushing [--reduced] [--workers 2]
+[--cases NAME ...]`` crushes every particle of :func:`particles` at every post-peak speed
+of :data:`SPEEDS` to :data:`STRAIN` of platen strain and writes one JSON file per case to
+``OUT/cases`` (an interrupted family resumes where it stopped), then ``crushing.csv`` and
+``table.md``.
+
+Particles: the 50 mm disc and two particles of each Table 2 target (seed 003), whose
+library is ``shapes.generate_library(EI, Rd, Rg, n=2, tolerance=0.05, seed=SEED)``; the EI
+and Rd targets at the baseline roughness of today's Table 2 (Rg 0.002, "middle") and at
+a smooth one (Rg 1e-4, "smooth"). The Rg targets vary the roughness itself, so they are
+the same under both baselines and run once. ``EI=0.75 Rd=0.9 Rg=1e-4`` particle 0 is the
+particle whose blow-up the family was made for (:data:`REPRODUCTION`).
+
+Settings (Table 2's, and the adaptive loading a user runs to large strain): 1 mm mesh,
+platen friction 0.5, :data:`LOADING` (0.3 m/s on the elastic approach, the scene's
+default speed from near the onset of damage through the first major peak, then the
+case's post-peak speed), the package defaults otherwise; the default stop is replaced by
+:data:`STRAIN`. ``--reduced`` crushes 10 mm particles instead (the tests' size).
+
+Pass rule (:func:`judge`): the run completes (no refusal, no :class:`fdem.InstabilityError`,
+which an inverted triangle or a non-finite state raises) with an energy balance error
+below :data:`ENERGY_LIMIT`. The deepest overlap (platen, fragment contact, failed faces)
+is reported over the mesh size and held to :data:`OVERLAP_LIMIT`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import concurrent.futures
+import csv
+import json
+import logging
+import math
+import multiprocessing
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+import fdem
+import shapes
+from shapes.table2 import TABLE2_GROUPS
+
+log = logging.getLogger(__name__)
+
+#: Post-peak platen speeds (m/s).
+SPEEDS = (0.1, 0.3, 1.0)
+#: Platen strain at which every run ends.
+STRAIN = 0.15
+#: Strains at which the fragments are reported (the cost is read at 0.10).
+REPORT_STRAINS = (0.02, 0.05, 0.10, 0.15)
+#: Strain to which the cost of a run is read.
+COST_STRAIN = 0.10
+#: Library seed of every target (the seed of the particle that blew up).
+SEED = 12
+#: Roughness of the baselines of the EI and Rd targets.
+BASELINES = {"middle": 0.002, "smooth": 1e-4}
+#: The particle the family was made for: shapes.generate_library(EI=0.75, Rd=0.9,
+#: Rg=1e-4, n=4, tolerance=0.05, seed=12).contours[0].
+REPRODUCTION = "Rd=0.9/smooth/0"
+#: Samples of the fragments against strain kept per case.
+CURVE_POINTS = 300
+ENERGY_LIMIT = 0.02
+OVERLAP_LIMIT = 0.05
+MESH_SIZE = 1e-3
+FRICTION = 0.5
+
+
+def loading(post_peak: float) -> fdem.AdaptiveLoading:
+    """The adaptive loading of the family at the post-peak speed ``post_peak`` (m/s)."""
+    return fdem.AdaptiveLoading(fast=0.3, onset=0.5, post_peak=post_peak, settle=1)
+
+
+@dataclass(frozen=True)
+class Case:
+    """One run: a particle at a post-peak speed."""
+
+    particle: str
+    speed: float
+
+    @property
+    def name(self) -> str:
+        return f"{self.particle.replace('/', '_')}@{self.speed:g}"
+
+
+def particle_names() -> list[str]:
+    """Every particle of the family, in order: the disc, then the targets."""
+    names = ["disc"]
+    for group in TABLE2_GROUPS:
+        varied = group.name.split("=")[0]
+        for baseline in (("-",) if varied == "Rg" else tuple(BASELINES)):
+            names += [f"{group.name}/{baseline}/{i}" for i in range(2)]
+    return names
+
+
+def particle_contour(name: str, diameter: float = 0.05) -> np.ndarray:
+    """The contour (m) of a family particle, at the area-equivalent ``diameter``."""
+    if name == "disc":
+        return shapes.disc(diameter, 1024)
+    group_name, baseline, index = name.split("/")
+    group = next(g for g in TABLE2_GROUPS if g.name == group_name)
+    rg = group.Rg if baseline == "-" else BASELINES[baseline]
+    area = math.pi * diameter**2 / 4.0
+    library = shapes.generate_library(group.EI, group.Rd, rg, n=2, tolerance=0.05, seed=SEED,
+                                      area=area)
+    return np.array(library.contours[int(index)])
+
+
+def cases(speeds=SPEEDS) -> list[Case]:
+    return [Case(name, speed) for name in particle_names() for speed in speeds]
+
+
+def _strain_index(history: dict, height: float, strain: float) -> int | None:
+    """First sample at or past ``strain`` of platen strain (None if the run stopped
+    before)."""
+    reached = np.flatnonzero(history["displacement"] >= strain * height * (1 - 1e-9))
+    return int(reached[0]) if reached.size else None
+
+
+def measure(result: fdem.Result, wall_at: dict) -> dict:
+    """The row of one completed run (JSON-ready)."""
+    h = result.history
+    scene = result.scene
+    height, size = scene.height, scene.info["mesh_size"]
+    row = {"steps": result.steps, "wall_time": result.wall_time,
+           "energy_error": result.energy_balance_error, "peak_force": result.peak_force,
+           "crushing_strength": result.crushing_strength,
+           "platen_overlap_h": result.max_penetration / size,
+           "fragment_overlap_h": float(h["fragment_penetration"].max()) / size,
+           "failed_overlap_h": float(h["failed_overlap"].max()) / size,
+           "dt_start": float(h["dt"][0]), "dt_end": float(h["dt"][-1]),
+           "dt_limit_end": float(h["dt_limit"][-1]),
+           "dt_limiting_end": fdem.result.LIMITING_TERMS[int(h["dt_limiting"][-1])],
+           "n_ejected": int(h["n_ejected"][-1]),
+           "ejected_fraction": float(h["ejected"][-1] / h["external_work"][-1]),
+           "created_fraction": float(abs(h["fragment_created"][-1]) / h["external_work"][-1]),
+           "n_pieces": int(h["n_pieces"][-1])}
+    row["deepest_overlap_h"] = max(row["platen_overlap_h"], row["fragment_overlap_h"],
+                                   row["failed_overlap_h"])
+    for strain in REPORT_STRAINS:
+        i = _strain_index(h, height, strain)
+        key = f"{100 * strain:g}"
+        row[f"n_fragments_{key}"] = None if i is None else int(h["n_fragments"][i])
+        row[f"median_diameter_{key}"] = None if i is None else float(
+            h["median_fragment_diameter"][i])
+    i = _strain_index(h, height, COST_STRAIN)
+    row["steps_10"] = None if i is None else int(h["steps"][i])
+    row["wall_10"] = wall_at.get(COST_STRAIN)
+    # the fragments against strain, at up to CURVE_POINTS samples
+    n = len(h["time"])
+    kept = np.unique(np.linspace(0, n - 1, min(n, CURVE_POINTS)).round().astype(int))
+    row["curve"] = {"strain": (h["displacement"][kept] / height).tolist(),
+                    "n_fragments": h["n_fragments"][kept].astype(int).tolist(),
+                    "median_diameter": h["median_fragment_diameter"][kept].tolist(),
+                    "force": (0.5 * (h["force_top"] + h["force_bottom"]))[kept].tolist()}
+    return row
+
+
+def judge(row: dict) -> tuple[bool, str]:
+    """``(passed, outcome)`` under the module's pass rule."""
+    if row.get("error"):
+        return False, f"FAILED: {row['error'].split(':')[0]}"
+    problems = []
+    if not row["energy_error"] < ENERGY_LIMIT:
+        problems.append(f"energy error {row['energy_error']:.3g}")
+    if problems:
+        return False, "FAILED: " + "; ".join(problems)
+    if not row["deepest_overlap_h"] < OVERLAP_LIMIT:
+        return True, f"completed, overlap {row['deepest_overlap_h']:.3f} h"
+    return True, "completed"
+
+
+def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
+    """Crush one case; never raises (an error is the case's outcome). ``options`` go to
+    :func:`fdem.crush` beside the family's settings (a lever's, a perturbed mesh)."""
+    start = time.perf_counter()
+    particle = options.pop("particle", None)
+    if particle is None:
+        particle = particle_contour(case.particle, diameter)
+    row = {"case": case.name, "particle": case.particle, "speed": case.speed,
+           "diameter": diameter, **{k: v for k, v in options.items()
+                                    if isinstance(v, int | float | str | bool)}}
+    wall_at: dict = {}
+
+    def progress(fraction: float) -> None:
+        for strain in (COST_STRAIN,):
+            if strain not in wall_at and fraction >= strain / STRAIN:
+                wall_at[strain] = time.perf_counter() - begun[0]
+
+    begun = [time.perf_counter()]
+    try:
+        settings = dict(mesh_size=MESH_SIZE, friction=FRICTION, loading=loading(case.speed),
+                        stop=fdem.Stop(strain=STRAIN))
+        settings.update(options)
+        scene = fdem.compression_scene(particle, **settings)
+        begun[0] = time.perf_counter()
+        result = fdem.run(scene, progress=progress)
+        row.update(measure(result, wall_at))
+    except fdem.errors.FdemError as error:
+        row["error"] = f"{type(error).__name__}: {error}"
+    row["case_time"] = time.perf_counter() - start
+    row["passed"], row["outcome"] = judge(row)
+    return row
+
+
+def _task(item):
+    case, diameter = item
+    return run_case(case, diameter)
+
+
+def _write_json(path: Path, data: dict) -> None:
+    temporary = path.with_suffix(".tmp")
+    temporary.write_text(json.dumps(data, indent=1))
+    os.replace(temporary, path)
+
+
+def run_family(out, reduced: bool = False, workers: int = 2, names=None,
+               speeds=SPEEDS) -> list[dict]:
+    """Run (or resume) the family into ``out``; return its rows."""
+    from .sweep import _init_worker
+
+    out = Path(out)
+    folder = out / "cases"
+    folder.mkdir(parents=True, exist_ok=True)
+    diameter = 0.01 if reduced else 0.05
+    chosen = [c for c in cases(speeds) if names is None or c.particle in names]
+    pending = [c for c in chosen if not (folder / f"{c.name}.json").exists()]
+    log.info("crushing phase: %d cases, %d to run", len(chosen), len(pending))
+    start = time.perf_counter()
+    if workers == 0:
+        for c in pending:
+            _write_json(folder / f"{c.name}.json", run_case(c, diameter))
+    elif pending:
+        context = multiprocessing.get_context("spawn")
+        with concurrent.futures.ProcessPoolExecutor(
+                workers, mp_context=context, initializer=_init_worker,
+                initargs=(os.getpid(),)) as pool:
+            # the slowest first, so that the last ones do not leave a worker idle
+            order = sorted(pending, key=lambda c: c.speed)
+            futures = {pool.submit(_task, (c, diameter)): c for c in order}
+            for i, future in enumerate(concurrent.futures.as_completed(futures)):
+                c = futures[future]
+                _write_json(folder / f"{c.name}.json", future.result())
+                log.info("%d/%d %s (%.0f s)", i + 1, len(pending), c.name,
+                         time.perf_counter() - start)
+    rows = [json.loads((folder / f"{c.name}.json").read_text()) for c in chosen
+            if (folder / f"{c.name}.json").exists()]
+    write_table(rows, out)
+    return rows
+
+
+COLUMNS = ("case", "outcome", "energy_error", "steps", "wall_time", "steps_10", "wall_10",
+           "peak_force", "n_fragments_2", "n_fragments_5", "n_fragments_10",
+           "n_fragments_15", "median_diameter_15", "n_pieces", "deepest_overlap_h",
+           "platen_overlap_h", "fragment_overlap_h", "failed_overlap_h", "n_ejected",
+           "dt_start", "dt_end", "dt_limiting_end", "created_fraction")
+
+HEADERS = {"case": "case", "outcome": "outcome", "energy_error": "energy error",
+           "steps": "steps", "wall_time": "run (s)", "steps_10": "steps to 10 %",
+           "wall_10": "run to 10 % (s)", "peak_force": "F' (kN/m)",
+           "n_fragments_2": "N_f 2 %", "n_fragments_5": "N_f 5 %",
+           "n_fragments_10": "N_f 10 %", "n_fragments_15": "N_f 15 %",
+           "median_diameter_15": "median d 15 % (mm)", "n_pieces": "pieces",
+           "deepest_overlap_h": "deepest overlap / h", "platen_overlap_h": "platen / h",
+           "fragment_overlap_h": "fragment / h", "failed_overlap_h": "failed faces / h",
+           "n_ejected": "ejected", "dt_start": "dt start (s)", "dt_end": "dt end (s)",
+           "dt_limiting_end": "dt limited by", "created_fraction": "created / W"}
+
+
+def _cell(column: str, value) -> str:
+    if value is None or value == "":
+        return ""
+    if column == "peak_force":
+        return f"{value * 1e-3:.1f}"
+    if column == "median_diameter_15":
+        return f"{value * 1e3:.2f}"
+    if column in ("energy_error", "created_fraction"):
+        return f"{value:.2e}"
+    if column in ("dt_start", "dt_end"):
+        return f"{value:.3e}"
+    if column in ("wall_time", "wall_10"):
+        return f"{value:.0f}"
+    if isinstance(value, float):
+        return f"{value:.3f}"
+    return str(value)
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| " + " | ".join(HEADERS[c] for c in COLUMNS) + " |",
+             "|" + "---|" * len(COLUMNS)]
+    for row in rows:
+        lines.append("| " + " | ".join(_cell(c, row.get(c)).replace("|", "/")
+                                       for c in COLUMNS) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_table(rows: list[dict], out) -> Path:
+    """``crushing.csv`` (every field, full precision) and ``table.md`` into ``out``."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    fields = sorted({key for row in rows for key in row} - {"curve"})
+    with open(out / "crushing.csv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()
+                             if k != "curve"})
+    (out / "table.md").write_text(markdown(rows))
+    return out
+
+
+def plot_curves(rows: list[dict], path, particles=None):
+    """N_f and the mean platen force against platen strain, a line per case (the cases
+    of ``particles``, default all), written to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for r in rows if "curve" in r and (particles is None
+                                                    or r["particle"] in particles)]
+    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    for r in chosen:
+        c = r["curve"]
+        strain = 100 * np.asarray(c["strain"])
+        label = f"{r['particle']}, {r['speed']:g} m/s after the peak"
+        line, = bottom.plot(strain, c["n_fragments"], label=label)
+        top.plot(strain, 1e-3 * np.asarray(c["force"]), color=line.get_color())
+    top.set_ylabel("mean platen force (kN/m)")
+    bottom.set_ylabel("fragments N_f (>= 0.1 % of the area)")
+    bottom.set_xlabel("platen strain (%)")
+    bottom.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m studies.crushing_phase", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--out", type=Path, required=True, help="folder of the cases and tables")
+    p.add_argument("--reduced", action="store_true", help="10 mm particles (the tests' size)")
+    p.add_argument("--workers", type=int, default=2, help="processes (0: in this one)")
+    p.add_argument("--particles", nargs="+", metavar="NAME", choices=particle_names(),
+                   help="particles to run (default all)")
+    p.add_argument("--speeds", nargs="+", type=float, default=list(SPEEDS),
+                   help="post-peak platen speeds, m/s (default %(default)s)")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    rows = run_family(args.out, args.reduced, args.workers, args.particles, tuple(args.speeds))
+    plot_curves(rows, args.out / "fragments_strain.png", ("disc", REPRODUCTION))
+    print(markdown(rows))
+    failed = [row["case"] for row in rows if not row["passed"]]
+    print(f"{len(rows) - len(failed)} of {len(rows)} cases passed"
+          + (f"; failed: {failed}" if failed else ""))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,84 @@
+"""The crushing phase: past the peak to large strain, the particle that blew up, the family
+of the stability suite at its reduced size.
+
+``tests/data/crushing_reproduction.npz`` holds the contour of
+``shapes.generate_library(EI=0.75, Rd=0.9, Rg=1e-4, n=4, tolerance=0.05, seed=12)``
+particle 0 and its 1 mm mesh (gmsh 4.15.2; other gmsh versions mesh it differently). With
+platen friction 0.5 and ``AdaptiveLoading(fast=0.3, onset=0.5, post_peak=0.3, settle=1)``
+it stopped with ``InstabilityError`` at step 161,630 on its way to 10 % strain: a chip
+folded over a neighbour it shared one corner with, out of contact because the corner's
+copies stayed together, until they parted with the whole overlap inside
+(``docs/stability``). The full run is in the crushing-phase family (``python -m
+studies.crushing_phase``); here it runs at 1 m/s after the peak to 3 % strain, where the
+faces that failures free already met the platens (they passed through them before they
+had platen contact).
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fdem
+
+DATA = Path(__file__).parent / "data"
+
+
+@pytest.fixture(scope="module")
+def reproduction():
+    data = np.load(DATA / "crushing_reproduction.npz")
+    mesh = fdem.TriMesh(data["points"], data["triangles"])
+    loading = fdem.AdaptiveLoading(fast=0.3, onset=0.5, post_peak=1.0, settle=1)
+    return fdem.crush(mesh, mesh_size=1e-3, friction=0.5, loading=loading,
+                      stop=fdem.Stop(strain=0.03))
+
+
+def test_the_particle_that_blew_up_crushes_with_no_node_through_a_platen(reproduction):
+    result = reproduction
+    assert result.stop_reason == "displacement"
+    assert result.energy_balance_error < 0.01
+    x = result.state["final_positions"]
+    bottom, top = result.scene.platen_surfaces
+    top -= result.history["displacement"][-1]
+    beyond = (x[:, 1] < bottom - 0.1 * 1e-3) | (x[:, 1] > top + 0.1 * 1e-3)
+    assert beyond.sum() == 0, f"{beyond.sum()} nodes lie beyond the platens"
+    assert result.n_fragments >= 3
+
+
+def test_the_crushing_phase_records_fragments_and_the_step_at_every_sample(reproduction):
+    """N_f and the pieces at every sample (from 1 before the peak to several at 3 %), and
+    the stable step and its limiting term at every sample: the step follows the limit,
+    which only falls (freed faces add platen rows)."""
+    h = reproduction.history
+    assert h["n_fragments"][0] == 1 and h["n_fragments"][-1] == reproduction.n_fragments
+    assert np.all(np.diff(h["n_pieces"]) >= 0)
+    limit = reproduction.dt_limit
+    assert np.all(h["dt"] <= 0.8 * h["dt_limit"] * (1 + 1e-12))
+    assert h["dt_limit"][0] == pytest.approx(limit) and np.all(np.diff(h["dt_limit"]) <= 0)
+    names = [fdem.result.LIMITING_TERMS[int(code)] for code in h["dt_limiting"]]
+    assert names[0] == reproduction.dt_limiting
+
+
+def test_the_crushing_phase_family_runs_a_reduced_case_and_writes_its_table(tmp_path):
+    """One case of the family at the reduced size (the 10 mm disc at 1 m/s after the peak,
+    to 15 % strain): it completes within the pass rule, its fragments are read at every
+    reported strain and against strain, and its row makes the table."""
+    from studies import crushing_phase
+
+    assert crushing_phase.REPRODUCTION in crushing_phase.particle_names()
+    rows = crushing_phase.run_family(tmp_path, reduced=True, workers=0, names=["disc"],
+                                     speeds=(1.0,))
+    (row,) = rows
+    assert row["passed"] and row["energy_error"] < crushing_phase.ENERGY_LIMIT
+    assert row["n_fragments_15"] >= row["n_fragments_2"] >= 1 and row["n_fragments_15"] >= 3
+    assert row["steps_10"] < row["steps"] and 0 < row["wall_10"] <= row["wall_time"]
+    assert len(row["curve"]["strain"]) <= crushing_phase.CURVE_POINTS
+    # the curve ends at the stop (checked between chunks of steps, so just past it)
+    assert crushing_phase.STRAIN <= row["curve"]["strain"][-1] < 1.001 * crushing_phase.STRAIN
+    table = (tmp_path / "table.md").read_text()
+    assert "disc@1" in table and "N_f 15 %" in table
+    assert (tmp_path / "cases" / "disc@1.json").exists()
+    # a second call finds the case done
+    again = crushing_phase.run_family(tmp_path, reduced=True, workers=0, names=["disc"],
+                                      speeds=(1.0,))
+    assert again[0]["wall_time"] == row["wall_time"]
