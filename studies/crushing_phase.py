@@ -64,6 +64,10 @@ BASELINES = {"middle": 0.002, "smooth": 1e-4}
 REPRODUCTION = "Rd=0.9/smooth/0"
 #: Samples of the fragments against strain kept per case.
 CURVE_POINTS = 300
+#: Meshes of the band and the amplitude of their interior-node perturbation over h (the
+#: accuracy study's, :func:`studies.accuracy.perturbed_mesh`).
+BAND_MESHES = 5
+PERTURBATION = 0.01
 ENERGY_LIMIT = 0.02
 OVERLAP_LIMIT = 0.05
 MESH_SIZE = 1e-3
@@ -81,10 +85,13 @@ class Case:
 
     particle: str
     speed: float
+    #: Seed of the interior-node perturbation of the mesh (None: the mesh as meshed).
+    perturbation: int | None = None
 
     @property
     def name(self) -> str:
-        return f"{self.particle.replace('/', '_')}@{self.speed:g}"
+        name = f"{self.particle.replace('/', '_')}@{self.speed:g}"
+        return name if self.perturbation is None else f"{name}~p{self.perturbation}"
 
 
 def particle_names() -> list[str]:
@@ -112,6 +119,13 @@ def particle_contour(name: str, diameter: float = 0.05) -> np.ndarray:
 
 def cases(speeds=SPEEDS) -> list[Case]:
     return [Case(name, speed) for name in particle_names() for speed in speeds]
+
+
+def band_cases(particles=("disc", REPRODUCTION), speed: float = 0.1,
+               n: int = BAND_MESHES) -> list[Case]:
+    """The run-to-run band a lever is held to: each of ``particles`` on ``n`` meshes
+    whose interior nodes are moved by up to :data:`PERTURBATION` h (seeds 1 to ``n``)."""
+    return [Case(name, speed, seed) for name in particles for seed in range(1, n + 1)]
 
 
 def _strain_index(history: dict, height: float, strain: float) -> int | None:
@@ -181,7 +195,14 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
     particle = options.pop("particle", None)
     if particle is None:
         particle = particle_contour(case.particle, diameter)
+    if case.perturbation is not None:
+        from .accuracy import perturbed_mesh
+
+        size = options.get("mesh_size", MESH_SIZE)
+        particle = perturbed_mesh(fdem.mesh_contour(particle, size), PERTURBATION,
+                                  case.perturbation, size)
     row = {"case": case.name, "particle": case.particle, "speed": case.speed,
+           "perturbation": case.perturbation,
            "diameter": diameter, **{k: v for k, v in options.items()
                                     if isinstance(v, int | float | str | bool)}}
     wall_at: dict = {}
@@ -219,15 +240,21 @@ def _write_json(path: Path, data: dict) -> None:
 
 
 def run_family(out, reduced: bool = False, workers: int = 2, names=None,
-               speeds=SPEEDS) -> list[dict]:
-    """Run (or resume) the family into ``out``; return its rows."""
+               speeds=SPEEDS, band: int = 0) -> list[dict]:
+    """Run (or resume) the family into ``out``; return its rows. With ``band`` > 0, run
+    instead the band of :func:`band_cases` (``names`` default the disc and the
+    reproduction, each speed of ``speeds``) on ``band`` perturbed meshes."""
     from .sweep import _init_worker
 
     out = Path(out)
     folder = out / "cases"
     folder.mkdir(parents=True, exist_ok=True)
     diameter = 0.01 if reduced else 0.05
-    chosen = [c for c in cases(speeds) if names is None or c.particle in names]
+    if band:
+        chosen = [c for speed in speeds for c in band_cases(
+            names or ("disc", REPRODUCTION), speed, band)]
+    else:
+        chosen = [c for c in cases(speeds) if names is None or c.particle in names]
     pending = [c for c in chosen if not (folder / f"{c.name}.json").exists()]
     log.info("crushing phase: %d cases, %d to run", len(chosen), len(pending))
     start = time.perf_counter()
@@ -313,6 +340,33 @@ def write_table(rows: list[dict], out) -> Path:
     return out
 
 
+def band_summary(rows: list[dict]) -> str:
+    """Mean and standard deviation (n - 1) of N_f at each reported strain and of the
+    median fragment diameter at the last, per particle and speed, over the band's
+    meshes (a Markdown table): a lever is kept only if its N_f and median diameter lie
+    within mean +- 2 sd."""
+    keys = [f"n_fragments_{100 * s:g}" for s in REPORT_STRAINS]
+    last = f"median_diameter_{100 * REPORT_STRAINS[-1]:g}"
+    lines = ["| particle | speed (m/s) | meshes | " + " | ".join(
+        f"N_f {100 * s:g} %" for s in REPORT_STRAINS) + f" | median d {100 * REPORT_STRAINS[-1]:g}"
+        " % (mm) |", "|" + "---|" * (4 + len(keys))]
+    groups: dict = {}
+    for row in rows:
+        if row.get("passed"):
+            groups.setdefault((row["particle"], row["speed"]), []).append(row)
+    for (particle, speed), members in groups.items():
+        cells = []
+        for key in keys + [last]:
+            values = np.array([m[key] for m in members if m.get(key) is not None], float)
+            scale = 1e3 if key == last else 1.0
+            if values.size > 1:
+                cells.append(f"{scale * values.mean():.2f} +- {scale * values.std(ddof=1):.2f}")
+            else:
+                cells.append("")
+        lines.append(f"| {particle} | {speed:g} | {len(members)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
 def plot_curves(rows: list[dict], path, particles=None):
     """N_f and the mean platen force against platen strain, a line per case (the cases
     of ``particles``, default all), written to ``path``."""
@@ -350,9 +404,16 @@ def main(argv: list[str] | None = None) -> int:
                    help="particles to run (default all)")
     p.add_argument("--speeds", nargs="+", type=float, default=list(SPEEDS),
                    help="post-peak platen speeds, m/s (default %(default)s)")
+    p.add_argument("--band", type=int, default=0, metavar="N",
+                   help="run the particles (default the disc and the reproduction) on N "
+                        "perturbed meshes instead: the band a lever is held to")
     args = p.parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
-    rows = run_family(args.out, args.reduced, args.workers, args.particles, tuple(args.speeds))
+    rows = run_family(args.out, args.reduced, args.workers, args.particles, tuple(args.speeds),
+                      args.band)
+    if args.band:
+        (args.out / "band.md").write_text(band_summary(rows))
+        print(band_summary(rows))
     plot_curves(rows, args.out / "fragments_strain.png", ("disc", REPRODUCTION))
     print(markdown(rows))
     failed = [row["case"] for row in rows if not row["passed"]]

@@ -82,3 +82,20 @@ def test_the_crushing_phase_family_runs_a_reduced_case_and_writes_its_table(tmp_
     again = crushing_phase.run_family(tmp_path, reduced=True, workers=0, names=["disc"],
                                       speeds=(1.0,))
     assert again[0]["wall_time"] == row["wall_time"]
+
+
+def test_the_band_runs_the_particle_on_perturbed_meshes(tmp_path):
+    """The band a lever is held to: the same particle on meshes whose interior nodes are
+    moved by 1 % of h, one seed each; each run is its own case, and the summary gives the
+    mean and spread of N_f over them."""
+    from studies import crushing_phase
+
+    rows = crushing_phase.run_family(tmp_path, reduced=True, workers=0, names=["disc"],
+                                     speeds=(1.0,), band=2)
+    assert [r["case"] for r in rows] == ["disc@1~p1", "disc@1~p2"]
+    assert all(r["passed"] for r in rows)
+    # a moved node changes the run (the mesh differs, not only its seed label)
+    assert rows[0]["energy_error"] != rows[1]["energy_error"]
+    summary = crushing_phase.band_summary(rows)
+    values = [r["n_fragments_15"] for r in rows]
+    assert f"{np.mean(values):.2f} +- {np.std(values, ddof=1):.2f}" in summary
