@@ -67,7 +67,7 @@ def test_time_step_shrinks_as_the_square_root_of_the_cohesive_penalty(suite):
     assert terms.fragment < terms.cohesive
     assert suite["cohesive_kn_x10"]["dt_limiting"] == "fragment"
     assert suite["cohesive_kn_x100"]["dt_limiting"] == "fragment"
-    # the ratio from 10 x to 100 x, where the cohesive term dominates, is close to
+    # the ratio from 10 x to 100 x, where the kn terms dominate, is close to
     # 1 / sqrt(10): between it and the ratio of the bounds
     ratio = limits[100] / limits[10]
     print(f"dt(100 kn) / dt(10 kn) = {ratio:.4f}, 1/sqrt(10) = {10**-0.5:.4f}")
