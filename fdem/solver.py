@@ -334,7 +334,7 @@ class _State:
         self.failure_time[new] = float(self.clock[CLOCK_COLUMNS.index("time")])
 
     def fragment_measures(self, scene: Scene) -> dict[str, float]:
-        """Fragments now (:func:`fdem.measures.fragments`, recomputed only after new
+        """Fragments now (:meth:`pieces`, recomputed only after new
         failures): their number of at least ``min_fraction`` of the area, all pieces, the
         largest one's area fraction and the median area-equivalent diameter of the
         fragments (m)."""

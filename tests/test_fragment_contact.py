@@ -588,40 +588,55 @@ def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
     assert_forces_are_minus_gradient(force, energy, x, 1e-10)
 
 
+def _failed_element():
+    """One failed cohesive element between node pairs (0, 1) and (2, 3), weight 0.5 mm."""
+    from fdem.cohesive_kernels import initial_state
+
+    state = initial_state(1)
+    state[0, 5] = 1.0   # damage
+    state[0, 10] = 1.0  # failed
+    return np.array([[0, 1]]), np.array([[2, 3]]), np.array([0.5e-3]), state
+
+
+def _failed_element_forces(x, law, element):
+    from fdem.cohesive_kernels import cohesive_element
+
+    out = np.zeros((5, 2))
+    cohesive_element(0, x, *element[:3], law, element[3], out, 0)
+    return out[:4]
+
+
+def _assert_failed_element_matches_naive(x, law, element):
+    """The kernel's forces and energy equal the loop-by-loop reference, and the forces are
+    minus the gradient of the energy by central differences; returns both."""
+    from fdem.cohesive_kernels import cohesive_energy
+
+    got = _failed_element_forces(x, law, element)
+    expected, _, _ = naive.cohesive_element(x, *element[:3], law, element[3])
+    np.testing.assert_allclose(got, expected[0], rtol=1e-11, atol=1e-12 * abs(got).max())
+    energy = cohesive_energy(0, x, *element[:3], law, element[3])
+    assert energy == pytest.approx(naive.cohesive_energy(x, *element[:3], law,
+                                                         element[3])[0], rel=1e-12)
+    assert_forces_are_minus_gradient(
+        got, lambda y: cohesive_energy(0, y, *element[:3], law, element[3]), x, 1e-12)
+    return got, energy
+
+
 @pytest.mark.parametrize("slip", [0.05e-3, 0.2e-3, 0.3e-3])
 def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
     """A failed element in compression, its pairs slipped into the handover window: each
     pair stores (1 - W(|d|)) w kn dn^2 / 2, and the forces (fade and the rotation of the
     element's frame included) are minus its gradient by central differences; the kernel
     equals the loop-by-loop reference (matrix chain rule) in forces and energy."""
-    from fdem.cohesive_kernels import cohesive_element, cohesive_energy, initial_state, law_array
+    from fdem.cohesive_kernels import law_array
 
     faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
     x = np.array([[0.0, 0.0], [1e-3, 0.0], [0.0, 0.0], [1e-3, 0.0]])
     # side B (its normal n = (0, -1) points from A into B) pushed into A: dn < 0, and slid
     x[2:] += [slip, 3e-6]
     x[3, 1] += 1e-6
-    side_a = np.array([[0, 1]])
-    side_b = np.array([[2, 3]])
-    weights = np.array([0.5e-3])
-    state = initial_state(1)
-    state[0, 5] = 1.0   # damage
-    state[0, 10] = 1.0  # failed
-
-    def forces(law, x=x):
-        out = np.zeros((5, 2))
-        cohesive_element(0, x, side_a, side_b, weights, law, state, out, 0)
-        return out[:4]
-
-    got = forces(faded)
-    expected, _, _ = naive.cohesive_element(x, side_a, side_b, weights, faded, state)
-    np.testing.assert_allclose(got, expected[0], rtol=1e-11, atol=1e-12 * abs(got).max())
-    energy = cohesive_energy(0, x, side_a, side_b, weights, faded, state)
-    assert energy == pytest.approx(naive.cohesive_energy(x, side_a, side_b, weights, faded,
-                                                         state)[0], rel=1e-12)
+    _, energy = _assert_failed_element_matches_naive(x, faded, _failed_element())
     assert energy > 0
-    assert_forces_are_minus_gradient(
-        got, lambda y: cohesive_energy(0, y, side_a, side_b, weights, faded, state), x, 1e-12)
 
 
 def test_failed_pair_of_crossing_faces_fades_out_with_its_midline():
@@ -631,44 +646,20 @@ def test_failed_pair_of_crossing_faces_fades_out_with_its_midline():
     and the forces, H's own included, are minus the gradient of the stored energy; the
     kernel equals the naive reference. The same element with its faces further crossed
     (the midline below a quarter of the length) stores and exerts nothing."""
-    from fdem.cohesive_kernels import (
-        cohesive_element,
-        cohesive_energy,
-        initial_state,
-        law_array,
-        midline_guard,
-    )
+    from fdem.cohesive_kernels import cohesive_energy, law_array, midline_guard
 
     faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
-    side_a = np.array([[0, 1]])
-    side_b = np.array([[2, 3]])
-    weights = np.array([0.5e-3])
-    state = initial_state(1)
-    state[0, 5] = 1.0   # damage
-    state[0, 10] = 1.0  # failed
-
-    def forces(y):
-        out = np.zeros((5, 2))
-        cohesive_element(0, y, side_a, side_b, weights, faded, state, out, 0)
-        return out[:4]
-
+    element = _failed_element()
     x = np.array([[0.0, 0.0], [1e-3, 0.0], [0.1e-3, 0.05e-3], [-0.4e-3, 0.2e-3]])
     midline = 0.5 * ((x[1] + x[3]) - (x[0] + x[2]))
     guard = midline_guard(float(np.hypot(*midline)), 1e-3)[0]
     assert 0.0 < guard < 1.0
-    got = forces(x)
-    expected, _, _ = naive.cohesive_element(x, side_a, side_b, weights, faded, state)
-    np.testing.assert_allclose(got, expected[0], rtol=1e-11, atol=1e-12 * abs(got).max())
-    energy = cohesive_energy(0, x, side_a, side_b, weights, faded, state)
+    _, energy = _assert_failed_element_matches_naive(x, faded, element)
     assert energy > 0
-    assert energy == pytest.approx(naive.cohesive_energy(x, side_a, side_b, weights, faded,
-                                                         state)[0], rel=1e-12)
-    assert_forces_are_minus_gradient(
-        got, lambda y: cohesive_energy(0, y, side_a, side_b, weights, faded, state), x, 1e-12)
     crossed = x.copy()
     crossed[3] = [-0.7e-3, 0.1e-3]
-    assert not forces(crossed).any()
-    assert cohesive_energy(0, crossed, side_a, side_b, weights, faded, state) == 0.0
+    assert not _failed_element_forces(crossed, faded, element).any()
+    assert cohesive_energy(0, crossed, *element[:3], faded, element[3]) == 0.0
 
 
 # --- friction between fragments -----------------------------------------------------------
