@@ -21,6 +21,7 @@ from . import fields, io, plot
 from .cohesive import CohesiveMesh, insert_cohesive
 from .contour import normalized_contour, polygon_area, resampled_contour
 from .errors import (
+    DamagedFileError,
     FdemError,
     InadmissibleLawError,
     InstabilityError,
@@ -61,6 +62,7 @@ __all__ = [
     "first_major_peak",
     "load_result",
     "run",
+    "DamagedFileError",
     "FdemError",
     "InvalidContourError",
     "InvalidInputError",

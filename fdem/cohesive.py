@@ -71,6 +71,8 @@ class CohesiveMesh:
         boundary runs counter-clockwise).
     boundary_triangles, boundary_local_edges : (nb,) int64
         Triangle and local edge of each boundary edge.
+    size : float or None
+        The size the mesh was made at (that of the :class:`TriMesh` it came from), m.
 
     Notes
     -----
@@ -91,6 +93,7 @@ class CohesiveMesh:
     boundary_nodes: np.ndarray
     boundary_triangles: np.ndarray
     boundary_local_edges: np.ndarray
+    size: float | None = None
 
     def __post_init__(self) -> None:
         fields = {
@@ -217,7 +220,7 @@ class CohesiveMesh:
             raise InvalidMeshError("original_node does not cover every original node")
         points = np.empty((n_original, 2), dtype=np.float64)
         points[self.original_node] = self.points
-        return TriMesh(points, self.original_node[self.triangles])
+        return TriMesh(points, self.original_node[self.triangles], size=self.size)
 
 
 def insert_cohesive(mesh: TriMesh) -> CohesiveMesh:
@@ -285,4 +288,5 @@ def insert_cohesive(mesh: TriMesh) -> CohesiveMesh:
         boundary_nodes=np.column_stack([node(half_boundary), node(_next_half_edge(half_boundary))]),
         boundary_triangles=half_boundary // 3,
         boundary_local_edges=half_boundary % 3,
+        size=mesh.size,
     )

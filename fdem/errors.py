@@ -2,14 +2,17 @@
 
 Bad input is reported with subclasses of :class:`ValueError`, so callers that only know
 the standard library can still catch it; failures inside a third-party engine (gmsh)
-that are not the caller's fault are :class:`MeshingError`.
+that are not the caller's fault are :class:`MeshingError`. :class:`InvalidContourError`
+and :class:`DamagedFileError` are also the :mod:`shapes` exceptions of the same names,
+so one ``except`` catches a bad contour or file whichever package found it.
 """
 
 from __future__ import annotations
 
-from shapes.polygon import InvalidContourError as _ContourError
+from shapes import errors as _shapes
 
 __all__ = [
+    "DamagedFileError",
     "FdemError",
     "InvalidInputError",
     "InvalidContourError",
@@ -29,8 +32,13 @@ class InvalidInputError(FdemError, ValueError):
     """An argument is malformed or out of its domain."""
 
 
-class InvalidContourError(InvalidInputError, _ContourError):
+class InvalidContourError(InvalidInputError, _shapes.InvalidContourError):
     """A particle contour cannot be meshed (open, self-intersecting, non-finite, ...)."""
+
+
+class DamagedFileError(FdemError, _shapes.DamagedFileError):
+    """A file is missing, empty, truncated, corrupted, of another kind or of another version
+    (the message names the path and what is wrong)."""
 
 
 class InvalidMeshError(InvalidInputError):

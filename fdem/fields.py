@@ -16,7 +16,19 @@ __all__ = ["cauchy_stress"]
 
 
 def cauchy_stress(positions: np.ndarray, scene) -> np.ndarray:
-    """(m, 3) Cauchy stress ``(sigma_xx, sigma_yy, sigma_xy)`` of every triangle (Pa)."""
+    """(m, 3) Cauchy stress ``(sigma_xx, sigma_yy, sigma_xy)`` of every triangle (Pa).
+
+    ``positions`` are the (n, 2) current node positions of ``scene``'s mesh (m).
+    """
+    from .errors import InvalidInputError
+
+    if not all(hasattr(scene, name) for name in ("triangles", "gradients", "solid")):
+        raise InvalidInputError(f"scene must be an fdem.Scene, got {type(scene).__name__}")
+    n = len(scene.masses)
+    positions = np.asarray(positions, dtype=np.float64)
+    if positions.shape != (n, 2) or not np.isfinite(positions).all():
+        raise InvalidInputError(f"positions must be the scene's ({n}, 2) finite node "
+                                f"positions, got shape {positions.shape}")
     x = positions[scene.triangles]  # (m, 3, 2)
     f = np.einsum("tai,taj->tij", x, scene.gradients)
     c = f[:, 0, 0] + f[:, 1, 1]

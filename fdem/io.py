@@ -17,6 +17,8 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import os
 from collections.abc import Mapping
@@ -161,7 +163,11 @@ def write_mesh(
             raise InvalidInputError(
                 "writing XDMF needs the package h5py (pip install h5py); write .vtu instead"
             ) from None
-    meshio.write(path, converted, file_format=file_format, **writer_options)
+    try:
+        meshio.write(path, converted, file_format=file_format, **writer_options)
+    except (meshio.ReadError, meshio.WriteError, KeyError, ValueError, OSError) as error:
+        # an unknown suffix or format is meshio's ReadError ("could not deduce")
+        raise InvalidInputError(f"cannot write {path}: {error}") from None
     logger.debug(
         "wrote %s (%d points, %d triangles)", path, len(converted.points), len(mesh.triangles)
     )
@@ -187,6 +193,8 @@ def from_meshio(source, *, strict: bool = True) -> tuple[TriMesh, dict, dict]:
     cell_data : dict
         Cell fields on the triangles (in block order).
     """
+    if not all(hasattr(source, name) for name in ("points", "cells", "cell_data")):
+        raise InvalidMeshError(f"source must be a meshio.Mesh, got {type(source).__name__}")
     points = np.asarray(source.points, dtype=np.float64)
     if points.ndim != 2 or points.shape[1] not in (2, 3):
         raise InvalidMeshError(f"points must have 2 or 3 columns, got shape {points.shape}")
@@ -235,7 +243,21 @@ def read_mesh_with_data(
     """
     import meshio
 
-    return from_meshio(meshio.read(path, file_format=file_format), strict=strict)
+    from .errors import DamagedFileError
+
+    if not os.path.isfile(path):
+        raise DamagedFileError(f"{path} does not exist: expected a mesh file (any meshio "
+                               "format, e.g. .vtu, .msh, .xdmf)")
+    said = io.StringIO()
+    try:
+        # meshio's readers raise anything from KeyError to EOFError, print what failed
+        # and, when no reader succeeds, call sys.exit: all of it becomes one error here
+        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
+            source = meshio.read(path, file_format=file_format)
+    except (Exception, SystemExit) as error:
+        detail = " ".join(said.getvalue().split()) or f"{type(error).__name__}: {error}"
+        raise DamagedFileError(f"{path} cannot be read as a mesh ({detail[:300]})") from None
+    return from_meshio(source, strict=strict)
 
 
 def read_mesh(

@@ -218,6 +218,12 @@ class Rock:
     cohesive: CohesiveLaw
     platen: Elastic
 
+    def __post_init__(self) -> None:
+        for name, kind in (("solid", Elastic), ("cohesive", CohesiveLaw), ("platen", Elastic)):
+            if not isinstance(getattr(self, name), kind):
+                raise InvalidInputError(f"{name} must be an fdem.{kind.__name__}, got "
+                                        f"{type(getattr(self, name)).__name__}")
+
     def with_cohesive(self, cohesive: CohesiveLaw) -> Rock:
         return replace(self, cohesive=cohesive)
 

@@ -17,6 +17,7 @@ import contextlib
 import itertools
 import logging
 import threading
+import warnings
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from functools import cached_property
@@ -27,7 +28,8 @@ import numpy as np
 from .contour import DEFAULT_CORNER_ANGLE, _resampled, normalized_contour, polygon_area
 from .errors import InvalidInputError, InvalidMeshError, MeshingError
 
-__all__ = ["ALGORITHMS", "MeshQuality", "TriMesh", "mesh_contour"]
+__all__ = ["ALGORITHMS", "DIAMETER_RANGE", "MAX_ELEMENTS", "MeshQuality", "TriMesh",
+           "expected_elements", "mesh_contour"]
 
 logger = logging.getLogger(__name__)
 
@@ -44,6 +46,15 @@ MAX_EDGE_OVER_SIZE = 2.0
 # Largest element size relative to the area-equivalent diameter: coarser than this the
 # particle is less than two elements across and the "mesh" is a handful of triangles.
 _MAX_SIZE_OVER_DIAMETER = 0.5
+
+#: Expected triangles above which :func:`mesh_contour` refuses to mesh; the expected count
+#: is the area over that of an equilateral triangle of the size, ``A / (sqrt(3) size^2 / 4)``
+#: (4,500 for the 50 mm particles of seed 003 at 1 mm; a million is about 0.07 mm there).
+MAX_ELEMENTS = 1_000_000
+
+#: Area-equivalent diameters (m) outside which :func:`mesh_contour` warns that the particle
+#: is of an unusual size (a contour in millimetres reads as 1000 times too large).
+DIAMETER_RANGE = (1e-4, 1.0)
 
 
 def _frozen(array: np.ndarray, dtype: type, name: str, columns: int | None) -> np.ndarray:
@@ -144,6 +155,9 @@ class TriMesh:
     triangles : (m, 3) array_like of int
         Node indices of each triangle; stored as read-only int64. Clockwise triangles
         are reoriented counter-clockwise.
+    size : float, optional
+        The target edge length the mesh was made at (:func:`mesh_contour` sets it), m;
+        None when unknown. :func:`fdem.compression_scene` takes it as the mesh size.
 
     Raises
     ------
@@ -159,8 +173,15 @@ class TriMesh:
 
     points: np.ndarray
     triangles: np.ndarray
+    size: float | None = None
 
     def __post_init__(self) -> None:
+        if self.size is not None:
+            if (isinstance(self.size, bool) or not isinstance(self.size, int | float | np.number)
+                    or not (np.isfinite(self.size) and self.size > 0.0)):
+                raise InvalidMeshError(f"size must be a positive finite length or None, got "
+                                       f"{self.size!r}")
+            object.__setattr__(self, "size", float(self.size))
         points = _frozen(self.points, np.float64, "points", 2)
         triangles = _frozen(self.triangles, np.int64, "triangles", 3)
         if len(triangles) == 0:
@@ -545,6 +566,33 @@ def _meshed(boundary: np.ndarray, size: float, algorithm: str, verbose: bool) ->
     return mesh
 
 
+def expected_elements(area: float, size: float) -> float:
+    """Triangles a mesh of edge length ``size`` is expected to have over ``area``:
+    ``A / (sqrt(3) size^2 / 4)``, the count of equilateral triangles (gmsh's meshes come
+    within about 10 % of it)."""
+    return float(area) / (0.25 * np.sqrt(3.0) * float(size) ** 2)
+
+
+def _check_size(area: float, diameter: float, size: float) -> None:
+    """Refuse a mesh of more than :data:`MAX_ELEMENTS` triangles before gmsh is entered;
+    warn for a particle outside :data:`DIAMETER_RANGE`."""
+    low, high = DIAMETER_RANGE
+    hint = ("if the contour is in millimetres, divide it by 1000 (fdem works in metres)"
+            if diameter > high else "lengths are in metres")
+    units = f"; the particle is {diameter:.3g} m across: {hint}" if diameter > high else ""
+    count = expected_elements(area, size)
+    if count > MAX_ELEMENTS:
+        raise InvalidInputError(
+            f"size {size:.3g} m would make about {count:,.0f} triangles over the particle's "
+            f"{area:.3g} m^2, more than the {MAX_ELEMENTS:,} fdem.mesh.MAX_ELEMENTS allows"
+            f"{units}; otherwise use a larger size")
+    if not low <= diameter <= high:
+        warnings.warn(
+            f"the particle is {diameter:.3g} m across (area-equivalent diameter), outside "
+            f"{low:g}-{high:g} m (fdem.mesh.DIAMETER_RANGE): {hint}",
+            UserWarning, stacklevel=3)
+
+
 def mesh_contour(
     contour: np.ndarray,
     size: float,
@@ -578,13 +626,21 @@ def mesh_contour(
     TriMesh
         Counter-clockwise triangles; every node is used.
 
+    Warns
+    -----
+    UserWarning
+        If the particle's area-equivalent diameter lies outside :data:`DIAMETER_RANGE`
+        (a contour and a size both in millimetres give a normal count but a 50 m particle).
+
     Raises
     ------
     InvalidContourError
         If the contour is open, self-intersecting, non-finite or too thin for ``size``.
     InvalidInputError
-        If ``size`` is not positive and finite, or exceeds half the particle's
-        area-equivalent diameter.
+        If ``size`` is not positive and finite, exceeds half the particle's
+        area-equivalent diameter, or would make more than :data:`MAX_ELEMENTS` triangles
+        (:func:`expected_elements`; checked before gmsh is entered, with a hint when the
+        contour looks like millimetres).
     MeshingError
         If gmsh fails, or leaves an edge longer than twice ``size`` with both the asked
         algorithm and Delaunay (an unrefined mesh, see the notes).
@@ -617,6 +673,7 @@ def mesh_contour(
         )
     if algorithm not in ALGORITHMS:
         raise InvalidInputError(f"algorithm must be one of {sorted(ALGORITHMS)}, got {algorithm!r}")
+    _check_size(area, diameter, size)
 
     boundary = _resampled(points, size, float(corner_angle), preserve_area)
     mesh = _meshed(boundary, size, algorithm, verbose)
@@ -645,4 +702,7 @@ def mesh_contour(
         logger.warning(
             "mesh at size %.3g has a smallest angle of %.1f degrees", size, quality.min_angle
         )
+    # the size it was made at travels with it: near a boundary rippled below the size gmsh
+    # refines, and the median edge can be half the size (python -m studies stability)
+    object.__setattr__(mesh, "size", size)
     return mesh

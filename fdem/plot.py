@@ -10,11 +10,24 @@ from .errors import InvalidInputError
 __all__ = ["plot_crack_pattern", "plot_force_displacement"]
 
 
+def _result(result):
+    from .result import Result
+
+    if not isinstance(result, Result):
+        raise InvalidInputError(f"result must be an fdem.Result, got {type(result).__name__}")
+    return result
+
+
 def _positions(result, snapshot):
     if snapshot is not None:
         if "snapshot_positions" not in result.state:
             raise InvalidInputError("this result has no snapshots: run the scene with "
                                     "outputs=('snapshots',)")
+        count = len(result.state["snapshot_positions"])
+        if (isinstance(snapshot, bool) or not isinstance(snapshot, int | np.integer)
+                or not -count <= snapshot < count):
+            raise InvalidInputError(f"snapshot must be an integer index of the {count} "
+                                    f"snapshots, got {snapshot!r}")
         return (result.state["snapshot_positions"][snapshot],
                 result.state["snapshot_failed"][snapshot].astype(bool))
     if "positions" in result.state:
@@ -31,14 +44,15 @@ def plot_crack_pattern(result, snapshot: int | None = None, ax=None):
 
     The deformed positions are those of ``snapshot`` (an index into the snapshots), else
     the final state if the scene kept it, else the last snapshot, else the reference mesh.
-    Returns the matplotlib Axes.
+    Draws into ``ax`` if given; returns the matplotlib Figure drawn on (as every ``plot_*``
+    function of the package does).
     """
     import matplotlib.pyplot as plt
     from matplotlib.collections import LineCollection
 
     from .measures import fragments
 
-    positions, failed = _positions(result, snapshot)
+    positions, failed = _positions(_result(result), snapshot)
     mesh = result.scene.mesh
     if ax is None:
         _, ax = plt.subplots(figsize=(5, 5))
@@ -58,13 +72,16 @@ def plot_crack_pattern(result, snapshot: int | None = None, ax=None):
     ax.set_ylabel("y (mm)")
     n = int(labels.max()) + 1
     ax.set_title(f"{int(failed.sum())} failed faces, {n} pieces")
-    return ax
+    return ax.figure
 
 
 def plot_force_displacement(result, ax=None):
-    """Mean, top and bottom platen forces against platen displacement, peak marked."""
+    """Mean, top and bottom platen forces against platen displacement, peak marked.
+
+    Draws into ``ax`` if given; returns the matplotlib Figure drawn on."""
     import matplotlib.pyplot as plt
 
+    result = _result(result)
     if ax is None:
         _, ax = plt.subplots(figsize=(6, 4))
     d = result.displacement * 1e3
@@ -78,4 +95,4 @@ def plot_force_displacement(result, ax=None):
     ax.set_xlabel("platen displacement (mm)")
     ax.set_ylabel("force per unit thickness (kN/m)")
     ax.legend(frameon=False)
-    return ax
+    return ax.figure

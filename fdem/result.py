@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .cohesive import CohesiveMesh, insert_cohesive
-from .errors import InvalidInputError
+from .errors import DamagedFileError, InvalidInputError
 from .explicit_kernels import ENERGY_COLUMNS
 from .loading import peak_search_start
 from .materials import CohesiveLaw, Elastic
@@ -115,7 +115,8 @@ class Result:
         every platen spring at ``omega_c dt <= 0.6`` (:mod:`fdem.timestep`).
     steps : int
     wall_time : float
-        Seconds spent in the run (not in building the scene).
+        Seconds spent in the run: not in building the scene, nor in numba compiling
+        kernels (``compile_time``); loading kernels from numba's cache counts here.
     stop_reason : str
         "displacement", "first_failure", "post_peak" or "max_steps".
     damage, failed : (k,) arrays
@@ -123,6 +124,9 @@ class Result:
     stiffness_ratio : float
         Static stiffness the cohesive penalty leaves the particle (``Scene.stiffness_ratio``).
     scene : Scene
+    compile_time : float
+        Seconds numba spent compiling kernels during the run (0 when every kernel came
+        from its cache; nan in files that did not record it).
     """
 
     history: dict
@@ -139,11 +143,18 @@ class Result:
     max_penetration: float
     scene: object
     state: dict = field(default_factory=dict)
+    compile_time: float = math.nan
 
     def __repr__(self) -> str:
-        return (f"Result(steps={self.steps}, dt={self.dt:.3g}, stop_reason={self.stop_reason!r}, "
+        if self.peak.found:
+            peak = (f"peak_force={self.peak_force:.4g} N/m, crushing_strength="
+                    f"{self.crushing_strength / 1e6:.4g} MPa, ")
+        else:
+            peak = "no first major peak, "
+        return (f"Result({peak}n_fragments={self.n_fragments}, "
+                f"stop_reason={self.stop_reason!r}, steps={self.steps}, "
                 f"energy_balance_error={self.energy_balance_error:.2g}, "
-                f"n_failed={int(self.failed.sum())}, wall_time={self.wall_time:.3g})")
+                f"wall_time={self.wall_time:.3g} s)")
 
     @property
     def force(self) -> np.ndarray:
@@ -268,6 +279,11 @@ class Result:
             raise InvalidInputError("this result has no failure times (a file written "
                                     "before they were recorded): only its final fragments "
                                     "are known")
+        count = len(self.history["time"])
+        if (isinstance(sample, bool) or not isinstance(sample, int | np.integer)
+                or not -count <= sample < count):
+            raise InvalidInputError(f"sample must be an integer index of the {count} history "
+                                    f"samples, got {sample!r}")
         time = self.history["time"][sample]
         return scene_fragments(self.scene, self.state["failure_time"] <= time)
 
@@ -406,10 +422,15 @@ class Result:
             arrays[f"state/{name}"] = value
         metadata = {"format": FORMAT, "version": VERSION, "scene": self.scene.describe()}
         metadata.update({name: _json_scalar(getattr(self, name)) for name in _SCALARS})
+        metadata["compile_time"] = float(self.compile_time)
         arrays["metadata"] = np.frombuffer(json.dumps(metadata).encode(), dtype=np.uint8)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        with open(path, "wb") as handle:
-            np.savez_compressed(handle, **arrays)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            with open(path, "wb") as handle:
+                np.savez_compressed(handle, **arrays)
+        except OSError as error:
+            raise InvalidInputError(f"cannot write the result to {path}: "
+                                    f"{error.strerror or error}") from None
         return path
 
 
@@ -418,61 +439,77 @@ def _json_scalar(value):
 
 
 def load_result(path) -> Result:
-    """Read a result written by :meth:`Result.save`, rebuilding its scene (no remeshing)."""
+    """Read a result written by :meth:`Result.save`, rebuilding its scene (no remeshing).
+
+    Raises
+    ------
+    DamagedFileError
+        Naming the path and what is wrong: missing, empty, truncated, a corrupted entry
+        (the zip CRC-32 of every array is checked), another kind of file, another format
+        version, or arrays that disagree with the mesh or with each other.
+    """
+    from shapes.errors import DamagedFileError as _Damaged
+    from shapes.library import read_archive
+
     from .loading import AdaptiveLoading
     from .scene import Scene, Stop
 
     path = Path(path)
     try:
-        archive = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as error:
-        raise InvalidInputError(f"{path} is not an fdem result file: {error}") from None
-    with archive:
-        try:
-            metadata = json.loads(bytes(archive["metadata"]).decode())
-        except (KeyError, ValueError) as error:
-            raise InvalidInputError(f"{path} has no readable metadata: {error}") from None
-        if metadata.get("format") != FORMAT or metadata.get("version") != VERSION:
-            raise InvalidInputError(
-                f"{path} is not an {FORMAT} file of version {VERSION} (format "
-                f"{metadata.get('format')!r}, version {metadata.get('version')!r})")
-        try:
-            arrays = {name: archive[name] for name in archive.files}
-            history = {name.split("/", 1)[1]: arrays[name] for name in arrays
-                       if name.startswith("history/")}
-            p = metadata["scene"]
-            intact = TriMesh(arrays["mesh/points"], arrays["mesh/triangles"])
-            mesh = insert_cohesive(intact) if p["cohesive"] else intact
-            scene = Scene(
-                mesh=mesh, solid=Elastic(**p["solid"]),
-                law=None if p["law"] is None else CohesiveLaw(**p["law"]),
-                platen_speed=p["platen_speed"], platen_penalty=p["platen_penalty"],
-                stop=Stop(**p["stop"]), damping=p["damping"], friction=p["friction"],
-                fragment_friction=p.get("fragment_friction", 0.0),
-                safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
-                energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
-                fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
-                history_strain=p["history_strain"], platens=p["platens"],
-                # files written before finite platens had infinite ones
-                platen_width=p.get("platen_width", math.inf),
-                snapshot_strain=p["snapshot_strain"],
-                initial_velocity=p["initial_velocity"],
-                damping_reference=p["damping_reference"],
-                fragment_contact=p["fragment_contact"],
-                elastic_zone=p.get("elastic_zone", 0.0),
-                handover_window=tuple(p.get("handover_window", (0.2, 0.5))),
-                # files written before the corner window used the edge window for both
-                corner_window=tuple(p.get("corner_window",
-                                          p.get("handover_window", (0.2, 0.5)))),
-                fragment_penalty=p.get("fragment_penalty", 1.0),
-                # files written before the vertex term had none
-                corner_penalty=p.get("corner_penalty", 0.0),
-                loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
-                info=p["info"])
-            state = {name.split("/", 1)[1]: arrays[name] for name in arrays
-                     if name.startswith("state/")}
-            return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],
-                          scene=scene, state=state,
-                          **{name: metadata[name] for name in _SCALARS})
-        except KeyError as error:
-            raise InvalidInputError(f"{path} lacks the entry {error}") from None
+        metadata, arrays = read_archive(path, "result", FORMAT, VERSION,
+                                        ("damage", "failed", "mesh/points", "mesh/triangles"))
+    except _Damaged as error:
+        raise DamagedFileError(str(error)) from None
+    try:
+        history = {name.split("/", 1)[1]: arrays[name] for name in arrays
+                   if name.startswith("history/")}
+        p = metadata["scene"]
+        intact = TriMesh(arrays["mesh/points"], arrays["mesh/triangles"])
+        mesh = insert_cohesive(intact) if p["cohesive"] else intact
+        scene = Scene(
+            mesh=mesh, solid=Elastic(**p["solid"]),
+            law=None if p["law"] is None else CohesiveLaw(**p["law"]),
+            platen_speed=p["platen_speed"], platen_penalty=p["platen_penalty"],
+            stop=Stop(**p["stop"]), damping=p["damping"], friction=p["friction"],
+            fragment_friction=p.get("fragment_friction", 0.0),
+            safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
+            energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
+            fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
+            history_strain=p["history_strain"], platens=p["platens"],
+            # files written before finite platens had infinite ones
+            platen_width=p.get("platen_width", math.inf),
+            snapshot_strain=p["snapshot_strain"],
+            initial_velocity=p["initial_velocity"],
+            damping_reference=p["damping_reference"],
+            fragment_contact=p["fragment_contact"],
+            elastic_zone=p.get("elastic_zone", 0.0),
+            handover_window=tuple(p.get("handover_window", (0.2, 0.5))),
+            # files written before the corner window used the edge window for both
+            corner_window=tuple(p.get("corner_window",
+                                      p.get("handover_window", (0.2, 0.5)))),
+            fragment_penalty=p.get("fragment_penalty", 1.0),
+            # files written before the vertex term had none
+            corner_penalty=p.get("corner_penalty", 0.0),
+            loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
+            info=p["info"])
+        state = {name.split("/", 1)[1]: arrays[name] for name in arrays
+                 if name.startswith("state/")}
+        scalars = {name: metadata[name] for name in _SCALARS}
+    except KeyError as error:
+        raise DamagedFileError(f"{path} lacks the entry {error}") from None
+    except (TypeError, ValueError, AttributeError) as error:
+        # a metadata value of the wrong type or out of its domain: the file was altered
+        raise DamagedFileError(f"{path}: its metadata does not describe a valid scene "
+                               f"({type(error).__name__}: {error})") from None
+    lengths = {name: len(values) for name, values in history.items()}
+    if not history or len(set(lengths.values())) != 1:
+        raise DamagedFileError(f"{path}: the history columns have different lengths "
+                               f"({dict(sorted(lengths.items())[:4])} ...)")
+    n_cohesive = mesh.n_cohesive if isinstance(mesh, CohesiveMesh) else 0
+    for name in ("damage", "failed"):
+        if arrays[name].shape != (n_cohesive,):
+            raise DamagedFileError(f"{path}: {name} holds {arrays[name].shape} values for a "
+                                   f"mesh of {n_cohesive} cohesive elements")
+    return Result(history=history, damage=arrays["damage"], failed=arrays["failed"],
+                  scene=scene, state=state,
+                  compile_time=float(metadata.get("compile_time", math.nan)), **scalars)

@@ -14,6 +14,7 @@ True
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, field
 from functools import cached_property
 
@@ -114,6 +115,20 @@ FRAGMENT_PENALTY = 2.0
 CORNER_PENALTY = 2.0
 #: Default width of the flat platens, in widths of the particle (:attr:`Scene.platen_width`).
 PLATEN_WIDTH = 2.0
+
+#: Mesh size (m) a contour is meshed at when none is given: 1 mm, the size of seed 003.
+MESH_SIZE = 1e-3
+
+#: Range of a given ``mesh_size`` relative to the median edge length of a pre-built mesh:
+#: inside it the given size is kept (the perturbed-mesh studies give the size they meshed
+#: at), outside it the size does not describe the mesh and is refused.
+MESH_SIZE_RANGE = (0.7, 1.4)
+
+#: Most history samples a run may keep (each sample holds some 30 numbers).
+MAX_HISTORY_POINTS = 1_000_000
+#: Fraction of critical damping above which a scene warns: over-critical damping turns
+#: the test into a viscous one.
+DAMPING_WARNING = 1.0
 #: Default stop: the force has fallen to half the first major peak, or 5 % platen strain.
 DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
 #: Compression, in units of ``tn0``, under which the copies of a corner may part
@@ -292,6 +307,12 @@ class Scene:
         set_(self, "platen_speed", _finite("platen_speed", self.platen_speed, positive=True))
         set_(self, "platen_penalty", _finite("platen_penalty", self.platen_penalty, positive=True))
         set_(self, "damping", _finite("damping", self.damping, nonnegative=True))
+        if self.damping > DAMPING_WARNING:
+            warnings.warn(
+                f"damping {self.damping:g} is above {DAMPING_WARNING:g} of critical "
+                "(fdem.scene.DAMPING_WARNING): the platen force then carries the damping "
+                "force and the peak is not the particle's quasi-static strength (the "
+                "default is 0.1)", UserWarning, stacklevel=3)
         set_(self, "friction", _finite("friction", self.friction, nonnegative=True))
         set_(self, "fragment_friction",
              _finite("fragment_friction", self.fragment_friction, nonnegative=True))
@@ -358,8 +379,11 @@ class Scene:
         if self.loading is not None and self.initial_velocity != "affine":
             raise InvalidInputError("adaptive loading starts from the affine velocity field: "
                                     "use initial_velocity='affine' with it")
-        if int(self.history_points) < 2:
-            raise InvalidInputError("history_points must be at least 2")
+        if (isinstance(self.history_points, bool)
+                or not isinstance(self.history_points, int | np.integer)
+                or not 2 <= self.history_points <= MAX_HISTORY_POINTS):
+            raise InvalidInputError(f"history_points must be an integer from 2 to "
+                                    f"{MAX_HISTORY_POINTS:,}, got {self.history_points!r}")
         set_(self, "history_points", int(self.history_points))
 
     def __repr__(self) -> str:
@@ -746,10 +770,31 @@ class Scene:
         }
 
 
+def _prebuilt_mesh_size(mesh, mesh_size) -> float:
+    """The mesh size of a pre-built mesh: the size it was made at if it records one
+    (:attr:`TriMesh.size`), else its median edge length; or ``mesh_size`` if that lies
+    within :data:`MESH_SIZE_RANGE` of it."""
+    if mesh.size is not None:
+        reference, what = mesh.size, "it was meshed at"
+    else:
+        tri = mesh.merged() if isinstance(mesh, CohesiveMesh) else mesh
+        reference, what = float(np.median(tri.edge_lengths)), "is its median edge"
+    if mesh_size is None:
+        return reference
+    h = _finite("mesh_size", mesh_size, positive=True)
+    low, high = MESH_SIZE_RANGE
+    if not low * reference <= h <= high * reference:
+        raise InvalidInputError(
+            f"mesh_size {h:.4g} m does not describe this mesh: its size {reference:.4g} m "
+            f"{what}; give a size within {low:g}-{high:g} times that, or none (it is then "
+            "used)")
+    return h
+
+
 def compression_scene(
     particle,
     material: Rock = SANDSTONE,
-    mesh_size: float = 1e-3,
+    mesh_size: float | None = None,
     *,
     platen_speed: float = 0.03,
     damping: float = 0.1,
@@ -785,6 +830,12 @@ def compression_scene(
     ----------
     particle : (N, 2) array, TriMesh or CohesiveMesh
         A closed contour in metres (meshed with gmsh at ``mesh_size``), or a mesh.
+    mesh_size : float, optional
+        Mesh size h (m): of the contour's mesh (default :data:`MESH_SIZE`, 1 mm), and the h
+        of the platen penalty and of a mesh-objective cohesive penalty. For a pre-built
+        mesh the default is the size it was made at (``TriMesh.size``, set by
+        :func:`mesh_contour`) or, if it records none, its median edge length; a given size
+        must lie within :data:`MESH_SIZE_RANGE` (0.7-1.4) times that.
     material : Rock
         :data:`fdem.SANDSTONE` (Table 1 of seed 003) by default.
     cohesive : bool
@@ -805,15 +856,21 @@ def compression_scene(
     The other parameters are those of :class:`Scene` (here ``damping`` defaults to 0.1,
     relative to each node's running mean velocity).
     """
-    if isinstance(particle, CohesiveMesh):
+    if not isinstance(material, Rock):
+        raise InvalidInputError(f"material must be an fdem.Rock (fdem.SANDSTONE, say), got "
+                                f"{type(material).__name__}")
+    if isinstance(particle, TriMesh | CohesiveMesh):
+        if mesh_options:
+            raise InvalidInputError("mesh_options apply to a contour; the particle is a mesh "
+                                    "already")
+        h = _prebuilt_mesh_size(particle, mesh_size)
         mesh = particle
+        if isinstance(particle, TriMesh) and cohesive:
+            mesh = insert_cohesive(particle)
     else:
-        if isinstance(particle, TriMesh):
-            tri = particle
-        else:
-            tri = mesh_contour(particle, mesh_size, **(mesh_options or {}))
+        h = _finite("mesh_size", MESH_SIZE if mesh_size is None else mesh_size, positive=True)
+        tri = mesh_contour(particle, h, **(mesh_options or {}))
         mesh = insert_cohesive(tri) if cohesive else tri
-    h = _finite("mesh_size", mesh_size, positive=True)
     law = material.cohesive
     if cohesive_penalty != "table":
         law = law.mesh_objective(material.solid.E, h, _finite("cohesive_penalty",

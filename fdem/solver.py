@@ -33,6 +33,7 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import logging
 import math
@@ -40,6 +41,9 @@ import time
 
 import numba
 import numpy as np
+from numba.core import event as numba_event
+
+from shapes.progress import reporter
 
 from .cohesive_kernels import (
     DAMAGE,
@@ -556,9 +560,10 @@ def run(scene: Scene, progress=None) -> Result:
 
     Parameters
     ----------
-    progress : callable, optional
-        Called as ``progress(fraction)`` after every chunk, ``fraction`` in [0, 1] of the
-        displacement (or step) limit.
+    progress : bool or callable, optional
+        True: a bar with the time left on stderr (when it is a terminal, see
+        :mod:`shapes.progress`); a callable is called as ``progress(fraction)`` after every
+        chunk, ``fraction`` in [0, 1] of the displacement (or step) limit.
 
     Raises
     ------
@@ -566,6 +571,40 @@ def run(scene: Scene, progress=None) -> Result:
         If the state becomes non-finite, a triangle inverts, or the relative energy
         balance error exceeds ``scene.energy_tolerance``.
     """
+    if not isinstance(scene, Scene):
+        raise InvalidInputError(f"scene must be an fdem.Scene (fdem.compression_scene builds "
+                                f"one), got {type(scene).__name__}")
+    compiling = _CompileClock()
+    update, close = reporter(progress, 100.0, "crush", "% of travel")
+    if progress is True:  # the bar counts per cent of the platen travel
+        bar, update = update, lambda fraction: bar(round(100.0 * fraction, 1))
+    try:
+        with numba_event.install_listener("numba:compile", compiling):
+            result = _run(scene, update, compiling)
+    finally:
+        close()
+    return dataclasses.replace(result, compile_time=compiling.seconds)
+
+
+class _CompileClock(numba_event.Listener):
+    """Seconds numba has spent compiling (outermost ``numba:compile`` events), so far."""
+
+    def __init__(self) -> None:
+        self.seconds, self._depth, self._start = 0.0, 0, 0.0
+
+    def on_start(self, event) -> None:
+        if self._depth == 0:
+            self._start = time.perf_counter()
+        self._depth += 1
+
+    def on_end(self, event) -> None:
+        self._depth -= 1
+        if self._depth == 0:
+            self.seconds += time.perf_counter() - self._start
+
+
+def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
+    """:func:`run`; the time ``compiling`` counts is kept out of the wall time."""
     step = scene.time_step
     dt = step.dt
     state = _State(scene)
@@ -645,7 +684,7 @@ def run(scene: Scene, progress=None) -> Result:
         snapshots.take(force=True)
     target, chunk = schedule(steps)
     reason = None
-    wall = time.perf_counter()
+    wall, compiled_before = time.perf_counter(), compiling.seconds
     if state.fragments:
         state.rebuild_contact(scene)
     while reason is None:
@@ -711,7 +750,7 @@ def run(scene: Scene, progress=None) -> Result:
         if progress is not None:
             progress(min(1.0, max(state.displacement / limit if math.isfinite(limit) else 0.0,
                                   steps / max_steps if max_steps else 0.0)))
-    wall = time.perf_counter() - wall
+    wall = time.perf_counter() - wall - (compiling.seconds - compiled_before)
     arrays = {name: np.asarray(values, dtype=np.float64) for name, values in history.items()}
     for name in INTERNAL_COLUMNS:
         arrays.pop(name)

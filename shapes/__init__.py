@@ -4,6 +4,7 @@ Fourier synthesis (seed 003, eqs 16-24), shape indices (eqs 12-14), box-counting
 fractal dimension (eq 15) and inverse Monte Carlo libraries (section 2.4).
 """
 
+from .errors import DamagedFileError, InvalidContourError, InvalidInputError, ShapesError
 from .fourier import (
     DEFAULT_AREA,
     amplitudes_from_controls,
@@ -19,6 +20,10 @@ from .polygon import disc
 from .table2 import TABLE2_GROUPS, TargetGroup
 
 __all__ = [
+    "DamagedFileError",
+    "InvalidContourError",
+    "InvalidInputError",
+    "ShapesError",
     "DEFAULT_AREA",
     "Indices",
     "ParticleLibrary",

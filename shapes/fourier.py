@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from .errors import InvalidInputError
 from .polygon import area_centroid, principal_angle
 
 N_HARMONICS = 64
@@ -31,10 +32,12 @@ TAILS = ("printed", "continuous")
 
 
 def _check_range(name: str, value: float, bounds: tuple[float, float]) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        raise InvalidInputError(f"{name} must be a number, got {value!r}")
     value = float(value)
     lo, hi = bounds
     if not (math.isfinite(value) and lo <= value <= hi):
-        raise ValueError(
+        raise InvalidInputError(
             f"{name} = {value!r} is outside the domain of the regressions of seed 003 "
             f"(eqs 22-24): allowed {lo} <= {name} <= {hi}"
         )
@@ -68,12 +71,13 @@ def amplitudes_from_controls(
     """
     n_harmonics = int(n_harmonics)
     if n_harmonics < 16:
-        raise ValueError(f"n_harmonics = {n_harmonics}: at least 16 are needed (eqs 19-20)")
+        raise InvalidInputError(f"n_harmonics = {n_harmonics}: at least 16 are needed (eqs 19-20)")
     if tail not in TAILS:
-        raise ValueError(f"tail = {tail!r}: allowed {TAILS}")
+        raise InvalidInputError(f"tail = {tail!r}: allowed {TAILS}")
     for name, value in (("F2", f2), ("F3", f3), ("F16", f16)):
         if not (math.isfinite(value) and value >= 0.0):
-            raise ValueError(f"{name} = {value!r}: control amplitudes must be finite and >= 0")
+            raise InvalidInputError(
+                f"{name} = {value!r}: control amplitudes must be finite and >= 0")
     n = np.arange(n_harmonics + 1, dtype=np.float64)
     F = np.zeros(n_harmonics + 1)
     F[0] = 1.0
@@ -99,7 +103,11 @@ def spectrum(
 
 def random_phases(seed_or_rng, n_harmonics: int) -> np.ndarray:
     """Phases phi_0..phi_N: uniform in [-pi, pi], phi_0 = pi/2 so that f_0 = 1 (eq 21)."""
-    rng = np.random.default_rng(seed_or_rng)
+    try:
+        rng = np.random.default_rng(seed_or_rng)
+    except (TypeError, ValueError) as error:
+        raise InvalidInputError(f"seed must be an integer >= 0, a numpy Generator or a "
+                                f"SeedSequence, got {seed_or_rng!r} ({error})") from None
     phases = rng.uniform(-np.pi, np.pi, n_harmonics + 1)
     phases[0] = 0.5 * np.pi
     return phases
@@ -136,14 +144,15 @@ def synthesize(
     """
     F = np.asarray(amplitudes, dtype=np.float64)
     if F.ndim != 1 or F.size < 3 or not np.all(np.isfinite(F)) or np.any(F < 0):
-        raise ValueError("amplitudes must be a 1D array of finite non-negative F_0..F_N")
+        raise InvalidInputError("amplitudes must be a 1D array of finite non-negative F_0..F_N")
     n_harm = F.size - 1
     n_points = int(n_points)
     if n_points < 8 * n_harm:
-        raise ValueError(f"n_points = {n_points}: need at least 8 per wavelength, >= {8 * n_harm}")
+        raise InvalidInputError(
+            f"n_points = {n_points}: need at least 8 per wavelength, >= {8 * n_harm}")
     area = float(area)
     if not (math.isfinite(area) and area > 0):
-        raise ValueError(f"area = {area!r}: must be finite and > 0")
+        raise InvalidInputError(f"area = {area!r}: must be finite and > 0")
     phases = random_phases(seed_or_rng, n_harm)
     return _polar_contour(F, phases, n_points, area)
 
@@ -153,7 +162,7 @@ def _polar_contour(F: np.ndarray, phases: np.ndarray, n_points: int, area: float
     n = np.arange(2, F.size)
     r = F[0] + np.sin(np.outer(theta, n) + phases[n]) @ F[n]
     if r.min() <= 0.0:
-        raise ValueError(
+        raise InvalidInputError(
             f"the amplitudes give r(theta) <= 0 (min {r.min():.3g}): the contour is not "
             "star-shaped; lower F_2, F_3 or F_16"
         )

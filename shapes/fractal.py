@@ -27,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .errors import InvalidInputError
+
 __all__ = [
     "BoxCounts",
     "box_counting_dimension",
@@ -38,6 +40,8 @@ __all__ = [
 
 #: Smallest rasterisation resolution accepted: below it the fit has too few box sizes.
 MIN_RESOLUTION = 16
+#: Largest raster (pixels across): 16384^2 is 268 million pixels.
+MAX_RESOLUTION = 16384
 
 
 @dataclass(frozen=True)
@@ -106,7 +110,7 @@ def default_box_sizes(extent: int) -> np.ndarray:
     ``extent / 2`` it rises monotonically (1.805, 1.813, 1.839, 1.843).
     """
     if extent < 4:
-        raise ValueError(
+        raise InvalidInputError(
             f"the True region spans {extent} px; box counting needs at least 4 px so that "
             "box sizes 1 and 2 both fit in half of it"
         )
@@ -256,7 +260,7 @@ def rasterize(contour: np.ndarray, resolution: int) -> np.ndarray:
     lower = points.min(axis=0)
     extent = float((points.max(axis=0) - lower).max())
     if not extent > 0.0:
-        raise ValueError("contour has zero extent: all its vertices coincide")
+        raise InvalidInputError("contour has zero extent: all its vertices coincide")
     # Pixel units with centres at half-integers; differences from the corner keep the image
     # independent of translation and of the contour's units.
     pixels = (points - lower) * (resolution / extent)
@@ -347,16 +351,16 @@ def _validated_mask(mask: np.ndarray) -> np.ndarray:
     """Boolean copy of ``mask`` cropped to the bounding box of its True pixels."""
     array = np.asarray(mask)
     if array.ndim != 2:
-        raise ValueError(f"mask must be a 2D array, got {array.ndim} dimension(s)")
+        raise InvalidInputError(f"mask must be a 2D array, got {array.ndim} dimension(s)")
     if array.dtype != np.bool_:
         if array.dtype.kind not in "biuf":
-            raise ValueError(f"mask must be boolean or numeric 0/1, got dtype {array.dtype}")
+            raise InvalidInputError(f"mask must be boolean or numeric 0/1, got dtype {array.dtype}")
         if not np.isin(array, (0, 1)).all():
-            raise ValueError("mask must be boolean; numeric masks may hold only 0 and 1")
+            raise InvalidInputError("mask must be boolean; numeric masks may hold only 0 and 1")
         array = array.astype(bool)
     occupied_rows = np.flatnonzero(array.any(axis=1))
     if occupied_rows.size == 0:
-        raise ValueError("mask is empty: it has no True pixel")
+        raise InvalidInputError("mask is empty: it has no True pixel")
     occupied_cols = np.flatnonzero(array.any(axis=0))
     rows = slice(occupied_rows[0], occupied_rows[-1] + 1)
     cols = slice(occupied_cols[0], occupied_cols[-1] + 1)
@@ -366,26 +370,28 @@ def _validated_mask(mask: np.ndarray) -> np.ndarray:
 def _validated_box_sizes(box_sizes: np.ndarray) -> np.ndarray:
     sizes = np.asarray(box_sizes)
     if sizes.ndim != 1 or sizes.dtype.kind not in "iu":
-        raise ValueError("box_sizes must be a 1D array of integers (pixels)")
+        raise InvalidInputError("box_sizes must be a 1D array of integers (pixels)")
     sizes = np.unique(sizes.astype(np.int64))
     if sizes.size < 2 or sizes[0] < 1:
-        raise ValueError("box_sizes needs at least two distinct sizes, each >= 1 pixel")
+        raise InvalidInputError("box_sizes needs at least two distinct sizes, each >= 1 pixel")
     return sizes
 
 
 def _validated_offsets(offsets: int) -> int:
     if isinstance(offsets, bool) or not isinstance(offsets, int | np.integer):
-        raise ValueError(f"offsets must be an integer, got {offsets!r}")
+        raise InvalidInputError(f"offsets must be an integer, got {offsets!r}")
     if offsets < 1:
-        raise ValueError(f"offsets must be >= 1, got {offsets}")
+        raise InvalidInputError(f"offsets must be >= 1, got {offsets}")
     return int(offsets)
 
 
 def _validated_resolution(resolution: int) -> int:
     if isinstance(resolution, bool) or not isinstance(resolution, int | np.integer):
-        raise ValueError(f"resolution must be an integer number of pixels, got {resolution!r}")
-    if resolution < MIN_RESOLUTION:
-        raise ValueError(f"resolution must be >= {MIN_RESOLUTION} pixels, got {resolution}")
+        raise InvalidInputError(
+            f"resolution must be an integer number of pixels, got {resolution!r}")
+    if not MIN_RESOLUTION <= resolution <= MAX_RESOLUTION:
+        raise InvalidInputError(f"resolution must be from {MIN_RESOLUTION} to {MAX_RESOLUTION} "
+                                f"pixels, got {resolution}")
     return int(resolution)
 
 
@@ -393,11 +399,11 @@ def _validated_contour(contour: np.ndarray) -> np.ndarray:
     try:
         points = np.asarray(contour, dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise ValueError("contour must be an (n, 2) array of floats") from error
+        raise InvalidInputError("contour must be an (n, 2) array of floats") from error
     if points.ndim != 2 or points.shape[1] != 2:
-        raise ValueError(f"contour must have shape (n, 2), got {points.shape}")
+        raise InvalidInputError(f"contour must have shape (n, 2), got {points.shape}")
     if points.shape[0] < 3:
-        raise ValueError(f"contour needs at least 3 vertices, got {points.shape[0]}")
+        raise InvalidInputError(f"contour needs at least 3 vertices, got {points.shape[0]}")
     if not np.isfinite(points).all():
-        raise ValueError("contour holds non-finite coordinates (nan or inf)")
+        raise InvalidInputError("contour holds non-finite coordinates (nan or inf)")
     return points

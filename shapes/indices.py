@@ -50,6 +50,7 @@ import numpy as np
 from matplotlib.path import Path
 from scipy.spatial import ConvexHull, Voronoi, cKDTree
 
+from .errors import InvalidInputError
 from .polygon import area_centroid, normalized_contour
 
 #: Samples of the radial signal (eq 14: N_R).
@@ -107,7 +108,7 @@ def radial_signal(contour: np.ndarray, n_samples: int = N_SAMPLES) -> RadialSign
     ang = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
     ang = np.append(ang, ang[0] + 2 * np.pi)
     if not (np.all(np.diff(ang) > 0.0) and abs(ang[-2] - ang[0]) < 2 * np.pi):
-        raise ValueError(
+        raise InvalidInputError(
             "the contour is not star-shaped about its centroid (a ray from the centroid "
             "crosses it more than once): Rd and Rg (eqs 13-14) are defined on the polar "
             "radius r(theta), which needs a star-shaped contour"
@@ -167,7 +168,7 @@ def inscribed_radius(points: np.ndarray) -> float:
     v = vor.vertices
     inside = Path(points).contains_points(v)
     if not np.any(inside):
-        raise ValueError("no interior medial point found: the outline is degenerate")
+        raise InvalidInputError("no interior medial point found: the outline is degenerate")
     dist, _ = cKDTree(points).query(v[inside])
     return float(dist.max())
 

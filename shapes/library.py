@@ -25,14 +25,17 @@ import json
 import logging
 import math
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from . import fourier, indices
+from .errors import DamagedFileError, InvalidInputError
 from .fractal import fractal_dimension
 from .indices import Indices, measure_valid
+from .progress import reporter
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +44,10 @@ FORMAT_VERSION = 1
 #: Pixels across the largest dimension when rasterising for the fractal dimension.
 FRACTAL_RESOLUTION = 512
 FRACTAL_OFFSETS = 16
+#: Largest library :func:`generate_library` makes (a library of 20 takes seconds).
+MAX_PARTICLES = 100_000
+#: Most contour points a particle may have.
+MAX_POINTS = 1 << 20
 
 _ARRAYS = {
     "contours": np.float64,
@@ -99,16 +106,24 @@ class ParticleLibrary:
             object.__setattr__(self, name, _frozen_array(getattr(self, name), dtype))
         n = len(self.contours)
         if self.contours.ndim != 3 or self.contours.shape[2] != 2:
-            raise ValueError(f"contours must be (n, n_points, 2), got {self.contours.shape}")
+            raise InvalidInputError(f"contours must be (n, n_points, 2), got {self.contours.shape}")
         for name in ("controls", "measured"):
             if getattr(self, name).shape != (n, 3):
-                raise ValueError(f"{name} must be ({n}, 3), got {getattr(self, name).shape}")
+                raise InvalidInputError(f"{name} must be ({n}, 3), got {getattr(self, name).shape}")
         for name in ("phase_seeds", "fractal_dimension", "attempts"):
             if getattr(self, name).shape != (n,):
-                raise ValueError(f"{name} must be ({n},), got {getattr(self, name).shape}")
+                raise InvalidInputError(f"{name} must be ({n},), got {getattr(self, name).shape}")
 
     def __len__(self) -> int:
         return len(self.contours)
+
+    def __repr__(self) -> str:
+        t, m = self.targets, self.measured
+        measured = (f"measured EI={m[:, 0].mean():.3f} Rd={m[:, 1].mean():.3f} "
+                    f"Rg={m[:, 2].mean():.4f} (means)" if len(self) else "empty")
+        seed = self.parameters.get("seed")
+        return (f"ParticleLibrary(n={len(self)}, targets EI={t[0]:g} Rd={t[1]:g} Rg={t[2]:g}, "
+                f"{measured}, tolerance={self.parameters.get('tolerance')}, seed={seed})")
 
     @property
     def acceptance_rate(self) -> np.ndarray:
@@ -130,6 +145,10 @@ class ParticleLibrary:
 
     def regenerate(self, i: int) -> np.ndarray:
         """Rebuild contour ``i`` from its controls and phase seed (bitwise identical)."""
+        if (isinstance(i, bool) or not isinstance(i, int | np.integer)
+                or not -len(self) <= i < len(self)):
+            raise InvalidInputError(f"i must be an integer index of the {len(self)} "
+                                    f"particles, got {i!r}")
         p = self.parameters
         F = fourier.amplitudes_from_controls(*self.controls[i], p["n_harmonics"], p["tail"])
         return fourier.synthesize(F, int(self.phase_seeds[i]), p["n_points"], p["area"])
@@ -158,40 +177,112 @@ class ParticleLibrary:
 def load_library(path) -> ParticleLibrary:
     """Read a library written by :meth:`ParticleLibrary.save`.
 
-    Raises ``ValueError`` for a file that is truncated, not a library, or of another
-    format version.
+    Every particle is rebuilt from its stored controls and phase seed
+    (:meth:`ParticleLibrary.regenerate`) and compared with its stored contour, so a file
+    whose arrays disagree with each other is refused even where its checksums hold.
+
+    Raises
+    ------
+    DamagedFileError
+        Naming the path and what is wrong: missing, empty, truncated, a corrupted entry
+        (the zip CRC-32 of every array is checked), not a library (another kind of file),
+        another format version, or contours that its controls do not give.
     """
     path = Path(path)
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            files = set(data.files)
-            missing = {"metadata", *_ARRAYS} - files
-            if not missing:
-                meta = json.loads(data["metadata"].tobytes().decode())
-                arrays = {name: data[name] for name in _ARRAYS}
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, AttributeError) as e:
-        # numpy raises ValueError for a file that is neither .npy nor .npz (it would
-        # need pickle); json and utf-8 errors are ValueErrors too
-        raise ValueError(f"{path} is truncated or not a particle library: {e}") from e
-    if missing:
-        raise ValueError(f"{path} is not a particle library: missing {sorted(missing)}")
-    if not isinstance(meta, dict):
-        raise ValueError(f"{path} is not a particle library: metadata is not a JSON object")
-    if meta.get("format") != FORMAT:
-        raise ValueError(f"{path}: format {meta.get('format')!r}, expected {FORMAT!r}")
-    if meta.get("version") != FORMAT_VERSION:
-        raise ValueError(
-            f"{path}: library format version {meta.get('version')!r}; this package reads "
-            f"version {FORMAT_VERSION} only"
-        )
+    meta, arrays = read_archive(path, "particle library", FORMAT, FORMAT_VERSION,
+                                tuple(_ARRAYS))
     for name, dtype in _ARRAYS.items():
         if arrays[name].dtype != dtype:
-            raise ValueError(f"{path}: {name} has dtype {arrays[name].dtype}, expected {dtype}")
-    return ParticleLibrary(targets=meta["targets"], parameters=meta["parameters"], **arrays)
+            raise DamagedFileError(f"{path}: {name} has dtype {arrays[name].dtype}, "
+                                   f"expected {dtype}")
+    try:
+        library = ParticleLibrary(targets=meta["targets"], parameters=meta["parameters"],
+                                  **arrays)
+    except (KeyError, TypeError, ValueError) as error:
+        raise DamagedFileError(f"{path}: inconsistent library ({error})") from None
+    p = library.parameters
+    if all(key in p for key in ("n_harmonics", "tail", "n_points", "area")):
+        for i in range(len(library)):
+            try:
+                rebuilt = library.regenerate(i)
+            except (TypeError, ValueError) as error:
+                raise DamagedFileError(f"{path}: particle {i} cannot be rebuilt from its "
+                                       f"controls ({error})") from None
+            scale = float(np.abs(rebuilt).max())
+            if (rebuilt.shape != library.contours[i].shape
+                    or not np.allclose(rebuilt, library.contours[i], rtol=0.0,
+                                       atol=1e-9 * scale)):
+                raise DamagedFileError(
+                    f"{path}: the contour of particle {i} is not the one its controls and "
+                    "phase seed give: the file was altered")
+    return library
+
+
+def read_archive(path: Path, kind: str, file_format: str, version: int,
+                 required: tuple[str, ...]) -> tuple[dict, dict]:
+    """The JSON ``metadata`` and the arrays of an ``.npz`` archive of ``file_format``.
+
+    Every array is read in full, so the zip CRC-32 of every entry is checked. Raises
+    :class:`DamagedFileError` naming ``path`` for a missing, empty, truncated or corrupted
+    file, one of another format (saying which, if it is one of this package's) or of
+    another version, and one that lacks an entry of ``required``.
+    """
+    path = Path(path)
+    if not path.is_file():
+        what = "is a folder" if path.is_dir() else "does not exist"
+        raise DamagedFileError(f"{path} {what}: expected a {kind} file (.npz)")
+    if path.stat().st_size == 0:
+        raise DamagedFileError(f"{path} is empty: expected a {kind} file (.npz)")
+    with open(path, "rb") as handle:
+        magic = handle.read(6)
+    if magic == b"\x93NUMPY":
+        raise DamagedFileError(f"{path} is a single .npy array, not a {kind} file (.npz)")
+    if not magic.startswith(b"PK\x03\x04"):
+        raise DamagedFileError(f"{path} is not a {kind} file: not a zip (.npz) archive")
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not hasattr(data, "files"):
+                raise DamagedFileError(f"{path} is a single .npy array, not a {kind} file")
+            if "metadata" not in data.files:
+                raise DamagedFileError(f"{path} is not a {kind} file: it has no metadata "
+                                       f"(entries {sorted(data.files)[:6]})")
+            meta = json.loads(data["metadata"].tobytes().decode())
+            arrays = {name: data[name] for name in data.files if name != "metadata"}
+    except DamagedFileError:
+        raise
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, zlib.error,
+            AttributeError, KeyError) as error:
+        # numpy raises ValueError for a file that is neither .npy nor .npz (it would need
+        # pickle); json and utf-8 errors are ValueErrors too; a flipped byte in an entry
+        # fails its CRC-32 (BadZipFile)
+        raise DamagedFileError(f"{path} is truncated, corrupted or not a {kind} file "
+                               f"({type(error).__name__}: {error})") from None
+    if not isinstance(meta, dict):
+        raise DamagedFileError(f"{path} is not a {kind} file: its metadata is not a JSON "
+                               "object")
+    found = meta.get("format")
+    if found != file_format:
+        other = {"fdem-particles.library": "a particle library (shapes.load_library)",
+                 "fdem-particles.result": "a crushing result (fdem.load_result)"}.get(found)
+        what = other or f"format {found!r}"
+        raise DamagedFileError(f"{path} is {what}, not a {kind} file ({file_format})")
+    found = meta.get("version")
+    if found != version:
+        newer = isinstance(found, int) and found > version
+        hint = (": it was written by a newer version of this package; upgrade to read it"
+                if newer else "")
+        raise DamagedFileError(f"{path}: {kind} format version {found!r}; this package "
+                               f"reads version {version}{hint}")
+    missing = sorted(set(required) - set(arrays))
+    if missing:
+        raise DamagedFileError(f"{path}: the {kind} lacks the entries {missing}")
+    return meta, arrays
 
 
 def seed_from_name(name: str) -> int:
     """A stable 63-bit seed derived from a name (SHA-256), for independent groups."""
+    if not isinstance(name, str):
+        raise InvalidInputError(f"name must be a string, got {type(name).__name__}")
     return int.from_bytes(hashlib.sha256(name.encode()).digest()[:8], "little") >> 1
 
 
@@ -216,6 +307,7 @@ def generate_library(
     tail: str = "printed",
     corrections: int = 6,
     fractal_resolution: int = FRACTAL_RESOLUTION,
+    progress=None,
 ) -> ParticleLibrary:
     """Generate ``n`` particles whose indices are within ``tolerance`` of the targets.
 
@@ -236,6 +328,9 @@ def generate_library(
         reports the best relative errors reached.
     corrections : int
         Fixed-phase corrections of the controls before new phases are drawn.
+    progress : bool or callable, optional
+        True: a bar with the time left on stderr (when it is a terminal); a callable is
+        called as ``progress(done)`` with the particles accepted so far (of ``n``).
 
     Returns
     -------
@@ -244,39 +339,52 @@ def generate_library(
     fourier.control_amplitudes(EI, Rd, Rg)  # domain check with the regressions' message
     targets = np.array([EI, Rd, Rg], dtype=np.float64)
     if targets[2] <= 0.0 or targets[1] <= 0.0:
-        raise ValueError("Rd and Rg targets must be > 0: eq 25 divides by the measured index")
+        raise InvalidInputError(
+            "Rd and Rg targets must be > 0: eq 25 divides by the measured index")
     if not (isinstance(n, (int, np.integer)) and n >= 1):
-        raise ValueError(f"n = {n!r}: the library needs an integer number of particles n >= 1")
+        raise InvalidInputError(
+            f"n = {n!r}: the library needs an integer number of particles n >= 1")
     n = int(n)
     tolerance = float(tolerance)
     if not (0.0 < tolerance < 1.0):
-        raise ValueError(f"tolerance = {tolerance}: allowed 0 < tolerance < 1")
+        raise InvalidInputError(f"tolerance = {tolerance}: allowed 0 < tolerance < 1")
     if not (isinstance(seed, (int, np.integer)) and seed >= 0):
-        raise ValueError(f"seed = {seed!r}: must be an integer >= 0")
-    if int(max_attempts) < 1 or int(corrections) < 1:
-        raise ValueError("max_attempts and corrections must be >= 1")
+        raise InvalidInputError(f"seed = {seed!r}: must be an integer >= 0")
+    if n > MAX_PARTICLES:
+        raise InvalidInputError(f"n = {n}: at most {MAX_PARTICLES:,} particles per library "
+                                "(shapes.library.MAX_PARTICLES); make several libraries")
+    for name, value in (("max_attempts", max_attempts), ("corrections", corrections)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise InvalidInputError(f"{name} = {value!r}: must be an integer >= 1")
     area = float(area)
     if not (math.isfinite(area) and area > 0.0):
-        raise ValueError(f"area = {area!r}: must be finite and > 0")
+        raise InvalidInputError(f"area = {area!r}: must be finite and > 0")
     n_harmonics = fourier.N_HARMONICS
     fourier.amplitudes_from_controls(0.0, 0.0, 0.0, n_harmonics, tail)  # validates tail
-    if not (isinstance(n_points, (int, np.integer)) and n_points >= 8 * n_harmonics):
-        raise ValueError(
-            f"n_points = {n_points!r}: need an integer >= {8 * n_harmonics} (8 per wavelength "
-            f"of harmonic {n_harmonics})"
+    if not (isinstance(n_points, (int, np.integer))
+            and 8 * n_harmonics <= n_points <= MAX_POINTS):
+        raise InvalidInputError(
+            f"n_points = {n_points!r}: need an integer from {8 * n_harmonics} (8 per "
+            f"wavelength of harmonic {n_harmonics}) to {MAX_POINTS:,}"
         )
+    update, close = reporter(progress, n, "library", "particle")
 
     offset = np.zeros(3)
     rows = []
-    for k in range(n):
-        rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(k,)))
-        row, used = _one_particle(
-            targets, offset, rng, tolerance, int(max_attempts), int(corrections),
-            n_points, area, n_harmonics, tail, k,
-        )
-        # running mean of the effective-target offsets that worked so far
-        offset += (used - offset) / (k + 1)
-        rows.append(row)
+    try:
+        for k in range(n):
+            rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(k,)))
+            row, used = _one_particle(
+                targets, offset, rng, tolerance, int(max_attempts), int(corrections),
+                n_points, area, n_harmonics, tail, k,
+            )
+            # running mean of the effective-target offsets that worked so far
+            offset += (used - offset) / (k + 1)
+            rows.append(row)
+            if update is not None:
+                update(k + 1)
+    finally:
+        close()
 
     contours = np.stack([r[0] for r in rows])
     fd = np.array([
@@ -346,7 +454,7 @@ def _one_particle(targets, offset, rng, tolerance, max_attempts, corrections,
                 log.debug("particle %d accepted after %d attempts", k, attempts)
                 return (contour, controls, phase_seed, measured, attempts), effective - targets
             effective = np.clip(effective + (targets - measured), _LOWER, _UPPER)
-    raise ValueError(
+    raise InvalidInputError(
         f"particle {k}: no contour within tolerance {tolerance} after {max_attempts} attempts "
         f"for targets EI={targets[0]}, Rd={targets[1]}, Rg={targets[2]}; best relative errors "
         f"reached: EI {best[0]:.3g}, Rd {best[1]:.3g}, Rg {best[2]:.3g}. Raise max_attempts "

@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from matplotlib.figure import Figure
+
+from .errors import InvalidInputError
 
 
 def plot_library(library, ncols: int = 5, panel_size: float = 2.0, title: str | None = None):
@@ -14,10 +17,21 @@ def plot_library(library, ncols: int = 5, panel_size: float = 2.0, title: str | 
     elongations compare across panels. Returns a ``matplotlib.figure.Figure`` (no
     pyplot state); save it with ``fig.savefig(path)``.
     """
+    from .library import ParticleLibrary
+
+    if not isinstance(library, ParticleLibrary):
+        raise InvalidInputError(f"library must be a shapes.ParticleLibrary, got "
+                                f"{type(library).__name__}")
     n = len(library)
     if n == 0:
-        raise ValueError("the library is empty: nothing to draw")
-    ncols = max(1, min(int(ncols), n))
+        raise InvalidInputError("the library is empty: nothing to draw")
+    if isinstance(ncols, bool) or not isinstance(ncols, int | np.integer) or ncols < 1:
+        raise InvalidInputError(f"ncols must be an integer >= 1, got {ncols!r}")
+    if not (isinstance(panel_size, int | float) and math.isfinite(panel_size)
+            and panel_size > 0):
+        raise InvalidInputError(f"panel_size must be a positive number of inches, got "
+                                f"{panel_size!r}")
+    ncols = min(int(ncols), n)
     nrows = math.ceil(n / ncols)
     fig = Figure(figsize=(panel_size * ncols, panel_size * nrows + (0.4 if title else 0.0)))
     axes = fig.subplots(nrows, ncols, squeeze=False)

@@ -12,6 +12,8 @@ import math
 
 import numpy as np
 
+from .errors import InvalidContourError, InvalidInputError
+
 __all__ = [
     "OPEN_CONTOUR_RATIO",
     "InvalidContourError",
@@ -34,8 +36,8 @@ OPEN_CONTOUR_RATIO = 3.0
 _PAIRS_PER_CHUNK = 1 << 18
 
 
-class InvalidContourError(ValueError):
-    """A contour is not a closed simple polygon (open, self-intersecting, non-finite, ...)."""
+#: Most vertices :func:`disc` makes.
+MAX_VERTICES = 1 << 20
 
 
 def disc(diameter: float, n_vertices: int = 4000) -> np.ndarray:
@@ -48,9 +50,11 @@ def disc(diameter: float, n_vertices: int = 4000) -> np.ndarray:
     """
     d = float(diameter)
     if not (math.isfinite(d) and d > 0):
-        raise ValueError(f"diameter must be a positive finite length (m), got {diameter!r}")
-    if int(n_vertices) != n_vertices or n_vertices < 3:
-        raise ValueError(f"n_vertices must be an integer of at least 3, got {n_vertices!r}")
+        raise InvalidInputError(f"diameter must be a positive finite length (m), got {diameter!r}")
+    if (isinstance(n_vertices, bool) or not isinstance(n_vertices, int | np.integer)
+            or not 3 <= n_vertices <= MAX_VERTICES):
+        raise InvalidInputError(f"n_vertices must be an integer from 3 to {MAX_VERTICES:,}, "
+                                f"got {n_vertices!r}")
     theta = np.linspace(0.0, 2.0 * np.pi, int(n_vertices), endpoint=False)
     return 0.5 * d * np.column_stack([np.cos(theta), np.sin(theta)])
 
@@ -63,7 +67,12 @@ def polygon_area(points: np.ndarray) -> float:
     points : (n, 2) array_like
         Vertices, closed implicitly.
     """
-    p = np.asarray(points, dtype=np.float64)
+    try:
+        p = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as error:
+        raise InvalidContourError(f"points are not a numeric (n, 2) array: {error}") from None
+    if p.ndim != 2 or p.shape[1] != 2 or not np.isfinite(p).all():
+        raise InvalidContourError(f"points must be a finite (n, 2) array, got shape {p.shape}")
     # Shift to the first vertex: the shoelace sum of large, nearly equal products
     # loses digits for particles far from the origin.
     x = p[:, 0] - p[0, 0]

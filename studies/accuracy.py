@@ -159,7 +159,7 @@ def perturbed_mesh(mesh: fdem.TriMesh, amplitude: float, seed: int, h: float):
     interior = np.setdiff1d(np.arange(len(points)), boundary)
     rng = np.random.default_rng(seed)
     points[interior] += amplitude * h * rng.uniform(-1.0, 1.0, (len(interior), 2))
-    return fdem.TriMesh(points, mesh.triangles)
+    return fdem.TriMesh(points, mesh.triangles, size=mesh.size)
 
 
 def run_setting(setting: Setting, contour: np.ndarray) -> dict:
@@ -866,19 +866,27 @@ def write_report(rows: list[dict], out, table2=None) -> dict:
     return paths
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies accuracy", description=__doc__.split(
+def _parser(prog: str = "python -m studies.accuracy") -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=__doc__.split(
         "\n\n")[0])
-    p.add_argument("--out", type=Path, default=Path("accuracy-output"))
+    p.add_argument("--out", type=Path, default=Path("accuracy-output"),
+                   help="folder of the cases, CSV, summary and figure (default "
+                        "accuracy-output)")
     p.add_argument("--reduced", action="store_true",
                    help="a 10 mm disc on a 1 mm mesh: seconds, for the tests")
-    p.add_argument("--workers", type=int, default=2, help="worker processes (0: in process)")
-    p.add_argument("--families", nargs="+", help="only these families of cases")
+    p.add_argument("--workers", type=int, default=2,
+                   help="worker processes (default 2; 0: in process)")
+    p.add_argument("--families", nargs="+", help="only these families of cases (default all)")
     p.add_argument("--report-only", action="store_true", help="write the report from the "
                    "cases already run")
     p.add_argument("--table2", type=Path, default=Path("docs/table2/results.csv"),
-                   help="Table 2 results for the group spread beside the mesh scatter")
-    args = p.parse_args(argv)
+                   help="Table 2 results for the group spread beside the mesh scatter "
+                        "(default docs/table2/results.csv)")
+    return p
+
+
+def main(argv=None, prog: str = "python -m studies.accuracy") -> int:
+    args = _parser(prog).parse_args(argv)
     size = "reduced" if args.reduced else "full"
     if args.report_only:
         rows = read_cases(args.out, plan(size))

@@ -412,8 +412,8 @@ def _mb(n_bytes: float) -> str:
     return f"{n_bytes / 2**20:.1f} MB"
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m studies.bench_solver",
+def _parser(prog: str = "python -m studies.bench_solver") -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog,
                                 description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=float, nargs="+", default=list(SIZES),
                    help="mesh sizes in m (default 2e-3 1e-3 5e-4)")
@@ -434,8 +434,8 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
+def main(argv: list[str] | None = None, prog: str = "python -m studies.bench_solver") -> int:
+    args = _parser(prog).parse_args(argv)
     failure_threads = args.failure_threads
     if args.quick:
         # a coarse mesh, ~200 timed steps, the run to failure on 1 thread (seconds even on

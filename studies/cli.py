@@ -39,10 +39,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 from pathlib import Path
 
 import shapes
+from fdem.scene import MESH_SIZE
 from shapes.table2 import TABLE2_GROUPS
 
 from .libraries import write_libraries
@@ -51,20 +53,29 @@ DEMO_GROUPS = ("Rd=0.5", "Rd=0.7", "Rd=0.9")
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m studies", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m studies", description=__doc__.splitlines()[0],
+                                epilog=EXIT_CODES,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    p.add_argument("--debug", action="store_true",
+                   help="show the Python traceback of an error (default: a one-line message)")
     sub = p.add_subparsers(dest="command", required=True)
 
-    d = sub.add_parser("demo", help="small default job (a few particles, figure, table)")
-    d.add_argument("--out", type=Path, default=Path("demo-output"))
+    d = sub.add_parser("demo", help="small default job (a few particles, figure, table)",
+                       description="The README's main job: three roundness groups of Table 2, "
+                       "n particles each, crushed and summarised; an interrupted demo resumes.")
+    d.add_argument("--out", type=Path, default=Path("demo-output"),
+                   help="output folder (default demo-output)")
     d.add_argument("-n", type=int, default=4, help="particles per group (default 4)")
     d.add_argument("--mesh-size", type=float, default=2e-3,
                    help="mesh size of the crushing tests, m (default 2e-3)")
+    _add_progress(d)
 
     t = sub.add_parser("table2", help="Table 2 of seed 003: 9 groups x 20 particles crushed",
                        description="Table 2 of seed 003: the nine groups x n particles "
                        "crushed (fdem.SANDSTONE, platen friction 0.5) as a sweep; an "
-                       "interrupted run resumes.")
+                       "interrupted run resumes.", epilog=EXIT_CODES,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("--out", type=Path,
                    help="output folder (default table2-output, or table2-libraries with "
                         "--libraries-only)")
@@ -72,7 +83,7 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--mesh-size", type=float, default=1e-3,
                    help="mesh size of the crushing tests, m (default 1e-3)")
     t.add_argument("--tolerance", type=float, default=0.05,
-                   help="library tolerance of eq 25 (default 0.05)")
+                   help="library tolerance of eq 25, relative (default 0.05)")
     _add_run_options(t)
     t.add_argument("--libraries-only", action="store_true",
                    help="only generate the nine libraries, their figures and particles.csv")
@@ -80,7 +91,8 @@ def _parser() -> argparse.ArgumentParser:
     s = sub.add_parser("sweep", help="run a sweep file (TOML): every particle of every group "
                        "crushed with every solver setting",
                        description="Run or resume a sweep file (TOML; see "
-                       "studies/sweeps/*.toml and the studies.sweep docstring).")
+                       "studies/sweeps/*.toml and the studies.sweep docstring).",
+                       epilog=EXIT_CODES, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("file", type=Path, help="sweep file (.toml)")
     s.add_argument("--out", type=Path, help="output folder (default <file name>-output)")
     _add_run_options(s)
@@ -89,45 +101,70 @@ def _parser() -> argparse.ArgumentParser:
                        description="Crush one particle between rigid platens (fdem.crush, "
                        "fdem.SANDSTONE); write its result file and print its measures.")
     source = c.add_mutually_exclusive_group(required=True)
-    source.add_argument("--library", type=Path, help="a library file (.npz) ...")
+    source.add_argument("--library", type=Path,
+                        help="a library file (.npz) ... (one of the two is required)")
     source.add_argument("--contour", type=Path,
-                        help="... or a contour file: .npy or text, (n, 2) x y in metres")
+                        help="... or a contour file: .npy or text, (n, 2) x y in metres "
+                             "(required if no --library)")
     c.add_argument("--index", type=int, default=0, help="particle of the library (default 0)")
-    c.add_argument("--mesh-size", type=float, default=1e-3, help="m (default 1e-3)")
+    c.add_argument("--mesh-size", type=float, default=MESH_SIZE,
+                   help=f"mesh size, m (default {MESH_SIZE:g})")
     c.add_argument("--friction", type=float, default=0.5,
                    help="Coulomb coefficient of the platens (default 0.5, as in the demo)")
-    c.add_argument("--speed", type=float, help="top platen speed, m/s (default: fdem's)")
-    c.add_argument("--damping", type=float, help="fraction of critical (default: fdem's)")
+    c.add_argument("--speed", type=float,
+                   help=f"top platen speed, m/s (default {_default('platen_speed'):g}, "
+                        "fdem's)")
+    c.add_argument("--damping", type=float,
+                   help=f"fraction of critical damping (default {_default('damping'):g}, "
+                        "fdem's)")
     c.add_argument("--strain", type=float,
                    help="stop at this platen strain (default: fdem's stop, 5 %% strain or "
                         "the force down to half its first major peak)")
     c.add_argument("--out", type=Path, default=Path("crush.npz"),
                    help="result file (default crush.npz)")
+    _add_progress(c)
 
-    lib = sub.add_parser("library", help="one library for given targets")
-    lib.add_argument("--EI", type=float, required=True)
-    lib.add_argument("--Rd", type=float, required=True)
-    lib.add_argument("--Rg", type=float, required=True)
-    lib.add_argument("-n", type=int, default=20)
-    lib.add_argument("--tolerance", type=float, default=0.05)
-    lib.add_argument("--seed", type=int, default=0)
+    lib = sub.add_parser("library", help="one library for given targets",
+                         description="One particle library (inverse Monte Carlo, seed 003 "
+                         "section 2.4) for targets EI, Rd, Rg: a .npz file and a table.")
+    lib.add_argument("--EI", type=float, required=True,
+                     help="target elongation index, minimum / maximum Feret diameter "
+                          f"({_range('EI_RANGE')})")
+    lib.add_argument("--Rd", type=float, required=True,
+                     help=f"target roundness, eq 13 ({_range('RD_RANGE')})")
+    lib.add_argument("--Rg", type=float, required=True,
+                     help=f"target roughness, eq 14 ({_range('RG_RANGE')})")
+    lib.add_argument("-n", type=int, default=20, help="particles (default 20)")
+    lib.add_argument("--tolerance", type=float, default=0.05,
+                     help="largest relative error of each index, eq 25 (default 0.05)")
+    lib.add_argument("--seed", type=int, default=0, help="library seed, >= 0 (default 0)")
+    lib.add_argument("--area", type=float, default=shapes.DEFAULT_AREA,
+                     help=f"area of every particle, m^2 (default {shapes.DEFAULT_AREA:.4g}, "
+                          "a 50 mm disc's)")
     lib.add_argument("--out", type=Path, required=True, help="library file (.npz)")
-    lib.add_argument("--figure", type=Path, help="also draw the library to this image")
+    lib.add_argument("--figure", type=Path, help="also draw the library to this image "
+                                                 "(.png, .pdf, ...; default none)")
+    _add_progress(lib)
 
-    w = sub.add_parser("weibull", help="Weibull fits of a sweep table's strengths, per group")
+    w = sub.add_parser("weibull", help="Weibull fits of a sweep table's strengths, per group",
+                       description="Weibull fits of a column of a sweep table, per group: "
+                       "rank regression (eqs 27-29) and maximum likelihood.")
     w.add_argument("table", type=Path, help="results.csv of a sweep (or its folder)")
     w.add_argument("--column", default="crushing_strength",
-                   help="column to fit (default crushing_strength)")
-    w.add_argument("--confidence", type=float, default=0.90)
+                   help="column to fit, in its unit (default crushing_strength, Pa)")
+    w.add_argument("--confidence", type=float, default=0.90,
+                   help="confidence of the bounds on the modulus, in (0, 1) (default 0.90)")
 
     r = sub.add_parser("report", help="a sweep table beside seed 003: statistics, findings, "
-                                      "figures")
+                                      "figures",
+                       description="A sweep table beside seed 003: per-group statistics, "
+                       "the F_D-strength line, the paper's findings, figures.")
     r.add_argument("table", type=Path, help="results.csv of a sweep (or its folder)")
     r.add_argument("--out", type=Path, required=True, help="folder for report.md and figures")
     r.add_argument("--disc", action="store_true",
                    help="also crush the disc of the same area with the table's settings "
                         "(the paper's reference)")
-    r.add_argument("--title", default="Table 2")
+    r.add_argument("--title", default="Table 2", help="title of the report (default Table 2)")
 
     sub.add_parser("bench", add_help=False,
                    help="solver speed: ns per element-step, threads, numpy baseline, compile, "
@@ -141,78 +178,143 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def _default(name: str):
+    import inspect
+
+    import fdem
+
+    return inspect.signature(fdem.compression_scene).parameters[name].default
+
+
+def _range(name: str) -> str:
+    low, high = getattr(shapes.fourier, name)
+    return f"{low:g} to {high:g}"
+
+
+def _add_progress(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--no-progress", action="store_true",
+                        help="no progress bar on stderr (there is none when stderr is not "
+                             "a terminal)")
+
+
 def _add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--workers", type=int,
                         help="local worker processes (default: the number of cores; 0: in "
                              "this process)")
     parser.add_argument("--scheduler",
-                        help="address of a Dask scheduler (tcp://host:8786): run there")
+                        help="address of a Dask scheduler (tcp://host:8786): run there "
+                             "(default: local processes)")
     parser.add_argument("--no-progress", action="store_true",
-                        help="no progress line on stderr")
+                        help="no progress bar on stderr (off too when stderr is not a "
+                             "terminal: one line per case then)")
+
+
+#: Exit codes of every subcommand (also in the README).
+EXIT_CODES = """exit codes:
+  0  done (the demo: always, once it ran)
+  1  some cases failed (their rows hold the error), a run went unstable, or an
+     internal error
+  2  bad input: an argument, a sweep file, a missing or damaged file
+  130 interrupted (Ctrl-C); what was finished is kept"""
+
+#: Errors that mean the input is wrong: a one-line message and exit code 2.
+_BAD_INPUT = (shapes.ShapesError, ValueError, OSError, ImportError)
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    if argv[:1] == ["bench"]:
-        from .bench_solver import main as bench
+    debug = argv[:1] == ["--debug"]
+    modules = {"bench": "bench_solver", "accuracy": "accuracy", "stability": "stability"}
+    name = argv[debug] if len(argv) > debug else None
+    if name in modules:
+        import functools
+        import importlib
 
-        return bench(argv[1:])
-    if argv[:1] == ["accuracy"]:
-        from .accuracy import main as accuracy
-
-        return accuracy(argv[1:])
-    if argv[:1] == ["stability"]:
-        from .stability import main as stability
-
-        return stability(argv[1:])
+        entry = importlib.import_module(f"studies.{modules[name]}").main
+        return _guarded(functools.partial(entry, argv[debug + 1:],
+                                          prog=f"python -m studies {name}"), debug)
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
+    return _guarded(lambda: _command(args), args.debug)
+
+
+def _guarded(command, debug: bool) -> int:
+    """Run ``command``; an error becomes one line on stderr and an exit code
+    (:data:`EXIT_CODES`), with its traceback only if ``debug``."""
+    import fdem
+
     try:
-        if args.command == "demo":
-            from .demo import crush_libraries, summarise
+        return command()
+    except KeyboardInterrupt:
+        if debug:
+            raise
+        print("interrupted; what was finished is kept (run the same command to resume)",
+              file=sys.stderr)
+        return 130
+    except Exception as error:
+        if debug:
+            raise
+        bad_input = isinstance(error, _BAD_INPUT) and not isinstance(error,
+                                                                     fdem.InstabilityError)
+        text = " ".join(str(error).split()) or type(error).__name__
+        if isinstance(error, OSError) and error.filename is not None:
+            text = f"{error.filename}: {error.strerror or text}"
+        ours = isinstance(error, fdem.FdemError | shapes.ShapesError | RuntimeError)
+        internal = "" if bad_input or ours else (
+            f"internal error ({type(error).__name__}; --debug shows the traceback): ")
+        print(f"error: {internal}{text}", file=sys.stderr)
+        return 2 if bad_input else 1
 
-            groups = [g for g in TABLE2_GROUPS if g.name in DEMO_GROUPS]
-            libs = write_libraries(args.out, groups, n=args.n)
-            _summary(libs, args.out)
-            summarise(args.out, crush_libraries(args.out, libs, mesh_size=args.mesh_size))
-        elif args.command == "table2" and args.libraries_only:
-            out = args.out or Path("table2-libraries")
-            libs = write_libraries(out, TABLE2_GROUPS, n=args.n, tolerance=args.tolerance)
-            _summary(libs, out)
-        elif args.command == "table2":
-            from .sweep import table2_sweep
 
-            sweep = table2_sweep(n=args.n, mesh_size=args.mesh_size, tolerance=args.tolerance)
-            _run(sweep, args.out or Path("table2-output"), args)
-        elif args.command == "sweep":
-            from .sweep import load_sweep
+def _command(args) -> int:
+    """Run the parsed subcommand; its exit code."""
+    progress = not getattr(args, "no_progress", False)
+    if args.command == "demo":
+        from .demo import crush_libraries, summarise
 
-            _run(load_sweep(args.file), args.out or Path(f"{args.file.stem}-output"), args)
-        elif args.command == "crush":
-            return _crush(args)
-        elif args.command == "weibull":
-            _weibull(args)
-        elif args.command == "report":
-            _report(args)
-        elif args.command == "library":
-            lib = shapes.generate_library(args.EI, args.Rd, args.Rg, args.n,
-                                          tolerance=args.tolerance, seed=args.seed)
-            lib.save(args.out)
-            if args.figure:
-                shapes.plot_library(lib).savefig(args.figure, dpi=120)
-            _summary({f"EI={args.EI:g} Rd={args.Rd:g} Rg={args.Rg:g}": lib}, args.out)
-    except (ValueError, ImportError) as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:  # a busy output folder, an unreachable scheduler, a bug
-        print(f"error: {e}", file=sys.stderr)
-        return 1
+        if not (math.isfinite(args.mesh_size) and args.mesh_size > 0.0):
+            # before three libraries are generated for nothing
+            raise shapes.InvalidInputError(f"--mesh-size {args.mesh_size:g}: a mesh size is "
+                                           "a positive length in metres")
+        groups = [g for g in TABLE2_GROUPS if g.name in DEMO_GROUPS]
+        libs = write_libraries(args.out, groups, n=args.n, progress=progress)
+        _summary(libs, args.out)
+        summarise(args.out, crush_libraries(args.out, libs, mesh_size=args.mesh_size,
+                                            progress=progress))
+    elif args.command == "table2" and args.libraries_only:
+        out = args.out or Path("table2-libraries")
+        libs = write_libraries(out, TABLE2_GROUPS, n=args.n, tolerance=args.tolerance,
+                               progress=progress)
+        _summary(libs, out)
+    elif args.command == "table2":
+        from .sweep import table2_sweep
+
+        sweep = table2_sweep(n=args.n, mesh_size=args.mesh_size, tolerance=args.tolerance)
+        return _run(sweep, args.out or Path("table2-output"), args)
+    elif args.command == "sweep":
+        from .sweep import load_sweep
+
+        return _run(load_sweep(args.file), args.out or Path(f"{args.file.stem}-output"), args)
+    elif args.command == "crush":
+        return _crush(args, progress)
+    elif args.command == "weibull":
+        _weibull(args)
+    elif args.command == "report":
+        _report(args)
+    elif args.command == "library":
+        lib = shapes.generate_library(args.EI, args.Rd, args.Rg, args.n,
+                                      tolerance=args.tolerance, seed=args.seed,
+                                      area=args.area, progress=progress)
+        lib.save(args.out)
+        if args.figure:
+            shapes.plot_library(lib).savefig(args.figure, dpi=120)
+        _summary({f"EI={args.EI:g} Rd={args.Rd:g} Rg={args.Rg:g}": lib}, args.out)
     return 0
 
 
-def _run(sweep, out: Path, args) -> None:
-    """Run a sweep and print its table per group."""
+def _run(sweep, out: Path, args) -> int:
+    """Run a sweep and print its table per group; 1 if some case failed, else 0."""
     from .sweep import read_table, run_sweep, summary_by_group
 
     done = run_sweep(sweep, out, workers=args.workers, scheduler=args.scheduler,
@@ -225,14 +327,20 @@ def _run(sweep, out: Path, args) -> None:
               f"{g['max_energy_error']:>16.3g}")
     print(f"{done.cases} cases: {done.run} run now ({done.wall_time:.0f} s), {done.skipped} "
           f"found done, {done.failed} failed (see the error column); table {done.table}")
+    return 1 if done.failed else 0
 
 
 def _weibull(args) -> None:
     import numpy as np
 
+    import fdem
+
     from .sweep import read_table
     from .weibull import fit_mle, fit_rank_regression
 
+    if not 0.0 < args.confidence < 1.0:
+        raise fdem.InvalidInputError(f"--confidence {args.confidence:g}: it must lie in "
+                                     "(0, 1)")
     rows = read_table(args.table)
     if rows and args.column not in rows[0]:
         raise ValueError(f"no column {args.column!r}; columns: {sorted(rows[0])}")
@@ -289,29 +397,35 @@ def _disc_reference(table: Path) -> float:
 def _load_contour(path: Path):
     import numpy as np
 
+    import fdem
+
     if path.suffix == ".npz":
-        raise ValueError(f"{path}: a .npz is read as a library: use --library {path}")
+        raise fdem.InvalidInputError(f"{path}: a .npz is read as a library: use --library "
+                                     f"{path}")
+    if not path.is_file():
+        raise fdem.DamagedFileError(f"{path} does not exist: expected a contour file (.npy or "
+                                    "text, (n, 2) x y in metres)")
     try:
         contour = (np.load(path, allow_pickle=False) if path.suffix == ".npy"
                    else np.loadtxt(path, delimiter="," if "," in path.read_text() else None))
-    except (OSError, ValueError) as error:
-        raise ValueError(f"cannot read the contour file {path}: {error}") from None
+    except (OSError, ValueError, EOFError) as error:
+        raise fdem.DamagedFileError(f"cannot read the contour file {path}: {error}") from None
     if contour.ndim != 2 or contour.shape[1] != 2:
-        raise ValueError(f"{path}: a contour is (n, 2) x y in metres, got shape "
-                         f"{contour.shape}")
+        raise fdem.InvalidInputError(f"{path}: a contour is (n, 2) x y in metres, got shape "
+                                     f"{contour.shape}")
     return contour
 
 
-def _crush(args) -> int:
+def _crush(args, progress: bool) -> int:
     import fdem
 
-    from .sweep import measures
+    from .sweep import MEASURE_UNITS, measures
 
     if args.library is not None:
         library = shapes.load_library(args.library)
         if not 0 <= args.index < len(library):
-            raise ValueError(f"--index {args.index}: {args.library} holds particles 0 to "
-                             f"{len(library) - 1}")
+            raise fdem.InvalidInputError(f"--index {args.index}: {args.library} holds "
+                                         f"particles 0 to {len(library) - 1}")
         contour = library.contours[args.index]
     else:
         contour = _load_contour(args.contour)
@@ -322,14 +436,12 @@ def _crush(args) -> int:
         options["damping"] = args.damping
     if args.strain is not None:
         options["stop"] = fdem.Stop(strain=args.strain)
-    try:
-        result = fdem.crush(contour, **options)
-    except fdem.InstabilityError as error:
-        print(f"error: {error}", file=sys.stderr)
-        return 1
+    result = fdem.crush(contour, progress=progress, **options)
     path = result.save(args.out)
+    print(f"{'measure':<26} {'value':>12}  unit")
     for name, value in measures(result).items():
-        print(f"{name:<24} {value:.6g}" if isinstance(value, float) else f"{name:<24} {value}")
+        shown = f"{value:.6g}" if isinstance(value, float) else str(value)
+        print(f"{name:<26} {shown:>12}  {MEASURE_UNITS.get(name, '')}")
     print(f"written to {path}")
     return 0
 

@@ -34,8 +34,11 @@ COLUMNS = ["group", "particle", "peak_is_fracture", "peak_force", "crushing_stre
 FRICTION = 0.5
 
 
-def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3) -> dict[str, list]:
-    """Crush every particle (platen friction :data:`FRICTION`); return the results by group."""
+def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3,
+                    progress: bool = False) -> dict[str, list]:
+    """Crush every particle (platen friction :data:`FRICTION`); return the results by group.
+
+    ``progress``: a bar per particle crushed (:func:`fdem.run`)."""
     out = Path(out_dir)
     (out / "results").mkdir(parents=True, exist_ok=True)
     results: dict[str, list] = {}
@@ -51,7 +54,8 @@ def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3) -> dict[s
                 except ValueError as error:
                     log.warning("crushing %s again: %s", path, error)
             if result is None:
-                result = fdem.crush(contour, mesh_size=mesh_size, friction=FRICTION)
+                result = fdem.crush(contour, mesh_size=mesh_size, friction=FRICTION,
+                                    progress=progress)
                 result.save(path)
             results[name].append(result)
             rows.append([name, i, result.peak_is_fracture, result.peak_force,

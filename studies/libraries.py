@@ -49,8 +49,11 @@ def write_libraries(
     n: int = 20,
     tolerance: float = 0.05,
     figures: bool = True,
+    progress: bool = False,
 ) -> dict[str, shapes.ParticleLibrary]:
-    """Generate (or reuse) one library per group in ``out_dir``; return them by name."""
+    """Generate (or reuse) one library per group in ``out_dir``; return them by name.
+
+    ``progress``: a bar per library generated (:func:`shapes.generate_library`)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     libraries = {}
@@ -60,8 +63,8 @@ def write_libraries(
         if lib is None:
             start = time.perf_counter()
             lib = shapes.generate_library(
-                group.EI, group.Rd, group.Rg, n, tolerance=tolerance, seed=group.seed
-            )
+                group.EI, group.Rd, group.Rg, n, tolerance=tolerance, seed=group.seed,
+                progress=progress)
             # write to a temporary name first: an interrupted save never looks finished
             tmp = path.with_suffix(".tmp.npz")
             lib.save(tmp)

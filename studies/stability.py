@@ -327,7 +327,8 @@ def _pair_call(which: int, law: str, remesh: bool = False) -> Callable[[Size], C
         else:
             small = PAIR_DIAMETERS[0]
             mesh = _mesh("disc", small, small / size.pair_ratio)
-            mesh = fdem.TriMesh(mesh.points * (d / small), mesh.triangles)
+            mesh = fdem.TriMesh(mesh.points * (d / small), mesh.triangles,
+                                size=None if mesh.size is None else mesh.size * d / small)
         options = {"mesh_size": h, "platen_speed": PLATEN_SPEED, "stop": PAIR_STOP}
         rock = fdem.SANDSTONE
         if law == "scaled":
@@ -697,18 +698,23 @@ def _print_scan(rows: list[dict]) -> None:
               f"{r['energy_error']:>9.2e}  {r['outcome']}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.stability", description=__doc__,
+def _parser(prog: str = "python -m studies.stability") -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=prog, description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--reduced", action="store_true",
                    help="10 mm particles and the size pair at d/h = 10 (the tests' size)")
-    p.add_argument("--out", type=Path, help="folder for stability.csv and table.md")
+    p.add_argument("--out", type=Path,
+                   help="folder for stability.csv and table.md (default: none, print only)")
     p.add_argument("--cases", nargs="+", choices=CASE_NAMES, metavar="NAME",
                    help=f"cases to run (default all): {', '.join(CASE_NAMES)}")
     p.add_argument("--dt-scan", type=float, nargs="+", metavar="FACTOR",
                    help="instead of the suite: the --cases (default: reference) at these "
                         "forced dt / limit")
-    args = p.parse_args(argv)
+    return p
+
+
+def main(argv: list[str] | None = None, prog: str = "python -m studies.stability") -> int:
+    args = _parser(prog).parse_args(argv)
     size = "reduced" if args.reduced else "full"
     if args.dt_scan:
         for case in args.cases or ["reference"]:

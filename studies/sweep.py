@@ -45,7 +45,8 @@ targets, library seed and tolerance, particle index, phase seed, the particle's 
 indices, setting index and, as ``solver.<keyword>``, the value of every keyword of
 :func:`fdem.compression_scene` the case ran with, defaults included), its measures
 (:func:`measures`), ``error`` (``"<ExceptionType>: message"`` for a case that failed, the
-measures then empty), ``result_file`` and ``crc32``, the CRC-32 of the rest of the line.
+measures then empty), ``result_file``, ``result_crc32`` (the CRC-32 of that file) and
+``crc32``, the CRC-32 of the rest of the line.
 
 Only the parent process writes to the output folder. A finished case's result file is
 written to a temporary name, synced and renamed; then its row is appended as one line in
@@ -54,8 +55,13 @@ ends with a newline and its checksum matches, so a line cut by a kill or a crash
 read as a row: :func:`read_table` drops it, and a resumed sweep truncates it before
 appending. A resumed sweep skips every case that has a row (a failed case included) and
 runs the others; a case that was running when the sweep was killed had no row and runs
-again. ``sweep.json`` records the sweep: resuming a folder with a different sweep is
-refused.
+again, and so does a case whose result file is missing or fails its CRC-32 (its row is
+dropped first). ``sweep.json`` records the sweep: resuming a folder with a different
+sweep is refused, with what differs.
+
+Before anything is written, :meth:`Sweep.validate` builds the scene of every solver
+setting on a small stand-in disc, so a setting out of its range (a negative mesh size or
+friction, say) is refused before any library is generated.
 """
 
 from __future__ import annotations
@@ -79,6 +85,7 @@ import sys
 import tempfile
 import threading
 import time
+import warnings
 import zlib
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
@@ -99,7 +106,7 @@ except ImportError:  # pragma: no cover - Windows
     fcntl = None
 
 __all__ = [
-    "Case", "Sweep", "SweepSummary", "TextProgress", "crush_options", "load_sweep",
+    "MEASURE_UNITS", "Case", "Sweep", "SweepSummary", "TextProgress", "crush_options", "load_sweep",
     "measures", "read_table", "run_sweep", "summary_by_group", "table2_sweep",
     "table_columns",
 ]
@@ -117,8 +124,8 @@ DESCRIPTION = "sweep.json"
 #: exception is a bug and stops the sweep (the rows written so far are kept).
 RECORDED_ERRORS = (fdem.FdemError, ValueError, ArithmeticError)
 
-#: Columns that change from run to run of the same case.
-TIMING_COLUMNS = ("wall_time",)
+#: Columns that change from run to run of the same case (the result file holds the times).
+TIMING_COLUMNS = ("wall_time", "compile_time", "result_crc32")
 
 _INPUT_COLUMNS = {
     "case_id": str, "group": str, "EI_target": float, "Rd_target": float, "Rg_target": float,
@@ -130,9 +137,12 @@ _MEASURE_COLUMNS = {
     "displacement_at_peak": float, "strain_at_peak": float, "peak_is_fracture": bool,
     "n_fragments": int, "elastic_energy_at_peak": float, "fractal_dimension_intact": float,
     "fractal_dimension_broken": float, "energy_balance_error": float, "dt": float,
-    "steps": int, "n_triangles": int, "wall_time": float, "stop_reason": str,
+    "steps": int, "n_triangles": int, "wall_time": float, "compile_time": float,
+    "stop_reason": str,
 }
-_TAIL_COLUMNS = {"error": str, "result_file": str}
+_TAIL_COLUMNS = {"error": str, "result_file": str, "result_crc32": str}
+# columns added since the first tables: an older table lacks them (read as empty)
+_ADDED_COLUMNS = frozenset({"compile_time", "result_crc32"})
 _CHECKSUM = "crc32"
 _GROUP_NAME = re.compile(r"[A-Za-z0-9._=+-]+")
 
@@ -203,14 +213,15 @@ def _as_kind(kind: str, value, where: str):
         if isinstance(value, str) and value in MATERIALS:
             return True, value
         if isinstance(value, str):
-            raise ValueError(f"{where} = {value!r}: unknown material; allowed: "
+            raise fdem.InvalidInputError(f"{where} = {value!r}: unknown material; allowed: "
                              f"{', '.join(sorted(MATERIALS))}")
         names = [name for name, rock in MATERIALS.items() if rock == value]
         if names:
             return True, names[0]
         if isinstance(value, fdem.Rock):
-            raise ValueError(f"{where}: a sweep records its material by name, so it must be "
-                             f"one of the constants {', '.join(sorted(MATERIALS))} of fdem")
+            raise fdem.InvalidInputError(
+                f"{where}: a sweep records its material by name, so it must be "
+                f"one of the constants {', '.join(sorted(MATERIALS))} of fdem")
         return False, None
     if kind in _TABLE_KINDS:
         # an option given as a table of a frozen dataclass's fields (fdem.Stop,
@@ -223,12 +234,12 @@ def _as_kind(kind: str, value, where: str):
         fields = _fields(cls)
         unknown = sorted(set(value) - set(fields))
         if unknown:
-            raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: "
+            raise fdem.InvalidInputError(f"{where}: unknown key {unknown[0]!r}; allowed: "
                              f"{', '.join(fields)}")
         try:
             return True, dataclasses.asdict(cls(**value))
         except (TypeError, ValueError) as error:
-            raise ValueError(f"{where}: {error}") from None
+            raise fdem.InvalidInputError(f"{where}: {error}") from None
     if kind == "dict" and isinstance(value, Mapping):
         return True, json.loads(json.dumps(dict(value)))
     if _is_list_kind(kind) and isinstance(value, list | tuple):
@@ -250,8 +261,9 @@ def _canonical(key: str, value, where: str):
         ok, canonical = _as_kind(kind, value, where)
         if ok:
             return canonical
-    raise ValueError(f"{where} must be {_kind_text(SOLVER_OPTIONS[key])}, got {value!r} "
-                     f"({_type_name(value)})")
+    raise fdem.InvalidInputError(
+        f"{where} must be {_kind_text(SOLVER_OPTIONS[key])}, got {value!r} "
+        f"({_type_name(value)})")
 
 
 def _alternatives(key: str, value, where: str) -> tuple:
@@ -259,25 +271,30 @@ def _alternatives(key: str, value, where: str) -> tuple:
     if key not in SOLVER_OPTIONS:
         close = difflib.get_close_matches(key, SOLVER_OPTIONS, n=1)
         hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise ValueError(f"unknown solver option {key!r}{hint}; allowed (the keywords of "
-                         f"fdem.compression_scene): {', '.join(sorted(SOLVER_OPTIONS))}")
+        raise fdem.InvalidInputError(
+            f"unknown solver option {key!r}{hint}; allowed (the keywords of "
+            f"fdem.compression_scene): {', '.join(sorted(SOLVER_OPTIONS))}")
     listy = any(_is_list_kind(kind) for kind in SOLVER_OPTIONS[key])
     grid = isinstance(value, list | tuple) and (
         not listy or (len(value) > 0 and all(isinstance(v, list | tuple) for v in value)))
     if not grid:
         return (_canonical(key, value, where),)
     if not value:
-        raise ValueError(f"{where} is an empty list: a grid needs at least one value")
+        raise fdem.InvalidInputError(f"{where} is an empty list: a grid needs at least one value")
     return tuple(_canonical(key, v, f"{where}[{i}]") for i, v in enumerate(value))
 
 
 def _canonical_default(key: str):
+    default = _SIGNATURE[key].default
+    if key == "mesh_size" and default is None:
+        # a sweep's particles are contours, meshed at fdem's default size
+        default = fdem.scene.MESH_SIZE
     try:
-        return _canonical(key, _SIGNATURE[key].default, f"default of {key}")
+        return _canonical(key, default, f"default of {key}")
     except ValueError:
         # a default no table cell can hold (a keyword added to fdem since): recorded as
         # its repr; a case that does not set it runs with the default itself
-        return repr(_SIGNATURE[key].default)
+        return repr(default)
 
 
 #: The canonical default of every solver option (what a case runs with if not given).
@@ -288,6 +305,10 @@ def _crush_options(settings: Mapping) -> dict:
     """Keyword arguments of :func:`fdem.crush` from canonical settings."""
     options = dict(settings)
     if "material" in options:
+        if options["material"] not in MATERIALS:
+            raise fdem.InvalidInputError(
+                f"material {options['material']!r} is not a material of fdem; allowed: "
+                f"{', '.join(sorted(MATERIALS))}")
         options["material"] = MATERIALS[options["material"]]
     for key, kind in (("stop", "Stop"), ("loading", "AdaptiveLoading")):
         if isinstance(options.get(key), Mapping):
@@ -308,40 +329,44 @@ def _group(item, where: str) -> TargetGroup:
         group = item
     elif isinstance(item, str):
         if item not in _TABLE2_BY_NAME:
-            raise ValueError(f"{where} = {item!r} is not a Table 2 group; allowed names: "
-                             f"{', '.join(_TABLE2_BY_NAME)} (or a table with name, EI, Rd, "
-                             "Rg and optionally seed)")
+            raise fdem.InvalidInputError(
+                f"{where} = {item!r} is not a Table 2 group; allowed names: "
+                f"{', '.join(_TABLE2_BY_NAME)} (or a table with name, EI, Rd, "
+                "Rg and optionally seed)")
         group = _TABLE2_BY_NAME[item]
     elif isinstance(item, Mapping):
         unknown = sorted(set(item) - set(_GROUP_KEYS))
         if unknown:
-            raise ValueError(f"{where}: unknown key {unknown[0]!r}; allowed: "
+            raise fdem.InvalidInputError(f"{where}: unknown key {unknown[0]!r}; allowed: "
                              f"{', '.join(_GROUP_KEYS)}")
         missing = [k for k in _GROUP_KEYS[:4] if k not in item]
         if missing:
-            raise ValueError(f"{where}: missing {', '.join(missing)} (a group needs name, EI, "
-                             "Rd, Rg; seed is optional)")
+            raise fdem.InvalidInputError(
+                f"{where}: missing {', '.join(missing)} (a group needs name, EI, "
+                "Rd, Rg; seed is optional)")
         if not isinstance(item["name"], str):
-            raise ValueError(f"{where}.name must be a string, got {item['name']!r}")
+            raise fdem.InvalidInputError(f"{where}.name must be a string, got {item['name']!r}")
         for key in ("EI", "Rd", "Rg"):
             value = item[key]
             if not isinstance(value, numbers.Real) or isinstance(value, bool):
-                raise ValueError(f"{where}.{key} must be a number, got {value!r} "
+                raise fdem.InvalidInputError(f"{where}.{key} must be a number, got {value!r} "
                                  f"({_type_name(value)})")
         seed = item.get("seed", shapes.seed_from_name(item["name"]))
         if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or seed < 0:
-            raise ValueError(f"{where}.seed must be an integer >= 0, got {seed!r}")
+            raise fdem.InvalidInputError(f"{where}.seed must be an integer >= 0, got {seed!r}")
         group = TargetGroup(item["name"], float(item["EI"]), float(item["Rd"]),
                             float(item["Rg"]), int(seed))
     else:
-        raise ValueError(f"{where} must be a Table 2 group name or a table, got {item!r}")
+        raise fdem.InvalidInputError(
+            f"{where} must be a Table 2 group name or a table, got {item!r}")
     if not _GROUP_NAME.fullmatch(group.name):
-        raise ValueError(f"{where}: group name {group.name!r} may hold only letters, digits "
-                         "and . _ = + - (it names files and case ids)")
+        raise fdem.InvalidInputError(
+            f"{where}: group name {group.name!r} may hold only letters, digits "
+            "and . _ = + - (it names files and case ids)")
     try:
         shapes.control_amplitudes(group.EI, group.Rd, group.Rg)
     except ValueError as error:
-        raise ValueError(f"{where} ({group.name}): {error}") from None
+        raise fdem.InvalidInputError(f"{where} ({group.name}): {error}") from None
     return group
 
 
@@ -428,24 +453,26 @@ class Sweep:
         try:
             groups = tuple(_group(g, f"groups[{i}]") for i, g in enumerate(groups))
         except TypeError:
-            raise ValueError(f"groups must be a list of group names or tables, got "
+            raise fdem.InvalidInputError(f"groups must be a list of group names or tables, got "
                              f"{self.groups!r}") from None
         if not groups:
-            raise ValueError("groups is empty: a sweep needs at least one target group")
+            raise fdem.InvalidInputError("groups is empty: a sweep needs at least one target group")
         names = [_file_stem(g.name) for g in groups]
         duplicated = sorted({name for name in names if names.count(name) > 1})
         if duplicated:
-            raise ValueError(f"groups: the names {duplicated} occur more than once (after "
-                             "'=' is read as '_' in file names)")
+            raise fdem.InvalidInputError(
+                f"groups: the names {duplicated} occur more than once (after "
+                "'=' is read as '_' in file names)")
         object.__setattr__(self, "groups", groups)
         n = self.n
         if not isinstance(n, numbers.Integral) or isinstance(n, bool) or n < 1:
-            raise ValueError(f"n must be an integer >= 1 (particles per group), got {n!r}")
+            raise fdem.InvalidInputError(
+                f"n must be an integer >= 1 (particles per group), got {n!r}")
         object.__setattr__(self, "n", int(n))
         tolerance = self.tolerance
         if (not isinstance(tolerance, numbers.Real) or isinstance(tolerance, bool)
                 or not 0.0 < tolerance < 1.0):
-            raise ValueError(f"tolerance must be a number in (0, 1), got {tolerance!r}")
+            raise fdem.InvalidInputError(f"tolerance must be a number in (0, 1), got {tolerance!r}")
         object.__setattr__(self, "tolerance", float(tolerance))
         solver = self.solver
         if isinstance(solver, Mapping):
@@ -454,8 +481,9 @@ class Sweep:
             try:
                 items = [(key, values) for key, values in solver]
             except (TypeError, ValueError):
-                raise ValueError(f"solver must be a table of fdem.compression_scene keywords, "
-                                 f"got {solver!r}") from None
+                raise fdem.InvalidInputError(
+                    f"solver must be a table of fdem.compression_scene keywords, "
+                    f"got {solver!r}") from None
         if not isinstance(solver, Mapping):
             # already normalised pairs (key, values): each values tuple is one grid
             items = [(key, list(values) if isinstance(values, tuple) else values)
@@ -469,16 +497,17 @@ class Sweep:
         """A sweep from the tables of a sweep file (see the module docstring)."""
         allowed = ("n", "tolerance", "groups", "solver")
         if not isinstance(data, Mapping):
-            raise ValueError(f"{source}: a sweep is a table, got {data!r}")
+            raise fdem.InvalidInputError(f"{source}: a sweep is a table, got {data!r}")
         unknown = sorted(set(data) - set(allowed))
         if unknown:
             close = difflib.get_close_matches(unknown[0], allowed, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise ValueError(f"{source}: unknown key {unknown[0]!r}{hint}; allowed: "
+            raise fdem.InvalidInputError(f"{source}: unknown key {unknown[0]!r}{hint}; allowed: "
                              f"{', '.join(allowed)}")
         solver = data.get("solver", {})
         if not isinstance(solver, Mapping):
-            raise ValueError(f"{source}: solver must be a table ([solver]), got {solver!r}")
+            raise fdem.InvalidInputError(
+                f"{source}: solver must be a table ([solver]), got {solver!r}")
         groups = data.get("groups", TABLE2_GROUPS)
         if groups == "table2":
             groups = TABLE2_GROUPS
@@ -486,7 +515,7 @@ class Sweep:
             return cls(groups=groups, n=data.get("n", PARTICLES_PER_GROUP), solver=solver,
                        tolerance=data.get("tolerance", 0.05))
         except ValueError as error:
-            raise ValueError(f"{source}: {error}") from None
+            raise fdem.InvalidInputError(f"{source}: {error}") from None
 
     def settings(self) -> list[dict]:
         """The solver settings of the grid, in order: the product of the keys' values."""
@@ -509,6 +538,34 @@ class Sweep:
                     yield Case(f"{group.name}/s{s:0{setting_width}d}/{i:0{particle_width}d}",
                                group, i, s, tuple(setting.items()))
 
+    def validate(self) -> None:
+        """Build the scene of every solver setting on a stand-in disc (ten mesh sizes
+        across) and raise :class:`fdem.InvalidInputError` naming the setting for any value
+        the real case would refuse. A time step the stand-in finds unstable is left to the
+        real particle, whose limit differs."""
+        for i, setting in enumerate(self.settings()):
+            options = _crush_options(setting)  # what Case.options gives its cases
+            h = options.get("mesh_size", SOLVER_DEFAULTS["mesh_size"])
+            diameter = (10.0 * h if isinstance(h, numbers.Real) and math.isfinite(h)
+                        and 0.0 < h < 1.0 else 1e-2)
+            stand_in = shapes.disc(diameter, 64)
+            try:
+                if isinstance(h, numbers.Real) and h > 0.0 and fdem.mesh.expected_elements(
+                        shapes.DEFAULT_AREA, h) > fdem.mesh.MAX_ELEMENTS:
+                    # the stand-in is small: the particles' own size sets the count
+                    raise fdem.InvalidInputError(
+                        f"mesh_size {h:g} m would give the sweep's particles more than "
+                        f"{fdem.mesh.MAX_ELEMENTS:,} triangles (fdem.mesh.MAX_ELEMENTS)")
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", UserWarning)  # the stand-in's size
+                    # the stable step is computed (and a given dt checked) on first access
+                    _ = fdem.compression_scene(stand_in, **options).time_step
+            except fdem.UnstableTimeStepError:
+                continue
+            except (fdem.FdemError, ValueError, TypeError) as error:
+                raise fdem.InvalidInputError(
+                    f"solver setting {i} ({setting or 'the defaults'}): {error}") from None
+
     def describe(self) -> dict:
         """JSON-ready description (``sweep.json``): groups with seeds, n, solver grid."""
         return {
@@ -530,16 +587,19 @@ def _read_toml(path: Path) -> dict:
     try:
         with open(path, "rb") as handle:
             return tomllib.load(handle)
-    except tomllib.TOMLDecodeError as error:
-        raise ValueError(f"{path} is not valid TOML: {error}") from None
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as error:
+        raise fdem.InvalidInputError(f"{path} is not valid TOML: {error}") from None
 
 
 def load_sweep(path) -> Sweep:
     """Read a sweep file (TOML, see the module docstring).
 
-    Raises ``ValueError`` naming the key that is wrong and what is allowed.
+    Raises :class:`fdem.InvalidInputError` naming the key that is wrong and what is
+    allowed, or that the file does not exist or is not TOML.
     """
     path = Path(path)
+    if not path.is_file():
+        raise fdem.InvalidInputError(f"{path} does not exist: expected a sweep file (.toml)")
     return Sweep.from_mapping(_read_toml(path), source=str(path))
 
 
@@ -558,6 +618,17 @@ def table2_sweep(n: int = PARTICLES_PER_GROUP, mesh_size: float = 1e-3,
 
 # --- one case, in a worker ----------------------------------------------------------------
 
+#: Unit of each of :func:`measures` (per unit thickness in 2D; "" for counts and flags).
+MEASURE_UNITS = {
+    "peak_force": "N/m", "crushing_strength": "Pa", "brazilian_strength": "Pa",
+    "displacement_at_peak": "m", "strain_at_peak": "", "peak_is_fracture": "",
+    "n_fragments": "", "elastic_energy_at_peak": "J/m", "fractal_dimension_intact": "",
+    "fractal_dimension_broken": "", "energy_balance_error": "relative", "dt": "s",
+    "steps": "", "n_triangles": "", "wall_time": "s", "compile_time": "s",
+    "stop_reason": "",
+}
+
+
 def measures(result) -> dict:
     """The measures of a run that a sweep records (the columns of the same names).
 
@@ -565,8 +636,12 @@ def measures(result) -> dict:
     ``displacement_at_peak`` (m), ``strain_at_peak``, ``peak_is_fracture``,
     ``n_fragments``, ``elastic_energy_at_peak`` (J/m), the fractal dimensions of the
     particle intact and broken, ``energy_balance_error``, ``dt`` (s), ``steps``,
-    ``n_triangles``, ``wall_time`` (s, the run only) and ``stop_reason``.
+    ``n_triangles``, ``wall_time`` (s, the run only), ``compile_time`` (s, numba
+    compiling kernels) and ``stop_reason``.
     """
+    if not isinstance(result, fdem.Result):
+        raise fdem.InvalidInputError(f"result must be an fdem.Result, got "
+                                     f"{type(result).__name__}")
     return {
         "peak_force": result.peak_force,
         "crushing_strength": result.crushing_strength,
@@ -583,6 +658,7 @@ def measures(result) -> dict:
         "steps": result.steps,
         "n_triangles": result.scene.n_triangles,
         "wall_time": result.wall_time,
+        "compile_time": result.compile_time,
         "stop_reason": result.stop_reason,
     }
 
@@ -604,7 +680,7 @@ def _run_case(task: dict) -> dict:
         if "contour" in task:
             particle = task["contour"]
         else:
-            particle = fdem.TriMesh(task["points"], task["triangles"])
+            particle = fdem.TriMesh(task["points"], task["triangles"], size=task["size"])
         result = fdem.crush(particle, **_crush_options(task["settings"]))
         values = measures(result)
         with tempfile.TemporaryDirectory() as folder:
@@ -623,7 +699,8 @@ def _premeshed(task: dict) -> dict:
     mesh = fdem.mesh_contour(task["contour"], settings["mesh_size"],
                              **(settings["mesh_options"] or {}))
     meshed = {k: v for k, v in task.items() if k != "contour"}
-    meshed.update(points=np.asarray(mesh.points), triangles=np.asarray(mesh.triangles))
+    meshed.update(points=np.asarray(mesh.points), triangles=np.asarray(mesh.triangles),
+                  size=mesh.size)
     return meshed
 
 
@@ -783,9 +860,10 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
     """Valid rows of a table, the byte offset after the last one, and whether an invalid
     last line (cut by a kill) was found after it.
 
-    ``older``: also read a table written before some solver keywords existed (its header
-    lacks only ``solver.`` columns); their cells are filled with the keyword's default,
-    which is what those cases ran with. Such a table can be read, not resumed.
+    ``older``: also read a table written before some solver keywords or measures existed
+    (its header lacks only ``solver.`` columns, ``compile_time`` or ``result_crc32``);
+    solver cells are filled with the keyword's default, which is what those cases ran
+    with, the others left empty. Such a table can be read, not resumed.
     """
     columns = table_columns()
     data = path.read_bytes()
@@ -794,13 +872,21 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
     have = header.split(",")
     missing = [c for c in columns if c not in have]
     readable = (older and not set(have) - set(columns) and have[-1] == columns[-1]
-                and all(c.startswith("solver.") for c in missing))
+                and all(c.startswith("solver.") or c in _ADDED_COLUMNS for c in missing))
     if header != ",".join(columns) and not readable:
+        if "case_id" not in have or "crc32" not in have:
+            shown = (f"its first line has no case_id and crc32 columns: {header[:60]!r}"
+                     if header.isprintable() else "it is a binary file")
+            raise fdem.DamagedFileError(f"{path} is not the results table of a sweep "
+                                        f"({shown})")
         differ = sorted(set(have) ^ set(columns))
-        raise ValueError(f"{path}: its header is not that of this version's results table "
-                         f"(columns differing: {differ[:6]}); move it away or use another "
-                         "output folder")
-    fill = {c: _cell(SOLVER_DEFAULTS[c.removeprefix("solver.")]) for c in missing}
+        action = ("it can be read, not resumed: move it away or use another output folder"
+                  if readable or not older else "it was written by another version")
+        raise fdem.DamagedFileError(
+            f"{path}: its header is not that of this version's results table "
+            f"(columns differing: {differ[:6]}); {action}")
+    fill = {c: "" if c in _ADDED_COLUMNS else _cell(SOLVER_DEFAULTS[c.removeprefix("solver.")])
+            for c in missing}
     order = [have.index(c) if c in have else c for c in columns[:-1]]
 
     def _decode_row(raw: bytes):
@@ -816,12 +902,14 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
         cells = None if newline < 0 else _decode_row(data[position:line_end])
         if cells is None:
             if cut:
-                raise ValueError(f"{path}: invalid line at byte {line_end} after another "
-                                 "invalid line: the table is damaged, not merely cut")
+                raise fdem.DamagedFileError(
+                    f"{path}: invalid line at byte {line_end} after another "
+                    "invalid line: the table is damaged, not merely cut")
             cut = True
         elif cut:
-            raise ValueError(f"{path}: an invalid line before byte {position} is followed by "
-                             "valid rows: the table is damaged, not merely cut by a kill")
+            raise fdem.DamagedFileError(
+                f"{path}: an invalid line before byte {position} is followed by "
+                "valid rows: the table is damaged, not merely cut by a kill")
         else:
             rows.append(cells)
             end = line_end + 1
@@ -830,7 +918,9 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
 
 
 class _Table:
-    """``results.csv`` opened for appending, its cut last line (if any) removed."""
+    """``results.csv`` opened for appending, its cut last line (if any) removed, and the
+    rows whose result file is missing or fails its CRC-32 dropped (their cases run
+    again)."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
@@ -841,6 +931,16 @@ class _Table:
             log.warning("%s: dropping a cut last line (the sweep was interrupted while "
                         "writing it); its case runs again", path)
             os.truncate(path, end)
+        damaged = _damaged_results(path.parent, rows)
+        if damaged:
+            for case_id, why in damaged.items():
+                log.warning("%s: the result file of %s %s; the case runs again", path,
+                            case_id, why)
+            kept = [cells for cells in rows if cells[0] not in damaged]
+            _write_atomic(path, (",".join(table_columns()) + "\n").encode()
+                          + b"".join(_encode(cells) for cells in kept))
+            rows = kept
+        self.damaged = sorted(damaged)
         error = table_columns().index("error")
         self.done = {cells[0] for cells in rows}
         self.failed = sum(1 for cells in rows if cells[error])
@@ -858,6 +958,31 @@ class _Table:
 
     def close(self) -> None:
         os.close(self.fd)
+
+
+def _file_crc32(path: Path) -> str:
+    checksum = 0
+    with open(path, "rb") as handle:
+        while chunk := handle.read(1 << 20):
+            checksum = zlib.crc32(chunk, checksum)
+    return f"{checksum:08x}"
+
+
+def _damaged_results(folder: Path, rows: list[list[str]]) -> dict[str, str]:
+    """Case id -> what is wrong, for each row whose result file is missing or whose CRC-32
+    is not the one its row recorded."""
+    columns = table_columns()
+    name, crc = columns.index("result_file"), columns.index("result_crc32")
+    damaged = {}
+    for cells in rows:
+        if not cells[name]:
+            continue  # a failed case: no file
+        path = folder / cells[name]
+        if not path.is_file():
+            damaged[cells[0]] = f"{cells[name]} is missing"
+        elif _file_crc32(path) != cells[crc]:
+            damaged[cells[0]] = f"{cells[name]} is damaged (its CRC-32 is not the row's)"
+    return damaged
 
 
 def _fsync_folder(folder: Path) -> None:
@@ -907,8 +1032,9 @@ def _typed(column: str, text: str):
 def read_table(path, typed: bool = True) -> list[dict]:
     """The rows of a sweep's ``results.csv`` (or of its folder), sorted by case id.
 
-    A cut last line (a sweep killed while writing it) is dropped with a warning; an invalid
-    line followed by valid ones raises ``ValueError``. A table of an earlier version that
+    A cut last line (a sweep killed while writing it) is dropped with a warning; a missing
+    file, another kind of file or an invalid line followed by valid ones raises
+    :class:`fdem.DamagedFileError`. A table of an earlier version that
     lacks solver keywords added since reads with their defaults. ``typed``: numbers, booleans and
     the solver settings as Python values (missing floats NaN, missing integers None);
     otherwise the cells as written. The ``crc32`` column is left out.
@@ -916,6 +1042,9 @@ def read_table(path, typed: bool = True) -> list[dict]:
     path = Path(path)
     if path.is_dir():
         path = path / TABLE
+    if not path.is_file():
+        raise fdem.DamagedFileError(f"{path} does not exist: expected a sweep's {TABLE} or "
+                                    "its folder")
     rows, _, cut = _scan(path, older=True)
     if cut:
         log.warning("%s: dropped a cut last line", path)
@@ -924,7 +1053,7 @@ def read_table(path, typed: bool = True) -> list[dict]:
     ids = [row["case_id"] for row in table]
     if len(set(ids)) != len(ids):
         twice = sorted({i for i in ids if ids.count(i) > 1})
-        raise ValueError(f"{path}: cases {twice[:5]} have more than one row (two sweeps "
+        raise fdem.DamagedFileError(f"{path}: cases {twice[:5]} have more than one row (two sweeps "
                          "wrote to one folder?)")
     if typed:
         table = [{column: _typed(column, text) for column, text in row.items()}
@@ -957,9 +1086,10 @@ class SweepSummary(NamedTuple):
 
 
 class TextProgress:
-    """A one-line progress report on a stream (stderr): cases done, failed, time left.
+    """Progress of a sweep on a stream (stderr): cases done, failed, time left.
 
-    On a terminal the line is rewritten in place; elsewhere one line per finished case.
+    On a terminal a bar (tqdm) with the time left from the cases run so far (cases found
+    done say nothing of the speed); elsewhere, for a log, one line per finished case.
     """
 
     def __init__(self, stream=None) -> None:
@@ -967,22 +1097,34 @@ class TextProgress:
         self.start = time.perf_counter()
         self.first = None
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.bar = None
+        self.failed = 0
 
     def __call__(self, done: int, total: int, row: Mapping | None) -> None:
         now = time.perf_counter()
-        if self.first is None:  # cases found done already say nothing of the speed
+        if self.first is None:
             self.first = (done, now)
+        failed = f" ({row['case_id']} failed)" if row and row.get("error") else ""
+        self.failed += bool(failed)
+        if self.tty:
+            if self.bar is None:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=total, initial=done, desc="sweep", unit="case",
+                                file=self.stream, dynamic_ncols=True)
+            self.bar.update(done - self.bar.n)
+            if self.failed:
+                self.bar.set_postfix(failed=self.failed)
+            if done == total:
+                self.bar.close()
+            return
         finished, since = done - self.first[0], now - self.first[1]
         left = (f", {_clock(since / finished * (total - done))} left" if finished and
                 done < total else "")
-        failed = f" ({row['case_id']} failed)" if row and row.get("error") else ""
-        line = f"sweep: {done}/{total} cases, {_clock(now - self.start)}{left}{failed}"
-        if self.tty:
-            end = "\n" if done == total else ""
-            self.stream.write(f"\r{line:<79}{end}")
-        elif row is not None or done == total:
-            self.stream.write(line + "\n")
-        self.stream.flush()
+        if row is not None or done == total:
+            self.stream.write(f"sweep: {done}/{total} cases, {_clock(now - self.start)}{left}"
+                              f"{failed}\n")
+            self.stream.flush()
 
 
 def _clock(seconds: float) -> str:
@@ -1006,15 +1148,29 @@ def _check_description(out: Path, sweep: Sweep) -> None:
     path = out / DESCRIPTION
     description = json.loads(json.dumps(sweep.describe()))
     if path.exists():
-        stored = json.loads(path.read_text())
+        try:
+            stored = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, ValueError) as error:
+            raise fdem.DamagedFileError(f"{path} cannot be read ({error}): move {out} away "
+                                        "or use another output folder") from None
+        if not isinstance(stored, dict):
+            raise fdem.DamagedFileError(f"{path} is not a sweep description")
         if stored != description:
-            differ = sorted(k for k in {*stored, *description}
-                            if stored.get(k) != description.get(k))
-            raise ValueError(f"{out} holds another sweep ({', '.join(differ)} differ, see "
-                             f"{path}); resume it with the same sweep or use another output "
-                             "folder")
+            changes = "; ".join(
+                f"{key}: {_short(stored.get(key))} -> {_short(description.get(key))}"
+                for key in sorted({*stored, *description})
+                if stored.get(key) != description.get(key))
+            raise fdem.InvalidInputError(
+                f"{out} holds another sweep (recorded in {path}); what changed: {changes}. "
+                f"To resume, give the sweep it was started with; to start afresh, delete "
+                f"{out} (or move it away) or give another output folder (--out)")
         return
     _write_atomic(path, (json.dumps(description, indent=1) + "\n").encode())
+
+
+def _short(value, width: int = 60) -> str:
+    text = json.dumps(value, sort_keys=True)
+    return text if len(text) <= width else text[:width - 3] + "..."
 
 
 def _libraries(folder: Path, sweep: Sweep) -> dict:
@@ -1024,7 +1180,7 @@ def _libraries(folder: Path, sweep: Sweep) -> dict:
         library = libraries[group.name]
         if (library.parameters.get("seed") != group.seed
                 or not np.array_equal(library.targets, group.targets)):
-            raise ValueError(f"{folder}: the library of {group.name} was generated for "
+            raise fdem.InvalidInputError(f"{folder}: the library of {group.name} was generated for "
                              f"targets {tuple(library.targets)} with seed "
                              f"{library.parameters.get('seed')}, not {group.targets} with seed "
                              f"{group.seed}; delete it or use another output folder")
@@ -1072,8 +1228,11 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None, scheduler: str |
 
     Raises
     ------
-    ValueError
-        If ``out`` holds another sweep or a damaged table.
+    fdem.InvalidInputError
+        If a solver setting is refused by :meth:`Sweep.validate` (nothing is written
+        then), or ``out`` holds another sweep.
+    fdem.DamagedFileError
+        If ``out`` holds a damaged table or sweep description.
     RuntimeError
         If another sweep is writing to ``out``.
 
@@ -1083,15 +1242,18 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None, scheduler: str |
     a script that calls this needs the ``if __name__ == "__main__":`` guard.
     """
     if not isinstance(sweep, Sweep):
-        raise ValueError(f"sweep must be a studies.sweep.Sweep, got {type(sweep).__name__}")
+        raise fdem.InvalidInputError(
+            f"sweep must be a studies.sweep.Sweep, got {type(sweep).__name__}")
     if scheduler is not None and client is not None:
-        raise ValueError("give a scheduler address or a client, not both")
+        raise fdem.InvalidInputError("give a scheduler address or a client, not both")
     if workers is not None and (scheduler is not None or client is not None):
-        raise ValueError("workers sets local processes; on a Dask cluster its own workers "
-                         "run the cases: give workers or a scheduler/client, not both")
+        raise fdem.InvalidInputError(
+            "workers sets local processes; on a Dask cluster its own workers "
+            "run the cases: give workers or a scheduler/client, not both")
     if workers is not None and (not isinstance(workers, numbers.Integral) or workers < 0):
-        raise ValueError(f"workers must be an integer >= 0, got {workers!r}")
+        raise fdem.InvalidInputError(f"workers must be an integer >= 0, got {workers!r}")
     start = time.perf_counter()
+    sweep.validate()  # before anything is written or generated
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / RESULTS).mkdir(exist_ok=True)
@@ -1138,6 +1300,7 @@ def _drive(backend, cases: Iterable[Case], libraries: dict, out: Path, table: _T
             # the result file first: a row in the table always has its file
             _write_atomic(out / RESULTS / case.file_name, outcome["result"])
             row["result_file"] = f"{RESULTS}/{case.file_name}"
+            row["result_crc32"] = f"{zlib.crc32(outcome['result']):08x}"
         table.append(row)
         report(row)
 
@@ -1180,7 +1343,13 @@ def summary_by_group(rows: Iterable[Mapping]) -> list[dict]:
     """Per group (in order of appearance): cases, failed, fracture peaks, mean crushing
     strength of the fracture peaks (Pa), mean fragments, largest energy balance error."""
     groups: dict[str, list] = {}
+    needed = ("group", "error", "crushing_strength", "peak_is_fracture", "n_fragments",
+              "energy_balance_error")
     for row in rows:
+        missing = [column for column in needed if column not in row]
+        if missing:
+            raise fdem.InvalidInputError(f"a row lacks the columns {missing}: give the rows "
+                                         "of read_table")
         groups.setdefault(row["group"], []).append(row)
     summary = []
     for name, members in groups.items():

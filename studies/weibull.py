@@ -21,6 +21,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fdem.errors import InvalidInputError
+
 __all__ = ["MaximumLikelihoodFit", "WeibullFit", "fit_mle", "fit_rank_regression",
            "mle_parameters", "survival_probabilities"]
 
@@ -35,20 +37,23 @@ def _strengths(values) -> np.ndarray:
     try:
         strengths = np.asarray(values, dtype=np.float64).ravel()
     except (TypeError, ValueError):
-        raise ValueError("strengths must be numbers") from None
+        raise InvalidInputError("strengths must be numbers") from None
     if len(strengths) < 3:
-        raise ValueError(f"a Weibull fit needs at least 3 strengths, got {len(strengths)}")
+        raise InvalidInputError(f"a Weibull fit needs at least 3 strengths, got {len(strengths)}")
     if not np.all(np.isfinite(strengths)):
-        raise ValueError("strengths must be finite (a particle without a peak has no strength)")
+        raise InvalidInputError(
+            "strengths must be finite (a particle without a peak has no strength)")
     if np.any(strengths <= 0):
-        raise ValueError("strengths must be positive")
+        raise InvalidInputError("strengths must be positive")
     if np.all(strengths == strengths[0]):
-        raise ValueError("all strengths are equal: the Weibull modulus is undefined")
+        raise InvalidInputError("all strengths are equal: the Weibull modulus is undefined")
     return np.sort(strengths)
 
 
 def survival_probabilities(n: int) -> np.ndarray:
     """``P_s,i = 1 - i / (N + 1)`` for the ascending ranks ``i = 1..N`` (eq 29)."""
+    if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
+        raise InvalidInputError(f"n must be an integer >= 1, got {n!r}")
     return 1.0 - np.arange(1, n + 1) / (n + 1.0)
 
 
@@ -81,7 +86,17 @@ def mle_parameters(samples: np.ndarray, iterations: int = 60) -> tuple[np.ndarra
     ``pi / (sqrt 6 std(ln x))``, then ``sigma0 = mean(x^m)^(1/m)``; ``x`` is scaled by its
     largest value so that ``x^m`` cannot overflow.
     """
-    logs = np.log(np.atleast_2d(np.asarray(samples, dtype=np.float64)))
+    samples = np.atleast_2d(np.asarray(samples, dtype=np.float64))
+    if (samples.ndim != 2 or samples.shape[1] < 2 or not np.isfinite(samples).all()
+            or (samples <= 0.0).any()):
+        raise InvalidInputError(f"samples must be rows of at least 2 finite positive values, "
+                                f"got shape {samples.shape}")
+    if (samples.min(axis=1) == samples.max(axis=1)).any():
+        raise InvalidInputError("a row of samples has all values equal: its modulus is "
+                                "undefined")
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 1:
+        raise InvalidInputError(f"iterations must be an integer >= 1, got {iterations!r}")
+    logs = np.log(samples)
     top = logs.max(axis=1, keepdims=True)
     z = logs - top  # <= 0
     mean_z = z.mean(axis=1)
@@ -116,7 +131,7 @@ def fit_mle(strengths, confidence: float = 0.90) -> MaximumLikelihoodFit:
     """Maximum likelihood, unbiased modulus and two-sided bounds (ASTM C1239 practice)."""
     sigma = _strengths(strengths)
     if not 0.0 < confidence < 1.0:
-        raise ValueError(f"confidence must lie in (0, 1), got {confidence}")
+        raise InvalidInputError(f"confidence must lie in (0, 1), got {confidence}")
     m_values, s_values = mle_parameters(sigma[None, :])
     m, sigma0 = float(m_values[0]), float(s_values[0])
     ratio, shift, unbiasing = _pivotal(len(sigma))

@@ -122,7 +122,8 @@ def test_truncated_file_is_rejected(small_library_file, tmp_path):
     data = small_library_file.read_bytes()
     cut = tmp_path / "cut.npz"
     cut.write_bytes(data[: len(data) // 2])
-    with pytest.raises(ValueError, match="truncated or not a particle library"):
+    with pytest.raises(shapes.DamagedFileError, match="cut.npz is truncated, corrupted or not "
+                                                      "a particle library"):
         shapes.load_library(cut)
 
 
@@ -138,18 +139,21 @@ def _rewrite_metadata(src, dst, change):
 def test_other_version_is_rejected(small_library_file, tmp_path):
     dst = tmp_path / "v99.npz"
     _rewrite_metadata(small_library_file, dst, lambda m: m.update(version=99))
-    with pytest.raises(ValueError, match=f"version 99.*reads version {FORMAT_VERSION}"):
+    with pytest.raises(shapes.DamagedFileError,
+                       match=f"version 99.*reads version {FORMAT_VERSION}.*newer version"):
         shapes.load_library(dst)
 
 
 def test_foreign_npz_is_rejected(tmp_path):
     p = tmp_path / "other.npz"
     np.savez(p, x=np.arange(3))
-    with pytest.raises(ValueError, match="not a particle library: missing"):
+    with pytest.raises(shapes.DamagedFileError, match="not a particle library file: it has no "
+                                                      "metadata"):
         shapes.load_library(p)
     q = tmp_path / "text.npz"
     q.write_text("hello")
-    with pytest.raises(ValueError, match="truncated or not a particle library"):
+    with pytest.raises(shapes.DamagedFileError, match="text.npz is not a particle library "
+                                                      "file: not a zip"):
         shapes.load_library(q)
 
 

@@ -275,7 +275,8 @@ def test_verbose_lets_gmsh_talk(capfd):
 def test_position_and_units_do_not_matter():
     here = fdem.mesh_contour(disc(0.005, 200), SIZE)
     far = fdem.mesh_contour(disc(0.005, 200) + [1000.0, -500.0], SIZE)
-    tiny = fdem.mesh_contour(disc(0.005, 200) * 1e-6, SIZE * 1e-6)
+    with pytest.warns(UserWarning, match=r"1e-08 m across .*DIAMETER_RANGE"):
+        tiny = fdem.mesh_contour(disc(0.005, 200) * 1e-6, SIZE * 1e-6)
     # Rounding of the shifted or scaled input moves vertices by ~1e-13 of the size, which
     # can flip a Delaunay decision: compare the mesh's figures, not its exact topology.
     for other, scale in ((far, 1.0), (tiny, 1e-12)):

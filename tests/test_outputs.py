@@ -53,10 +53,14 @@ def test_figures_are_written(tmp_path, crushed):
     import matplotlib
 
     matplotlib.use("Agg")
-    ax = fdem.plot.plot_crack_pattern(crushed)
-    ax.figure.savefig(tmp_path / "cracks.png")
-    ax = fdem.plot.plot_force_displacement(crushed)
-    ax.figure.savefig(tmp_path / "force.png")
+    from matplotlib.figure import Figure
+
+    figure = fdem.plot.plot_crack_pattern(crushed)
+    assert isinstance(figure, Figure)  # every plot_* function returns its Figure
+    figure.savefig(tmp_path / "cracks.png")
+    figure = fdem.plot.plot_force_displacement(crushed)
+    assert isinstance(figure, Figure)
+    figure.savefig(tmp_path / "force.png")
     assert (tmp_path / "cracks.png").stat().st_size > 1000
     assert (tmp_path / "force.png").stat().st_size > 1000
 

@@ -171,11 +171,11 @@ def test_result_round_trip(tmp_path, small_disc):
 def test_malformed_result_files_are_refused(tmp_path):
     bad = tmp_path / "bad.npz"
     bad.write_bytes(b"not a zip")
-    with pytest.raises(fdem.InvalidInputError, match="not an fdem result"):
+    with pytest.raises(fdem.DamagedFileError, match="bad.npz is not a result file: not a zip"):
         fdem.load_result(bad)
     other = tmp_path / "other.npz"
     np.savez(other, metadata=np.frombuffer(b'{"format": "x", "version": 1}', dtype=np.uint8))
-    with pytest.raises(fdem.InvalidInputError, match="format 'x'"):
+    with pytest.raises(fdem.DamagedFileError, match="format 'x'"):
         fdem.load_result(other)
 
 

@@ -301,6 +301,26 @@ def test_failed_cases_are_recorded_and_the_others_complete(tmp_path, caplog):
     # resuming a finished sweep repeats nothing, failed cases included
     again = run_sweep(sweep, out, workers=0, progress=False)
     assert (again.run, again.skipped, again.failed) == (0, 4, 2)
+    # the same sweep from the command line: some cases failed, so the exit code is 1
+    toml = tmp_path / "failing.toml"
+    toml.write_text('n = 1\ngroups = ["Rd=0.9"]\n[solver]\nmesh_size = 5e-3\n'
+                    'stop = { strain = 0.005 }\ndt = [1e-7, 1e-6]\n'
+                    'force_dt = [true, false]\n')
+    assert main(["sweep", str(toml), "--out", str(out), "--no-progress"]) == 1
+    # a result file deleted, another with one byte flipped: both cases run again, their
+    # rows replaced (not doubled), the failed ones kept
+    done = {row["case_id"]: out / row["result_file"] for row in rows if row["result_file"]}
+    done["Rd=0.9/s0/000"].unlink()
+    damaged = bytearray(done["Rd=0.9/s1/000"].read_bytes())
+    damaged[len(damaged) // 2] ^= 0xFF
+    done["Rd=0.9/s1/000"].write_bytes(bytes(damaged))
+    rerun = run_sweep(sweep, out, workers=0, progress=False)
+    assert (rerun.run, rerun.skipped, rerun.failed) == (2, 2, 2)
+    assert "Rd=0.9/s0/000" in caplog.text and "is missing" in caplog.text
+    assert "is damaged (its CRC-32 is not the row's)" in caplog.text
+    assert sorted(row["case_id"] for row in read_table(out)) == sorted(by_id)
+    for path in done.values():
+        assert fdem.load_result(path).steps > 0
     # a cut last line is dropped when read, and truncated when the sweep resumes
     table = out / "results.csv"
     size = table.stat().st_size
@@ -316,8 +336,24 @@ def test_failed_cases_are_recorded_and_the_others_complete(tmp_path, caplog):
     with pytest.raises(ValueError, match="damaged"):
         read_table(out)
     # another sweep in the same folder is refused before anything runs
-    with pytest.raises(ValueError, match=r"holds another sweep \(n differ"):
+    with pytest.raises(ValueError, match=r"holds another sweep .*what changed: n: 1 -> 2\. "
+                                         r"To resume.*to start afresh, delete"):
         run_sweep(Sweep(groups=["Rd=0.9"], n=2, solver=dict(sweep.solver)), out, workers=0)
+
+
+def test_a_bad_range_is_refused_before_any_library_is_made(tmp_path, capsys):
+    toml = tmp_path / "bad.toml"
+    toml.write_text('n = 1\ngroups = ["Rd=0.5"]\n[solver]\nmesh_size = 5e-3\n'
+                    'friction = [0.5, -0.2]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(toml), "--out", str(out)]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: solver setting 1 ({'mesh_size': 0.005, 'friction': -0.2}): friction must be "
+        "a non-negative finite number, got -0.2")
+    assert not out.exists()  # no folder, no library, no sweep.json to tie it to the bad file
+    toml.write_text(toml.read_text().replace("-0.2", "0.2"))
+    sweep = load_sweep(toml)
+    sweep.validate()  # the fixed file passes
 
 
 # --- command line --------------------------------------------------------------------------
