@@ -25,6 +25,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from shapes.polygon import DIAMETER_RANGE
+
 from .contour import DEFAULT_CORNER_ANGLE, _resampled, normalized_contour, polygon_area
 from .errors import InvalidInputError, InvalidMeshError, MeshingError
 
@@ -52,9 +54,6 @@ _MAX_SIZE_OVER_DIAMETER = 0.5
 #: (4,500 for the 50 mm particles of seed 003 at 1 mm; a million is about 0.07 mm there).
 MAX_ELEMENTS = 1_000_000
 
-#: Area-equivalent diameters (m) outside which :func:`mesh_contour` warns that the particle
-#: is of an unusual size (a contour in millimetres reads as 1000 times too large).
-DIAMETER_RANGE = (1e-4, 1.0)
 
 
 def _frozen(array: np.ndarray, dtype: type, name: str, columns: int | None) -> np.ndarray:

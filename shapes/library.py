@@ -24,6 +24,7 @@ import hashlib
 import json
 import logging
 import math
+import warnings
 import zipfile
 import zlib
 from dataclasses import dataclass, field
@@ -35,6 +36,7 @@ from . import fourier, indices
 from .errors import DamagedFileError, InvalidInputError
 from .fractal import fractal_dimension
 from .indices import Indices, measure_valid
+from .polygon import DIAMETER_RANGE
 from .progress import reporter
 
 log = logging.getLogger(__name__)
@@ -359,6 +361,13 @@ def generate_library(
     area = float(area)
     if not (math.isfinite(area) and area > 0.0):
         raise InvalidInputError(f"area = {area!r}: must be finite and > 0")
+    diameter, (low, high) = math.sqrt(4.0 * area / math.pi), DIAMETER_RANGE
+    if not low <= diameter <= high:
+        hint = ("if it is in square millimetres, divide it by 1e6 (lengths are in metres)"
+                if diameter > high else "lengths are in metres")
+        warnings.warn(f"area = {area:g} m^2 makes particles {diameter:.3g} m across, outside "
+                      f"{low:g}-{high:g} m (shapes.polygon.DIAMETER_RANGE): {hint}",
+                      UserWarning, stacklevel=2)
     n_harmonics = fourier.N_HARMONICS
     fourier.amplitudes_from_controls(0.0, 0.0, 0.0, n_harmonics, tail)  # validates tail
     if not (isinstance(n_points, (int, np.integer))

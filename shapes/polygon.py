@@ -36,6 +36,11 @@ OPEN_CONTOUR_RATIO = 3.0
 _PAIRS_PER_CHUNK = 1 << 18
 
 
+#: Area-equivalent diameters (m) of the particles this package is made for; outside them
+#: :func:`shapes.generate_library` and :func:`fdem.mesh_contour` warn (a contour or an area
+#: in millimetres reads as 1000 times too large).
+DIAMETER_RANGE = (1e-4, 1.0)
+
 #: Most vertices :func:`disc` makes.
 MAX_VERTICES = 1 << 20
 

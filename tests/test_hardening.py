@@ -46,6 +46,12 @@ def test_a_particle_of_unusual_size_warns_with_the_unit_hint():
         fdem.mesh_contour(DISC * 1000, 2.5)
 
 
+def test_a_library_area_in_square_millimetres_warns():
+    with pytest.warns(UserWarning, match="50 m across.*square millimetres, divide it by 1e6"):
+        shapes.generate_library(0.75, 0.9, 1e-4, 1, seed=2, n_points=512,
+                                area=shapes.DEFAULT_AREA * 1e6)
+
+
 def test_a_prebuilt_mesh_has_its_own_mesh_size(mesh):
     # a mesh that does not know the size it was made at: its median edge
     bare = fdem.TriMesh(mesh.points, mesh.triangles)
