@@ -12,6 +12,8 @@ from typing import NamedTuple
 
 import numpy as np
 
+from fdem.errors import InvalidInputError
+
 __all__ = ["FractalRelation", "fractal_strength_relation"]
 
 
@@ -24,6 +26,15 @@ class FractalRelation(NamedTuple):
     confidence: float
 
 
+def _check_bootstrap(confidence, resamples) -> None:
+    """Refuse a confidence outside (0, 1) or fewer than 100 bootstrap resamples."""
+    if isinstance(confidence, bool) or not isinstance(confidence, int | float) or not (
+            0.0 < confidence < 1.0):
+        raise InvalidInputError(f"confidence must lie in (0, 1), got {confidence!r}")
+    if isinstance(resamples, bool) or not isinstance(resamples, int) or resamples < 100:
+        raise InvalidInputError(f"resamples must be an integer >= 100, got {resamples!r}")
+
+
 def fractal_strength_relation(strengths, dimensions, confidence: float = 0.90,
                               resamples: int = 2000, seed: int = 0) -> FractalRelation:
     """Least-squares line ``F_D = slope sigma + intercept`` and its R^2.
@@ -31,19 +42,22 @@ def fractal_strength_relation(strengths, dimensions, confidence: float = 0.90,
     Pairs with a non-finite value are left out; at least 3 are needed. The slope interval
     is the percentile bootstrap over particles (``resamples`` draws, ``seed``).
     """
-    sigma = np.asarray(strengths, dtype=np.float64).ravel()
-    fd = np.asarray(dimensions, dtype=np.float64).ravel()
+    _check_bootstrap(confidence, resamples)
+    try:
+        sigma = np.asarray(strengths, dtype=np.float64).ravel()
+        fd = np.asarray(dimensions, dtype=np.float64).ravel()
+    except (TypeError, ValueError) as error:
+        raise InvalidInputError(f"strengths and dimensions must be numbers: {error}") from None
     if sigma.shape != fd.shape:
-        raise ValueError(f"strengths and dimensions differ in length ({sigma.size} and "
+        raise InvalidInputError(f"strengths and dimensions differ in length ({sigma.size} and "
                          f"{fd.size})")
     keep = np.isfinite(sigma) & np.isfinite(fd)
     sigma, fd = sigma[keep], fd[keep]
     if len(sigma) < 3:
-        raise ValueError(f"a line needs at least 3 particles with both values, got {len(sigma)}")
+        raise InvalidInputError(
+            f"a line needs at least 3 particles with both values, got {len(sigma)}")
     if np.ptp(sigma) == 0:
-        raise ValueError("all strengths are equal: the slope is undefined")
-    if not 0 < confidence < 1:
-        raise ValueError(f"confidence must lie in (0, 1), got {confidence}")
+        raise InvalidInputError("all strengths are equal: the slope is undefined")
     slope, intercept = np.polyfit(sigma, fd, 1)
     residual = fd - (slope * sigma + intercept)
     total = ((fd - fd.mean()) ** 2).sum()

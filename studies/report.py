@@ -25,7 +25,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .fractal import fractal_strength_relation
+from fdem.errors import InvalidInputError
+
+from .fractal import _check_bootstrap, fractal_strength_relation
 from .weibull import fit_mle, fit_rank_regression, survival_probabilities
 
 __all__ = ["GroupSummary", "PAPER", "bootstrap_interval", "findings", "group_summaries",
@@ -47,7 +49,11 @@ INDICES = ("EI", "Rd", "Rg")
 def bootstrap_interval(values, statistic=np.mean, confidence: float = 0.90,
                        resamples: int = 4000, seed: int = 0) -> tuple[float, float]:
     """Percentile bootstrap interval of ``statistic`` (one sample)."""
-    values = np.asarray(values, dtype=np.float64)
+    _check_bootstrap(confidence, resamples)
+    try:
+        values = np.asarray(values, dtype=np.float64).ravel()
+    except (TypeError, ValueError) as error:
+        raise InvalidInputError(f"values must be numbers: {error}") from None
     if len(values) < 2:
         return (math.nan, math.nan)
     rng = np.random.default_rng(seed)
@@ -95,7 +101,15 @@ def _groups(rows):
 
 
 def group_summaries(rows, confidence: float = 0.90, seed: int = 0) -> list[GroupSummary]:
-    """One summary per group, in the order the groups first appear."""
+    """One summary per group, in the order the groups first appear (``rows`` those of
+    :func:`studies.sweep.read_table`)."""
+    _check_bootstrap(confidence, 4000)
+    needed = ("group", "crushing_strength", "peak_is_fracture", "n_fragments",
+              "elastic_energy_at_peak", "fractal_dimension_intact", "fractal_dimension_broken")
+    for row in rows:
+        if not isinstance(row, dict) or any(column not in row for column in needed):
+            raise InvalidInputError(f"rows must be those of studies.sweep.read_table, with "
+                                    f"the columns {list(needed)}")
     summaries = []
     for name in _groups(rows):
         group = [r for r in rows if r["group"] == name]
@@ -124,6 +138,9 @@ def _by_index(summaries, index):
 
 def findings(summaries, confidence: float = 0.90, seed: int = 0) -> list[dict]:
     """The paper's qualitative findings against these results (module notes)."""
+    _check_bootstrap(confidence, 4000)
+    if not all(isinstance(s, GroupSummary) for s in summaries):
+        raise InvalidInputError("summaries must be those of group_summaries")
     out = []
 
     def extreme(index, field):

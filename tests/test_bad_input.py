@@ -27,13 +27,14 @@ import pytest
 
 import fdem
 import shapes
-from studies import cli, sweep, weibull
+from studies import cli, fractal, report, sweep, weibull
 
 OURS = (fdem.FdemError, shapes.ShapesError)
 
 #: Modules whose ``__all__`` is the public surface tried here.
 MODULES = {"fdem": fdem, "shapes": shapes, "fdem.io": fdem.io, "fdem.plot": fdem.plot,
-           "fdem.fields": fdem.fields, "studies.sweep": sweep, "studies.weibull": weibull}
+           "fdem.fields": fdem.fields, "studies.sweep": sweep, "studies.weibull": weibull,
+           "studies.report": report, "studies.fractal": fractal}
 
 #: Public classes that are records a function returns, not built from user input; their
 #: producers have rows.
@@ -50,6 +51,8 @@ RECORDS = {
     "studies.weibull.WeibullFit": "returned by fit_rank_regression",
     "studies.weibull.MaximumLikelihoodFit": "returned by fit_mle",
     "studies.sweep.TextProgress": "a progress printer; its stream is the caller's",
+    "studies.report.GroupSummary": "returned by group_summaries",
+    "studies.fractal.FractalRelation": "returned by fractal_strength_relation",
 }
 
 NAN, INF = math.nan, math.inf
@@ -492,6 +495,36 @@ def rows(f) -> dict[str, list]:
             ("3D", lambda: weibull.mle_parameters(np.ones((2, 2, 2)))),
             ("iterations 0", lambda: weibull.mle_parameters([[1.0, 2.0, 3.0]],
                                                             iterations=0)),
+        ],
+        # studies.report, studies.fractal
+        "studies.report.bootstrap_interval": [
+            ("confidence 0", lambda: report.bootstrap_interval([1.0, 2.0], confidence=0.0)),
+            ("resamples 0", lambda: report.bootstrap_interval([1.0, 2.0], resamples=0)),
+            ("strings", lambda: report.bootstrap_interval(["a", "b"])),
+        ],
+        "studies.report.group_summaries": [
+            ("rows without columns", lambda: report.group_summaries([{"group": "x"}])),
+            ("confidence 2", lambda: report.group_summaries([], confidence=2.0)),
+        ],
+        "studies.report.findings": [
+            ("not summaries", lambda: report.findings([1, 2])),
+        ],
+        "studies.report.write_report": [
+            ("missing table", lambda: report.write_report(f["folder"] / "none.csv",
+                                                          f["folder"] / "report")),
+            ("a library", lambda: report.write_report(f["good"]["library"],
+                                                      f["folder"] / "report")),
+        ],
+        "studies.fractal.fractal_strength_relation": [
+            ("lengths differ", lambda: fractal.fractal_strength_relation([1, 2, 3], [1, 2])),
+            ("two pairs", lambda: fractal.fractal_strength_relation([1, 2], [1.1, 1.2])),
+            ("equal strengths", lambda: fractal.fractal_strength_relation([2, 2, 2],
+                                                                          [1.1, 1.2, 1.3])),
+            ("confidence 1", lambda: fractal.fractal_strength_relation(
+                [1, 2, 3], [1.1, 1.2, 1.3], confidence=1.0)),
+            ("resamples 0", lambda: fractal.fractal_strength_relation(
+                [1, 2, 3], [1.1, 1.2, 1.3], resamples=0)),
+            ("strings", lambda: fractal.fractal_strength_relation(["a"] * 3, [1.0] * 3)),
         ],
         "studies.weibull.survival_probabilities": [
             ("n 0", lambda: weibull.survival_probabilities(0)),
