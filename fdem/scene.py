@@ -119,9 +119,10 @@ PLATEN_WIDTH = 2.0
 #: Mesh size (m) a contour is meshed at when none is given: 1 mm, the size of seed 003.
 MESH_SIZE = 1e-3
 
-#: Range of a given ``mesh_size`` relative to the median edge length of a pre-built mesh:
-#: inside it the given size is kept (the perturbed-mesh studies give the size they meshed
-#: at), outside it the size does not describe the mesh and is refused.
+#: Range of a given ``mesh_size`` relative to a pre-built mesh's own size (the size it was
+#: meshed at, else its median edge): inside it the given size is kept (the perturbed-mesh
+#: studies give the size they meshed at), outside it the size does not describe the mesh
+#: and is refused.
 MESH_SIZE_RANGE = (0.7, 1.4)
 
 #: Most history samples a run may keep (each sample holds some 30 numbers).
@@ -775,19 +776,19 @@ def _prebuilt_mesh_size(mesh, mesh_size) -> float:
     (:attr:`TriMesh.size`), else its median edge length; or ``mesh_size`` if that lies
     within :data:`MESH_SIZE_RANGE` of it."""
     if mesh.size is not None:
-        reference, what = mesh.size, "it was meshed at"
+        reference, what = mesh.size, "the size it was meshed at"
     else:
         tri = mesh.merged() if isinstance(mesh, CohesiveMesh) else mesh
-        reference, what = float(np.median(tri.edge_lengths)), "is its median edge"
+        reference, what = float(np.median(tri.edge_lengths)), "its median edge"
     if mesh_size is None:
         return reference
     h = _finite("mesh_size", mesh_size, positive=True)
     low, high = MESH_SIZE_RANGE
     if not low * reference <= h <= high * reference:
         raise InvalidInputError(
-            f"mesh_size {h:.4g} m does not describe this mesh: its size {reference:.4g} m "
-            f"{what}; give a size within {low:g}-{high:g} times that, or none (it is then "
-            "used)")
+            f"mesh_size {h:.4g} m does not describe this mesh, whose size is {reference:.4g} m "
+            f"({what}); give a size within {low:g}-{high:g} times that, or none (that size "
+            "is then used)")
     return h
 
 

@@ -65,7 +65,7 @@ def test_a_prebuilt_mesh_has_its_own_mesh_size(mesh):
     for h in (0.71 * median, 1.39 * median):
         assert fdem.compression_scene(bare, mesh_size=h).info["mesh_size"] == h
     for h in (0.69 * median, 1.41 * median, 1e-3 * median):
-        with pytest.raises(fdem.InvalidInputError, match="is its median edge"):
+        with pytest.raises(fdem.InvalidInputError, match=r"whose size is .* \(its median edge\)"):
             fdem.compression_scene(bare, mesh_size=h)
     assert fdem.compression_scene(fdem.insert_cohesive(bare)).info["mesh_size"] == median
     # a contour without a size is meshed at the declared default
@@ -85,7 +85,7 @@ def test_a_mesh_made_by_mesh_contour_keeps_its_size():
     assert fdem.compression_scene(mesh, mesh_size=1e-3).info["mesh_size"] == 1e-3
     cohesive = fdem.insert_cohesive(mesh)
     assert cohesive.size == 1e-3 and cohesive.merged().size == 1e-3
-    with pytest.raises(fdem.InvalidInputError, match="it was meshed at"):
+    with pytest.raises(fdem.InvalidInputError, match=r"\(the size it was meshed at\)"):
         fdem.compression_scene(cohesive, mesh_size=2e-3)
 
 
