@@ -36,11 +36,12 @@ from .materials import SANDSTONE, SANDSTONE_MOHR_COULOMB, CohesiveLaw, Elastic, 
 from .measures import Fragments, Peak, first_major_peak
 from .mesh import MeshQuality, TriMesh, mesh_contour
 from .result import Result, load_result
-from .scene import Scene, Stop, compression_scene
+from .scene import DEFAULTS, Scene, Stop, compression_scene
 from .solver import crush, run
 from .timestep import TimeStep
 
 __all__ = [
+    "DEFAULTS",
     "SANDSTONE",
     "SANDSTONE_MOHR_COULOMB",
     "AdaptiveLoading",

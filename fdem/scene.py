@@ -17,6 +17,7 @@ import math
 import warnings
 from dataclasses import asdict, dataclass, field
 from functools import cached_property
+from types import MappingProxyType
 
 import numpy as np
 import scipy.sparse as sp
@@ -132,6 +133,34 @@ MAX_HISTORY_POINTS = 1_000_000
 DAMPING_WARNING = 1.0
 #: Default stop: the force has fallen to half the first major peak, or 5 % platen strain.
 DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
+#: Default top platen speed (m/s): the accuracy report's choice, the fastest constant
+#: speed whose first major peak lies within 2 % of a converged slower reference, or within
+#: the spread over perturbed meshes, on the disc and the study particles at the default
+#: friction (``python -m studies.defaults``, ``docs/accuracy/defaults/defaults.md``).
+PLATEN_SPEED = 0.03
+#: Default Coulomb friction of the platens: between frictionless platens irregular
+#: particles tip over, the force peaking and falling without a crack; the friction
+#: question of ``docs/accuracy/defaults/defaults.md`` chooses it.
+PLATEN_FRICTION = 0.5
+#: Default fraction of critical damping (:attr:`Scene.damping`), the setting of the
+#: accuracy study's references.
+DAMPING = 0.1
+#: Default fraction of the stable time step (:attr:`Scene.safety`).
+SAFETY = 0.8
+
+#: The defaults of a crushing test, declared once: :class:`Scene`,
+#: :func:`compression_scene`, :func:`fdem.crush`, the command line and the studies read
+#: them from here (a study that sets another value says why).
+DEFAULTS = MappingProxyType({
+    "mesh_size": MESH_SIZE,
+    "platen_speed": PLATEN_SPEED,
+    "friction": PLATEN_FRICTION,
+    "damping": DAMPING,
+    "safety": SAFETY,
+    "fragment_penalty": FRAGMENT_PENALTY,
+    "corner_penalty": CORNER_PENALTY,
+    "stop": DEFAULT_STOP,
+})
 #: Compression, in units of ``tn0``, under which the copies of a corner may part
 #: elastically (by ``sigma / kn``, ``CORNER_COMPRESSION delta_n0``) before the corner window
 #: opens: the window starts at twice that at least (:attr:`Scene.handover`).
@@ -160,7 +189,8 @@ class Scene:
     damping : float
         Fraction of critical damping of the first compressional mode between the platens,
         ``omega_1 = pi c_p / H``, applied as mass-proportional damping
-        ``alpha = 2 damping omega_1`` on the velocity relative to a reference.
+        ``alpha = 2 damping omega_1`` on the velocity relative to a reference. Default
+        :data:`DAMPING` (0.1).
     damping_reference : "affine" or "mean"
         "affine": the platens' affine velocity field. It carries a steady load where the
         particle does not deform affinely (a disc loaded at two points: about 3 % of the
@@ -170,7 +200,10 @@ class Scene:
     friction : float
         Coulomb coefficient between particle and platens (flat ones or jaws: a
         tangential spring per contact node, :mod:`fdem.contact_kernels`); its dissipation
-        is the history's ``friction``.
+        is the history's ``friction``. Default :data:`PLATEN_FRICTION` (0.5): between
+        frictionless platens irregular particles tip over before they break, and the
+        peak of a disc is decided by which face fails first
+        (``docs/accuracy/defaults/defaults.md``).
     fragment_friction : float
         Coulomb coefficient between fragments: on the closed faces of failed cohesive
         elements (a tangential spring ``ks`` with Coulomb slip,
@@ -193,8 +226,8 @@ class Scene:
         :data:`PLATEN_WIDTH` times the particle's width, so that a fragment pushed out
         sideways by up to half a width stays between them.
     safety : float
-        Time step over the stable limit, in (0, 1]. A stiff platen may cut the step
-        further, to resolve its springs (:mod:`fdem.timestep`).
+        Time step over the stable limit, in (0, 1] (default :data:`SAFETY`, 0.8). A stiff
+        platen may cut the step further, to resolve its springs (:mod:`fdem.timestep`).
     dt : float, optional
         A user time step; refused above the stable limit unless ``force_dt``.
     energy_tolerance : float
@@ -271,10 +304,10 @@ class Scene:
     platen_speed: float
     platen_penalty: float
     stop: Stop = DEFAULT_STOP
-    damping: float = 0.0
-    friction: float = 0.0
+    damping: float = DAMPING
+    friction: float = PLATEN_FRICTION
     fragment_friction: float = 0.0
-    safety: float = 0.8
+    safety: float = SAFETY
     dt: float | None = None
     force_dt: bool = False
     energy_tolerance: float = 0.05
@@ -797,16 +830,16 @@ def compression_scene(
     material: Rock = SANDSTONE,
     mesh_size: float | None = None,
     *,
-    platen_speed: float = 0.03,
-    damping: float = 0.1,
-    friction: float = 0.0,
+    platen_speed: float = PLATEN_SPEED,
+    damping: float = DAMPING,
+    friction: float = PLATEN_FRICTION,
     fragment_friction: float = 0.0,
     stop: Stop = DEFAULT_STOP,
     outputs: tuple[str, ...] = (),
     cohesive: bool = True,
     cohesive_penalty: str | float = "table",
     platen_penalty: float | None = None,
-    safety: float = 0.8,
+    safety: float = SAFETY,
     dt: float | None = None,
     force_dt: bool = False,
     energy_tolerance: float = 0.05,
@@ -849,13 +882,14 @@ def compression_scene(
         keeps the penetration below about 1 % of h at the contact stresses of crushing.
 
     platen_speed : float
-        Top platen speed, m/s. The default 0.03 m/s is the fastest constant speed whose
-        first major peak lies within 2 % of the 0.01 m/s reference on the 50 mm disc and
-        on three Table 2 particles (``python -m studies accuracy``, ``docs/accuracy``): at
-        0.1 m/s one of them, an angular particle, peaks 44 % too high.
+        Top platen speed, m/s. The default (:data:`PLATEN_SPEED`, 0.03 m/s), at the other
+        defaults, peaks within 0.3-1.5 % of a 0.003 m/s reference on the 50 mm disc and
+        three Table 2 particles, against a spread of 0.2-2.1 % over perturbed meshes
+        (``python -m studies.defaults``, ``docs/accuracy/defaults/defaults.md``); at
+        0.1 m/s the angular one peaks 47 % too high.
 
-    The other parameters are those of :class:`Scene` (here ``damping`` defaults to 0.1,
-    relative to each node's running mean velocity).
+    The other parameters are those of :class:`Scene`; every crushing default is read
+    from :data:`DEFAULTS`.
     """
     if not isinstance(material, Rock):
         raise InvalidInputError(f"material must be an fdem.Rock (fdem.SANDSTONE, say), got "

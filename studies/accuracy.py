@@ -63,8 +63,8 @@ PARTICLES = ("disc", "EI=0.6/0", "Rd=0.5/0", "Rg=0.003/2")
 #: Constant platen speeds (m/s) and the reference speed.
 SPEEDS = (10.0, 3.0, 1.0, 0.3, 0.1, 0.03)
 REFERENCE_SPEED = 0.01
-#: Platen friction of every run (that of the Table 2 study).
-FRICTION = 0.5
+#: Platen friction of every run: the package default (that of the Table 2 study).
+FRICTION = fdem.DEFAULTS["friction"]
 #: Adaptive loadings tried: (slow, fast, onset) of fdem.AdaptiveLoading, which settles
 #: 5 periods before it searches the peak ...
 ADAPTIVE = ((0.03, 0.1, 0.5), (0.03, 0.3, 0.5), (0.03, 1.0, 0.5), (0.03, 0.3, 0.8),
@@ -93,10 +93,10 @@ class Setting:
     family: str
     particle: str
     platen_speed: float
-    mesh_size: float = 1e-3
+    mesh_size: float = fdem.DEFAULTS["mesh_size"]
     penalty: str = "table"
-    damping: float = 0.1
-    safety: float = 0.8
+    damping: float = fdem.DEFAULTS["damping"]
+    safety: float = fdem.DEFAULTS["safety"]
     loading: tuple | None = None
     perturbation: float = 0.0
     seed: int = 0
@@ -709,7 +709,11 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
              "`fdem.run` only, two runs side by side on the 2 cores, one numba thread each "
              "(at times beside a third process: the steps are the cost measure that does "
              "not depend on the load of the machine). Adaptive runs read "
-             "'fast m/s to QUADS onset, then slow m/s'.", ""]
+             "'fast m/s to QUADS onset, then slow m/s'.", "",
+             "These runs set damping, safety and friction explicitly and ran at the fragment "
+             "contact of their time (factors 1 and 0); the defaults as shipped, with a "
+             "converged reference and the spread over perturbed meshes, are in "
+             "[defaults/defaults.md](defaults/defaults.md) (`python -m studies.defaults`).", ""]
     main = [r for r in rows if r["mesh_size"] == 1e-3 and r["penalty"] == "table"
             and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
     spread = spreads(rows)

@@ -66,8 +66,10 @@ def measure(radius: float, mesh_size: float, zone: float, speed: float,
             shear_friction: float = 0.0, sides: int = 1024) -> dict:
     """The figures of one elastic-zone radius and Mohr-Coulomb coefficient (two runs)."""
     law = dataclasses.replace(fdem.SANDSTONE.cohesive, shear_friction=shear_friction)
+    # frictionless jaws: the contact-arc correction of the splitting stress (Hondros) is
+    # that of a radial, frictionless load
     options = dict(mesh_size=mesh_size, platen_speed=speed, platens="jaws", elastic_zone=zone,
-                   material=fdem.SANDSTONE.with_cohesive(law))
+                   material=fdem.SANDSTONE.with_cohesive(law), friction=0.0)
     contour = disc(radius, sides)
     start = time.perf_counter()
     first = fdem.crush(contour, stop=fdem.Stop(strain=0.03, first_failure=True), **options)

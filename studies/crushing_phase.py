@@ -70,8 +70,8 @@ BAND_MESHES = 5
 PERTURBATION = 0.01
 ENERGY_LIMIT = 0.02
 OVERLAP_LIMIT = 0.05
-MESH_SIZE = 1e-3
-FRICTION = 0.5
+MESH_SIZE = fdem.DEFAULTS["mesh_size"]
+FRICTION = fdem.DEFAULTS["friction"]
 
 
 def loading(post_peak: float) -> fdem.AdaptiveLoading:

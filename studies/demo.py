@@ -29,14 +29,11 @@ COLUMNS = ["group", "particle", "peak_is_fracture", "peak_force", "crushing_stre
            "energy_balance_error", "dt", "steps", "wall_time", "stop_reason"]
 
 
-#: Coulomb friction of the demo's platens: between frictionless platens irregular particles
-#: tip over before they break (a force peak without a crack).
-FRICTION = 0.5
-
 
 def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3,
                     progress: bool = False) -> dict[str, list]:
-    """Crush every particle (platen friction :data:`FRICTION`); return the results by group.
+    """Crush every particle (``fdem.crush``'s defaults but the mesh size); return the
+    results by group.
 
     ``progress``: a bar per particle crushed (:func:`fdem.run`)."""
     out = Path(out_dir)
@@ -54,8 +51,7 @@ def crush_libraries(out_dir, libraries: dict, mesh_size: float = 2e-3,
                 except ValueError as error:
                     log.warning("crushing %s again: %s", path, error)
             if result is None:
-                result = fdem.crush(contour, mesh_size=mesh_size, friction=FRICTION,
-                                    progress=progress)
+                result = fdem.crush(contour, mesh_size=mesh_size, progress=progress)
                 result.save(path)
             results[name].append(result)
             rows.append([name, i, result.peak_is_fracture, result.peak_force,

@@ -1,7 +1,10 @@
 """Crushing tests to the stop rule with fragment contact: fragments, interpenetration,
 energy, the Brazilian disc between curved jaws and the disc between flat platens.
 
-Measured (50 mm disc, SANDSTONE, 1 mm mesh, 0.1 m/s, default stop):
+Measured (50 mm disc, SANDSTONE, 1 mm mesh, 0.1 m/s, default stop, frictionless platens
+and jaws: the Brazilian arc correction is that of a radial, frictionless load, and the
+flat-platen figures below were measured so; the package default friction is tested in
+``test_disc_between_flat_platens_at_the_default_settings_overlaps_less_than_5_percent``):
 
 - jaws: first major peak 227 kN/m at a contact half-angle of 3.4 degrees; splitting stress
   2F/(pi d) = 2.89 MPa = 0.58 tn0 (the arc correction changes it by 0.1 %). Damage starts
@@ -119,10 +122,10 @@ def jaws():
     default stop (half the peak) comes about 10 um of platen travel before the two halves
     part."""
     disc = _disc(RADIUS)
-    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws",
+    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws", friction=0.0,
                        stop=fdem.Stop(strain=0.02, first_failure=True))
     return first, fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws",
-                             stop=fdem.Stop(strain=0.05, post_peak=0.25))
+                             friction=0.0, stop=fdem.Stop(strain=0.05, post_peak=0.25))
 
 
 def _failed_positions(result):
@@ -188,7 +191,7 @@ def test_brazilian_disc_with_mohr_coulomb_shear_strength_splits_from_the_centre_
     disc = _disc(RADIUS)
     law = fdem.SANDSTONE_MOHR_COULOMB.cohesive
     assert law == dataclasses.replace(fdem.SANDSTONE.cohesive, shear_friction=0.6)
-    options = dict(mesh_size=H, platen_speed=0.1, platens="jaws",
+    options = dict(mesh_size=H, platen_speed=0.1, platens="jaws", friction=0.0,
                    material=fdem.SANDSTONE_MOHR_COULOMB)
     first = fdem.crush(disc, stop=fdem.Stop(strain=0.03, first_failure=True), **options)
     result = fdem.crush(disc, stop=fdem.Stop(strain=0.03, post_peak=0.25), **options)
@@ -215,16 +218,16 @@ def test_brazilian_disc_with_mohr_coulomb_shear_strength_splits_from_the_centre_
 
 @pytest.fixture(scope="module")
 def flat():
-    """The 50 mm disc between flat platens at 0.1 m/s, to the default stop."""
-    return fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1)
+    """The 50 mm disc between frictionless flat platens at 0.1 m/s, to the default stop."""
+    return fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, friction=0.0)
 
 
 def test_disc_between_flat_platens_fails_locally_then_splits(flat):
     """The seed 003 arrangement: the first face fails under a platen (the contact is
     narrower than an element) while the disc is whole; at the stop it is in two parts."""
     disc = _disc(RADIUS)
-    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, stop=fdem.Stop(strain=0.02,
-                       first_failure=True))
+    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, friction=0.0,
+                       stop=fdem.Stop(strain=0.02, first_failure=True))
     y = _failed_positions(first)[:, 1]
     assert np.all(np.abs(y) > 0.8 * RADIUS)
     assert first.n_fragments == 1
@@ -244,8 +247,8 @@ def test_disc_between_flat_platens_overlaps_less_than_5_percent_at_the_default_c
     at the same peak, and the disc still splits in two."""
     assert (flat.scene.fragment_penalty, flat.scene.corner_penalty) == (
         fdem.scene.FRAGMENT_PENALTY, fdem.scene.CORNER_PENALTY) == (2.0, 2.0)
-    soft = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, fragment_penalty=1.0,
-                      corner_penalty=0.0)
+    soft = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, friction=0.0,
+                      fragment_penalty=1.0, corner_penalty=0.0)
     assert _deepest_overlaps(flat) < 0.05 * H
     assert _deepest_overlaps(flat) < 0.75 * _deepest_overlaps(soft)
     assert flat.peak_force == pytest.approx(soft.peak_force, rel=1e-3)

@@ -124,8 +124,8 @@ def test_a_peak_without_a_crack_is_not_a_fracture_peak():
     angle = 0.6
     rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     leaning = ellipse @ rotation.T
-    tipped = fdem.crush(leaning, mesh_size=0.3e-3, platen_speed=0.1, stop=fdem.Stop(strain=0.2,
-                        post_peak=0.5))
+    tipped = fdem.crush(leaning, mesh_size=0.3e-3, platen_speed=0.1, friction=0.0,
+                        stop=fdem.Stop(strain=0.2, post_peak=0.5))
     assert tipped.stop_reason == "post_peak" and tipped.peak.found
     assert not tipped.failed.any()
     assert not tipped.peak_is_fracture

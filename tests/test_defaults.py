@@ -1,0 +1,77 @@
+"""One set of crushing defaults (``fdem.DEFAULTS``), read by every place that sets one,
+and the default platen speed checked at the defaults as shipped."""
+
+import dataclasses
+import inspect
+
+import pytest
+
+import fdem
+import shapes
+from studies import accuracy, crushing_phase, sweep
+from studies.cli import _parser
+
+#: The keys of a crushing default that the builder and the scene declare as keywords.
+KEYWORDS = ("platen_speed", "friction", "damping", "safety", "fragment_penalty",
+            "corner_penalty", "stop")
+
+
+def test_the_declaration_holds_every_default_once():
+    assert set(fdem.DEFAULTS) == {"mesh_size", *KEYWORDS}
+    with pytest.raises(TypeError):
+        fdem.DEFAULTS["friction"] = 0.0  # read-only: a default changes in one place
+
+
+def test_the_builder_and_the_scene_read_the_declaration():
+    builder = inspect.signature(fdem.compression_scene).parameters
+    fields = {f.name: f.default for f in dataclasses.fields(fdem.Scene)}
+    for key in KEYWORDS:
+        assert builder[key].default == fdem.DEFAULTS[key], key
+        if key != "platen_speed":  # a Scene is given its speed
+            assert fields[key] == fdem.DEFAULTS[key], key
+    # the mesh size: None meshes a contour at the declared size
+    assert builder["mesh_size"].default is None
+    scene = fdem.compression_scene(shapes.disc(0.01))
+    assert scene.info["mesh_size"] == fdem.DEFAULTS["mesh_size"]
+    # fdem.crush has no defaults of its own: it passes everything to the builder
+    assert [p for p in inspect.signature(fdem.crush).parameters.values()
+            if p.default is not inspect.Parameter.empty] == [
+        inspect.signature(fdem.crush).parameters["progress"]]
+
+
+def test_the_command_line_and_the_studies_read_the_declaration():
+    args = _parser().parse_args(["crush", "--contour", "particle.npy"])
+    assert args.friction == fdem.DEFAULTS["friction"]
+    assert args.mesh_size == fdem.DEFAULTS["mesh_size"]
+    # unset: fdem's own defaults apply
+    assert args.speed is None and args.damping is None
+    for key in KEYWORDS:
+        assert sweep.SOLVER_DEFAULTS[key] == sweep._canonical(key, fdem.DEFAULTS[key], key), key
+    assert sweep.SOLVER_DEFAULTS["mesh_size"] == fdem.DEFAULTS["mesh_size"]
+    # Table 2 sets only the material and the mesh size; the rest is the declaration's
+    assert {key for key, _ in sweep.table2_sweep().solver} == {"material", "mesh_size"}
+    setting = accuracy.Setting("", "", 0.0)
+    assert (accuracy.FRICTION, setting.mesh_size, setting.damping, setting.safety) == (
+        fdem.DEFAULTS["friction"], fdem.DEFAULTS["mesh_size"], fdem.DEFAULTS["damping"],
+        fdem.DEFAULTS["safety"])
+    assert (crushing_phase.FRICTION, crushing_phase.MESH_SIZE) == (
+        fdem.DEFAULTS["friction"], fdem.DEFAULTS["mesh_size"])
+
+
+def test_the_default_speed_is_within_2_percent_of_a_run_three_times_slower():
+    """At the defaults as shipped (nothing passed but the speed of the slower run), a
+    20 mm disc on the default 1 mm mesh: the first major peak at the default speed lies
+    within 2 % of the one at a third of it. Between frictionless platens, the defaults
+    before platen friction 0.5, the same pair differs by 5.8 % (99.9 against 106.1 kN/m):
+    which face fails first decides that peak (``docs/accuracy/defaults/defaults.md``)."""
+    disc = shapes.disc(0.02)
+    default = fdem.crush(disc)
+    slower = fdem.crush(disc, platen_speed=fdem.DEFAULTS["platen_speed"] / 3.0)
+    assert default.scene.platen_speed == fdem.DEFAULTS["platen_speed"]
+    assert default.scene.friction == fdem.DEFAULTS["friction"]
+    assert default.peak_is_fracture and slower.peak_is_fracture
+    error = abs(default.peak_force - slower.peak_force) / slower.peak_force
+    print(f"peak {default.peak_force / 1e3:.2f} kN/m at {default.scene.platen_speed:g} m/s, "
+          f"{slower.peak_force / 1e3:.2f} at a third of it: {100 * error:.2f} %")
+    assert error < 0.02
+    assert max(default.energy_balance_error, slower.energy_balance_error) < 0.02
