@@ -13,7 +13,7 @@ from .fourier import (
     synthesize,
 )
 from .fractal import box_counting_dimension, fractal_dimension
-from .indices import Indices, measure
+from .indices import ROUGHNESS_READING, ROUGHNESS_READINGS, Indices, measure
 from .library import ParticleLibrary, generate_library, load_library, seed_from_name
 from .plot import plot_library
 from .polygon import disc
@@ -25,6 +25,8 @@ __all__ = [
     "InvalidInputError",
     "ShapesError",
     "DEFAULT_AREA",
+    "ROUGHNESS_READING",
+    "ROUGHNESS_READINGS",
     "Indices",
     "ParticleLibrary",
     "TABLE2_GROUPS",

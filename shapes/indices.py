@@ -24,13 +24,25 @@ Radial signal
     different index (Rd 0.17 instead of 0.70 on the same rough particle), not eq 13.
 
 Rg (eq 14)
-    RMS(r - r') / mean(r), r' the 5-point circular moving average of the M samples
-    (a window of 5/1024 of the outline). Its transfer function for harmonic n is
-    H_n = (1 + 2 cos(2 pi n/M) + 2 cos(4 pi n/M)) / 5, so a ripple a R sin(n theta)
-    on a circle of radius R gives Rg = a (1 - H_n) / sqrt(2). This light smoothing is
-    the one under which the regression F_16 = 90.86 Rg (eq 24) is nearly right for the
-    printed tail of eq 20 (measured F_16 / Rg about 80-85); a low-pass below n = 16
-    would make every Table 2 roughness unreachable.
+    RMS(r - r') / mean(r). The paper does not say what the outline r' is, and the choice
+    decides what a roughness target looks like; it is a named reading
+    (:data:`ROUGHNESS_READINGS`, default :data:`ROUGHNESS_READING`):
+
+    ``"moving_average"``
+        r' the 5-point circular moving average of the M samples (a window of 5/1024 of
+        the outline). Its transfer function for harmonic n is
+        H_n = (1 + 2 cos(2 pi n/M) + 2 cos(4 pi n/M)) / 5, so a ripple a R sin(n theta)
+        on a circle of radius R gives Rg = a (1 - H_n) / sqrt(2). Under this light
+        smoothing the regression F_16 = 90.86 Rg (eq 24) is nearly right for the printed
+        tail of eq 20 (measured F_16 / Rg about 80-85), probably what the paper
+        computed; Table 2's targets then make gear-like outlines (the n >= 16 band's
+        RMS is 1.8 mm on a 50 mm particle at Rg 0.002).
+    ``"lowpass"``
+        r' the outline of the polar harmonics n <= 15 (the one Rd is measured on), so
+        Rg is the RMS of the n >= 16 band of eq 20, the paper's own split of the
+        spectrum; a ripple a R sin(n theta), n >= 16, gives Rg = a / sqrt(2). Eq 24 then
+        overshoots about 39 times, and the library generator corrects F_16
+        multiplicatively (:mod:`shapes.library`).
 
 Rd (eq 13)
     On the low-pass outline (polar harmonics n <= 15, i.e. without the roughness band
@@ -57,8 +69,18 @@ from .polygon import area_centroid, normalized_contour
 N_SAMPLES = 1024
 #: Width of the circular moving average that defines r' for Rg.
 RG_WINDOW = 5
-#: Highest polar harmonic kept in the outline on which corners are found.
+#: Highest polar harmonic kept in the outline on which corners are found (and, under the
+#: "lowpass" roughness reading, in the outline r' of eq 14).
 RD_HARMONICS = 15
+#: The readings of the outline r' of eq 14 (module docstring).
+ROUGHNESS_READINGS = {
+    "moving_average": f"r' the {RG_WINDOW}-point circular moving average of r "
+                      f"({N_SAMPLES} angles)",
+    "lowpass": f"r' the outline of the polar harmonics n <= {RD_HARMONICS}",
+}
+#: The reading of :func:`measure`, :func:`shapes.generate_library` and the command line
+#: when none is given.
+ROUGHNESS_READING = "moving_average"
 
 
 @dataclass(frozen=True)
@@ -127,12 +149,30 @@ def radial_signal(contour: np.ndarray, n_samples: int = N_SAMPLES) -> RadialSign
     return RadialSignal(centre=centre, theta=phi, r=r)
 
 
-def roughness(signal: RadialSignal, window: int = RG_WINDOW) -> float:
-    """Rg = sqrt(mean((r - r')^2)) / mean(r), r' a circular moving average (eq 14)."""
+def check_reading(reading) -> str:
+    """``reading`` if it names a roughness reading, else :class:`InvalidInputError`."""
+    if not isinstance(reading, str) or reading not in ROUGHNESS_READINGS:
+        raise InvalidInputError(f"roughness reading {reading!r} is not one of "
+                                f"{sorted(ROUGHNESS_READINGS)} (shapes.ROUGHNESS_READINGS)")
+    return reading
+
+
+def reference_outline(signal: RadialSignal, reading: str = ROUGHNESS_READING) -> np.ndarray:
+    """The outline r'(theta) of eq 14 under ``reading``, at the signal's angles."""
     r = signal.r
-    half = window // 2
-    smooth = sum(np.roll(r, k) for k in range(-half, half + 1)) / window
-    return float(np.sqrt(np.mean((r - smooth) ** 2)) / r.mean())
+    if check_reading(reading) == "lowpass":
+        k = np.fft.fftfreq(r.size, d=1.0 / r.size)
+        spec = np.fft.fft(r)
+        spec[np.abs(k) > RD_HARMONICS] = 0.0
+        return np.fft.ifft(spec).real
+    half = RG_WINDOW // 2
+    return sum(np.roll(r, k) for k in range(-half, half + 1)) / RG_WINDOW
+
+
+def roughness(signal: RadialSignal, reading: str = ROUGHNESS_READING) -> float:
+    """Rg = sqrt(mean((r - r')^2)) / mean(r) (eq 14), r' of :func:`reference_outline`."""
+    r = signal.r
+    return float(np.sqrt(np.mean((r - reference_outline(signal, reading)) ** 2)) / r.mean())
 
 
 def _lowpass_outline(signal: RadialSignal, n_keep: int):
@@ -200,20 +240,22 @@ def roundness(signal: RadialSignal, n_keep: int = RD_HARMONICS) -> float:
     return float(radii.mean() / r_max)
 
 
-def measure(contour) -> Indices:
+def measure(contour, reading: str = ROUGHNESS_READING) -> Indices:
     """Elongation, roundness and roughness of a closed simple contour (eqs 12-14).
 
-    See the module docstring for the exact definitions. The contour is an (n, 2) array
-    in any unit, either orientation, closed implicitly.
+    See the module docstring for the exact definitions; ``reading`` names the outline r'
+    of eq 14 (:data:`ROUGHNESS_READINGS`). The contour is an (n, 2) array in any unit,
+    either orientation, closed implicitly.
     """
-    return measure_valid(normalized_contour(contour))
+    return measure_valid(normalized_contour(contour), check_reading(reading))
 
 
-def measure_valid(contour: np.ndarray) -> Indices:
+def measure_valid(contour: np.ndarray, reading: str = ROUGHNESS_READING) -> Indices:
     """:func:`measure` without validation, for contours already known to be simple."""
     # the indices are dimensionless: work on a centred unit-size copy so that far-off
     # or tiny coordinates do not cost precision in the centroid, Voronoi and inside tests
     contour = contour - contour.mean(axis=0)
     contour = contour / np.abs(contour).max()
     signal = radial_signal(contour)
-    return Indices(EI=elongation(contour), Rd=roundness(signal), Rg=roughness(signal))
+    return Indices(EI=elongation(contour), Rd=roundness(signal),
+                   Rg=roughness(signal, reading))

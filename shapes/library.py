@@ -13,6 +13,14 @@ fixed-point step T' <- T' + (T - SD) with the phases kept, up to ``corrections``
 before new phases are drawn. The offset T' - T of accepted particles is averaged over
 the library and starts the next particle, so later particles need fewer attempts.
 
+Under the "lowpass" roughness reading (:data:`shapes.indices.ROUGHNESS_READINGS`) the
+roughness is the RMS of the n >= 16 band, proportional to F_16, and eq 24 overshoots
+about 39 times: the additive step on Rg' then contracts by only about 1 - 1/39 per
+correction and the clip at Rg' = 0 stops it short. Under that reading the loop corrects
+F_16 itself multiplicatively, F_16' <- F_16' Rg / SD_Rg, which converges in one or two
+steps for a response proportional to F_16; the offset carried between particles is then
+log(F_16' / F_16(Rg)) for that component.
+
 Every contour measured counts as an attempt; the acceptance rate of a particle is
 1 / attempts. Each particle is regenerated exactly from its stored controls and phase
 seed by :meth:`ParticleLibrary.regenerate`.
@@ -126,6 +134,12 @@ class ParticleLibrary:
         seed = self.parameters.get("seed")
         return (f"ParticleLibrary(n={len(self)}, targets EI={t[0]:g} Rd={t[1]:g} Rg={t[2]:g}, "
                 f"{measured}, tolerance={self.parameters.get('tolerance')}, seed={seed})")
+
+    @property
+    def reading(self) -> str:
+        """The roughness reading the particles were measured under (a library written
+        before readings were named: "moving_average", the only one then)."""
+        return self.parameters.get("indices", {}).get("rg_reading", "moving_average")
 
     @property
     def acceptance_rate(self) -> np.ndarray:
@@ -310,6 +324,7 @@ def generate_library(
     corrections: int = 6,
     fractal_resolution: int = FRACTAL_RESOLUTION,
     progress=None,
+    reading: str = indices.ROUGHNESS_READING,
 ) -> ParticleLibrary:
     """Generate ``n`` particles whose indices are within ``tolerance`` of the targets.
 
@@ -333,12 +348,16 @@ def generate_library(
     progress : bool or callable, optional
         True: a bar with the time left on stderr (when it is a terminal); a callable is
         called as ``progress(done)`` with the particles accepted so far (of ``n``).
+    reading : str
+        The outline r' of the roughness, eq 14 (:data:`shapes.indices.ROUGHNESS_READINGS`),
+        under which the particles are measured and accepted; stored in the parameters.
 
     Returns
     -------
     ParticleLibrary
     """
     fourier.control_amplitudes(EI, Rd, Rg)  # domain check with the regressions' message
+    reading = indices.check_reading(reading)
     targets = np.array([EI, Rd, Rg], dtype=np.float64)
     if targets[2] <= 0.0 or targets[1] <= 0.0:
         raise InvalidInputError(
@@ -385,7 +404,7 @@ def generate_library(
             rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(k,)))
             row, used = _one_particle(
                 targets, offset, rng, tolerance, int(max_attempts), int(corrections),
-                n_points, area, n_harmonics, tail, k,
+                n_points, area, n_harmonics, tail, k, reading,
             )
             # running mean of the effective-target offsets that worked so far
             offset += (used - offset) / (k + 1)
@@ -415,6 +434,7 @@ def generate_library(
             "n_samples": indices.N_SAMPLES,
             "rg_window": indices.RG_WINDOW,
             "rd_harmonics": indices.RD_HARMONICS,
+            "rg_reading": reading,
         },
         "fractal": {"resolution": int(fractal_resolution), "offsets": FRACTAL_OFFSETS, "seed": 0},
         "package_version": _package_version(),
@@ -431,18 +451,56 @@ def generate_library(
     )
 
 
+#: Bounds of the corrected F_16 under the "lowpass" reading: above zero (a multiplicative
+#: step never reaches it) and at most eq 24's F_16 at the top of its domain.
+_F16_BOUNDS = (1e-9, fourier.control_amplitudes(1.0, 0.0, fourier.RG_RANGE[1])[2])
+
+
+def _start(targets, offset, reading):
+    """The corrected state a particle starts from: effective (EI', Rd', Rg'), or
+    (EI', Rd', F_16') under the "lowpass" reading."""
+    effective = np.clip(targets + offset, _LOWER, _UPPER)
+    if reading == "lowpass":
+        f16 = fourier.control_amplitudes(*targets)[2]
+        effective[2] = np.clip(f16 * math.exp(offset[2]), *_F16_BOUNDS)
+    return effective
+
+
+def _controls(state, reading):
+    if reading == "lowpass":
+        f2, f3, _ = fourier.control_amplitudes(state[0], state[1], 0.0)
+        return f2, f3, float(state[2])
+    return fourier.control_amplitudes(*state)
+
+
+def _corrected(state, targets, measured, reading):
+    """One fixed-point correction (module docstring)."""
+    out = np.clip(state + (targets - measured), _LOWER, _UPPER)
+    if reading == "lowpass":
+        out[2] = np.clip(state[2] * targets[2] / measured[2], *_F16_BOUNDS)
+    return out
+
+
+def _offset(state, targets, reading):
+    """The offset that :func:`_start` turns back into ``state``."""
+    offset = state - targets
+    if reading == "lowpass":
+        offset[2] = math.log(state[2] / fourier.control_amplitudes(*targets)[2])
+    return offset
+
+
 def _one_particle(targets, offset, rng, tolerance, max_attempts, corrections,
-                  n_points, area, n_harmonics, tail, k):
+                  n_points, area, n_harmonics, tail, k, reading):
     attempts = 0
     best = np.full(3, np.inf)
     while attempts < max_attempts:
         phase_seed = int(rng.integers(0, 2**63, dtype=np.int64))
         phases = fourier.random_phases(phase_seed, n_harmonics)
-        effective = np.clip(targets + offset, _LOWER, _UPPER)
+        effective = _start(targets, offset, reading)
         for _ in range(corrections):
             if attempts >= max_attempts:
                 break
-            controls = fourier.control_amplitudes(*effective)
+            controls = _controls(effective, reading)
             F = fourier.amplitudes_from_controls(*controls, n_harmonics, tail)
             try:
                 contour = fourier._polar_contour(F, phases, n_points, area)
@@ -450,7 +508,7 @@ def _one_particle(targets, offset, rng, tolerance, max_attempts, corrections,
                 break  # not star-shaped with these phases: draw new ones
             attempts += 1
             try:
-                measured = measure_valid(contour).as_array()
+                measured = measure_valid(contour, reading).as_array()
             except ValueError:
                 # star-shaped about the polar origin but not about the centroid, where
                 # eqs 13-14 are measured: rare (none in 1800 contours at the regression
@@ -461,8 +519,9 @@ def _one_particle(targets, offset, rng, tolerance, max_attempts, corrections,
                 best = err
             if np.all(err <= tolerance):
                 log.debug("particle %d accepted after %d attempts", k, attempts)
-                return (contour, controls, phase_seed, measured, attempts), effective - targets
-            effective = np.clip(effective + (targets - measured), _LOWER, _UPPER)
+                return ((contour, controls, phase_seed, measured, attempts),
+                        _offset(effective, targets, reading))
+            effective = _corrected(effective, targets, measured, reading)
     raise InvalidInputError(
         f"particle {k}: no contour within tolerance {tolerance} after {max_attempts} attempts "
         f"for targets EI={targets[0]}, Rd={targets[1]}, Rg={targets[2]}; best relative errors "

@@ -7,7 +7,7 @@ demo
     libraries, crushing tests (2 mm mesh), Weibull summary, tables and figures.
 table2
     Table 2 of seed 003 in full: the nine groups x 20 particles crushed on a 1 mm mesh
-    (``fdem.SANDSTONE``, platen friction 0.5) through :mod:`studies.sweep`
+    (``fdem.SANDSTONE``, the package's defaults) through :mod:`studies.sweep`
     (``--libraries-only``: only the nine libraries).
 sweep
     A sweep file (TOML, :mod:`studies.sweep`): libraries, every particle crushed with every
@@ -44,7 +44,7 @@ import sys
 from pathlib import Path
 
 import shapes
-from fdem.scene import MESH_SIZE
+from fdem.scene import DEFAULTS, MESH_SIZE
 from shapes.table2 import TABLE2_GROUPS
 
 from .libraries import write_libraries
@@ -73,7 +73,7 @@ def _parser() -> argparse.ArgumentParser:
 
     t = sub.add_parser("table2", help="Table 2 of seed 003: 9 groups x 20 particles crushed",
                        description="Table 2 of seed 003: the nine groups x n particles "
-                       "crushed (fdem.SANDSTONE, platen friction 0.5) as a sweep; an "
+                       "crushed (fdem.SANDSTONE, fdem's defaults) as a sweep; an "
                        "interrupted run resumes.", epilog=EXIT_CODES,
                        formatter_class=argparse.RawDescriptionHelpFormatter)
     t.add_argument("--out", type=Path,
@@ -109,13 +109,14 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--index", type=int, default=0, help="particle of the library (default 0)")
     c.add_argument("--mesh-size", type=float, default=MESH_SIZE,
                    help=f"mesh size, m (default {MESH_SIZE:g})")
-    c.add_argument("--friction", type=float, default=0.5,
-                   help="Coulomb coefficient of the platens (default 0.5, as in the demo)")
+    c.add_argument("--friction", type=float, default=DEFAULTS["friction"],
+                   help=f"Coulomb coefficient of the platens (default {DEFAULTS['friction']:g}, "
+                        "fdem's)")
     c.add_argument("--speed", type=float,
-                   help=f"top platen speed, m/s (default {_default('platen_speed'):g}, "
+                   help=f"top platen speed, m/s (default {DEFAULTS['platen_speed']:g}, "
                         "fdem's)")
     c.add_argument("--damping", type=float,
-                   help=f"fraction of critical damping (default {_default('damping'):g}, "
+                   help=f"fraction of critical damping (default {DEFAULTS['damping']:g}, "
                         "fdem's)")
     c.add_argument("--strain", type=float,
                    help="stop at this platen strain (default: fdem's stop, 5 %% strain or "
@@ -141,6 +142,10 @@ def _parser() -> argparse.ArgumentParser:
     lib.add_argument("--area", type=float, default=shapes.DEFAULT_AREA,
                      help=f"area of every particle, m^2 (default {shapes.DEFAULT_AREA:.4g}, "
                           "a 50 mm disc's)")
+    lib.add_argument("--reading", default=shapes.ROUGHNESS_READING,
+                     help="outline r' of the roughness, eq 14: "
+                          + ", ".join(f"{k} ({v})" for k, v in shapes.ROUGHNESS_READINGS.items())
+                          + f" (default {shapes.ROUGHNESS_READING})")
     lib.add_argument("--out", type=Path, required=True, help="library file (.npz)")
     lib.add_argument("--figure", type=Path, help="also draw the library to this image "
                                                  "(.png, .pdf, ...; default none)")
@@ -176,14 +181,6 @@ def _parser() -> argparse.ArgumentParser:
                    help="stability suite on stiff and extreme cases (options: "
                         "python -m studies stability --help)")
     return p
-
-
-def _default(name: str):
-    import inspect
-
-    import fdem
-
-    return inspect.signature(fdem.compression_scene).parameters[name].default
 
 
 def _range(name: str) -> str:
@@ -305,7 +302,8 @@ def _command(args) -> int:
     elif args.command == "library":
         lib = shapes.generate_library(args.EI, args.Rd, args.Rg, args.n,
                                       tolerance=args.tolerance, seed=args.seed,
-                                      area=args.area, progress=progress)
+                                      area=args.area, progress=progress,
+                                      reading=args.reading)
         lib.save(args.out)
         if args.figure:
             shapes.plot_library(lib).savefig(args.figure, dpi=120)

@@ -29,7 +29,7 @@ def _file_name(group: TargetGroup) -> str:
     return group.name.replace("=", "_")
 
 
-def _existing(path: Path, n: int, tolerance: float):
+def _existing(path: Path, n: int, tolerance: float, reading: str):
     if not path.exists():
         return None
     try:
@@ -38,7 +38,7 @@ def _existing(path: Path, n: int, tolerance: float):
         log.warning("regenerating %s: %s", path, e)
         return None
     p = lib.parameters
-    if len(lib) != n or p.get("tolerance") != tolerance:
+    if len(lib) != n or p.get("tolerance") != tolerance or lib.reading != reading:
         return None
     return lib
 
@@ -50,6 +50,7 @@ def write_libraries(
     tolerance: float = 0.05,
     figures: bool = True,
     progress: bool = False,
+    reading: str = shapes.ROUGHNESS_READING,
 ) -> dict[str, shapes.ParticleLibrary]:
     """Generate (or reuse) one library per group in ``out_dir``; return them by name.
 
@@ -59,12 +60,12 @@ def write_libraries(
     libraries = {}
     for group in groups:
         path = out / f"{_file_name(group)}.npz"
-        lib = _existing(path, n, tolerance)
+        lib = _existing(path, n, tolerance, reading)
         if lib is None:
             start = time.perf_counter()
             lib = shapes.generate_library(
                 group.EI, group.Rd, group.Rg, n, tolerance=tolerance, seed=group.seed,
-                progress=progress)
+                progress=progress, reading=reading)
             # write to a temporary name first: an interrupted save never looks finished
             tmp = path.with_suffix(".tmp.npz")
             lib.save(tmp)

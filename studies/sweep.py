@@ -12,6 +12,8 @@ Every key is optional::
 
     n = 20                          # particles per group (default 20, as in the paper)
     tolerance = 0.05                # of the libraries (eq 25)
+    reading = "moving_average"      # the outline r' of the roughness, eq 14
+                                    # (shapes.ROUGHNESS_READINGS; this is the default)
     groups = ["Rd=0.5", "Rd=0.9"]   # Table 2 names, or "table2" for all nine (the
                                     # default), or tables:
     # [[groups]]
@@ -129,7 +131,8 @@ TIMING_COLUMNS = ("wall_time", "compile_time", "result_crc32")
 
 _INPUT_COLUMNS = {
     "case_id": str, "group": str, "EI_target": float, "Rd_target": float, "Rg_target": float,
-    "library_seed": int, "tolerance": float, "particle": int, "phase_seed": int,
+    "library_seed": int, "tolerance": float, "rg_reading": str, "particle": int,
+    "phase_seed": int,
     "EI": float, "Rd": float, "Rg": float, "setting": int,
 }
 _MEASURE_COLUMNS = {
@@ -142,7 +145,8 @@ _MEASURE_COLUMNS = {
 }
 _TAIL_COLUMNS = {"error": str, "result_file": str, "result_crc32": str}
 # columns added since the first tables: an older table lacks them (read as empty)
-_ADDED_COLUMNS = frozenset({"compile_time", "result_crc32"})
+#: Columns added since the first tables, and the cell an older table's row reads there.
+_ADDED_COLUMNS = {"compile_time": "", "result_crc32": "", "rg_reading": "moving_average"}
 _CHECKSUM = "crc32"
 _GROUP_NAME = re.compile(r"[A-Za-z0-9._=+-]+")
 
@@ -430,6 +434,8 @@ class Sweep:
         module docstring). Normalised to a tuple of ``(keyword, values)`` pairs.
     tolerance : float
         Tolerance of the libraries (eq 25).
+    reading : str
+        The roughness reading of the libraries (:data:`shapes.ROUGHNESS_READINGS`).
 
     Examples
     --------
@@ -445,6 +451,7 @@ class Sweep:
     n: int = PARTICLES_PER_GROUP
     solver: Any = ()
     tolerance: float = 0.05
+    reading: str = shapes.ROUGHNESS_READING
 
     def __post_init__(self) -> None:
         groups = self.groups
@@ -474,6 +481,10 @@ class Sweep:
                 or not 0.0 < tolerance < 1.0):
             raise fdem.InvalidInputError(f"tolerance must be a number in (0, 1), got {tolerance!r}")
         object.__setattr__(self, "tolerance", float(tolerance))
+        try:
+            shapes.indices.check_reading(self.reading)
+        except shapes.InvalidInputError as error:
+            raise fdem.InvalidInputError(str(error)) from None
         solver = self.solver
         if isinstance(solver, Mapping):
             items = list(solver.items())
@@ -495,7 +506,7 @@ class Sweep:
     @classmethod
     def from_mapping(cls, data: Mapping, source: str = "sweep") -> Sweep:
         """A sweep from the tables of a sweep file (see the module docstring)."""
-        allowed = ("n", "tolerance", "groups", "solver")
+        allowed = ("n", "tolerance", "reading", "groups", "solver")
         if not isinstance(data, Mapping):
             raise fdem.InvalidInputError(f"{source}: a sweep is a table, got {data!r}")
         unknown = sorted(set(data) - set(allowed))
@@ -513,7 +524,8 @@ class Sweep:
             groups = TABLE2_GROUPS
         try:
             return cls(groups=groups, n=data.get("n", PARTICLES_PER_GROUP), solver=solver,
-                       tolerance=data.get("tolerance", 0.05))
+                       tolerance=data.get("tolerance", 0.05),
+                       reading=data.get("reading", shapes.ROUGHNESS_READING))
         except ValueError as error:
             raise fdem.InvalidInputError(f"{source}: {error}") from None
 
@@ -570,6 +582,8 @@ class Sweep:
         """JSON-ready description (``sweep.json``): groups with seeds, n, solver grid."""
         return {
             "format": FORMAT, "version": VERSION, "n": self.n, "tolerance": self.tolerance,
+            # only where it is not the default: folders written before it resume
+            **({} if self.reading == shapes.ROUGHNESS_READING else {"reading": self.reading}),
             "groups": [dataclasses.asdict(g) for g in self.groups],
             "solver": {key: list(values) for key, values in self.solver},
         }
@@ -605,15 +619,13 @@ def load_sweep(path) -> Sweep:
 
 def table2_sweep(n: int = PARTICLES_PER_GROUP, mesh_size: float = 1e-3,
                  tolerance: float = 0.05) -> Sweep:
-    """Table 2 of seed 003: the nine groups, ``fdem.SANDSTONE``, the demo's platen friction.
+    """Table 2 of seed 003: the nine groups, ``fdem.SANDSTONE``, the package's defaults
+    otherwise (:data:`fdem.DEFAULTS`: platen friction 0.5).
 
     The same sweep as ``studies/sweeps/table2.toml`` at the defaults.
     """
-    from .demo import FRICTION
-
     return Sweep(groups=TABLE2_GROUPS, n=n, tolerance=tolerance,
-                 solver={"material": "SANDSTONE", "mesh_size": mesh_size,
-                         "friction": FRICTION})
+                 solver={"material": "SANDSTONE", "mesh_size": mesh_size})
 
 
 # --- one case, in a worker ----------------------------------------------------------------
@@ -885,8 +897,8 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
         raise fdem.DamagedFileError(
             f"{path}: its header is not that of this version's results table "
             f"(columns differing: {differ[:6]}); {action}")
-    fill = {c: "" if c in _ADDED_COLUMNS else _cell(SOLVER_DEFAULTS[c.removeprefix("solver.")])
-            for c in missing}
+    fill = {c: _ADDED_COLUMNS[c] if c in _ADDED_COLUMNS
+            else _cell(SOLVER_DEFAULTS[c.removeprefix("solver.")]) for c in missing}
     order = [have.index(c) if c in have else c for c in columns[:-1]]
 
     def _decode_row(raw: bytes):
@@ -1175,7 +1187,7 @@ def _short(value, width: int = 60) -> str:
 
 def _libraries(folder: Path, sweep: Sweep) -> dict:
     libraries = write_libraries(folder, sweep.groups, n=sweep.n, tolerance=sweep.tolerance,
-                                figures=False)
+                                figures=False, reading=sweep.reading)
     for group in sweep.groups:
         library = libraries[group.name]
         if (library.parameters.get("seed") != group.seed
@@ -1194,7 +1206,8 @@ def _inputs(case: Case, library) -> dict:
         "case_id": case.case_id, "group": case.group.name, "EI_target": case.group.EI,
         "Rd_target": case.group.Rd, "Rg_target": case.group.Rg,
         "library_seed": library.parameters["seed"],
-        "tolerance": library.parameters["tolerance"], "particle": i,
+        "tolerance": library.parameters["tolerance"], "rg_reading": library.reading,
+        "particle": i,
         "phase_seed": int(library.phase_seeds[i]), "EI": measured[0], "Rd": measured[1],
         "Rg": measured[2], "setting": case.setting,
     }

@@ -360,6 +360,8 @@ def rows(f) -> dict[str, list]:
             ("nan", lambda: shapes.measure(np.full((64, 2), NAN))),
             ("self-intersecting", lambda: shapes.measure(bowtie)),
             ("empty", lambda: shapes.measure(np.zeros((0, 2)))),
+            ("reading unknown", lambda: shapes.measure(shapes.disc(0.01), reading="smooth")),
+            ("reading None", lambda: shapes.measure(shapes.disc(0.01), reading=None)),
         ],
         "shapes.control_amplitudes": [
             ("EI 2", lambda: shapes.control_amplitudes(2.0, 0.7, 0.002)),
@@ -385,6 +387,8 @@ def rows(f) -> dict[str, list]:
         ],
         "shapes.generate_library": [
             ("n 0", lambda: shapes.generate_library(0.75, 0.7, 0.002, 0)),
+            ("reading unknown", lambda: shapes.generate_library(0.75, 0.7, 0.002, 1,
+                                                                reading="lowpass15")),
             ("n huge", lambda: shapes.generate_library(0.75, 0.7, 0.002, 10**9)),
             ("n float", lambda: shapes.generate_library(0.75, 0.7, 0.002, 2.5)),
             ("tolerance 0", lambda: shapes.generate_library(0.75, 0.7, 0.002, 1,
@@ -439,6 +443,7 @@ def rows(f) -> dict[str, list]:
             ("group nan", lambda: sweep.Sweep(groups=[shapes.TargetGroup("x", NAN, 0.7,
                                                                          0.002, 1)])),
             ("n 0", lambda: sweep.Sweep(n=0)),
+            ("reading unknown", lambda: sweep.Sweep(reading="smooth")),
             ("empty grid", lambda: sweep.Sweep(solver={"friction": []})),
             ("friction negative (validate)", lambda: sweep.Sweep(
                 groups=["Rd=0.5"], n=1, solver={"friction": -0.2}).validate()),

@@ -7,6 +7,7 @@ or so on 2 cores.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import json
 import os
@@ -95,12 +96,14 @@ def test_table2_file_is_the_table2_command():
     sweep = load_sweep(SWEEPS / "table2.toml")
     assert sweep == table2_sweep()
     assert sweep.n_cases == 9 * 20
-    assert dict(sweep.settings()[0]) == {"material": "SANDSTONE", "mesh_size": 1e-3,
-                                         "friction": 0.5}
+    # the platen friction and the rest: the package defaults (fdem.DEFAULTS)
+    assert dict(sweep.settings()[0]) == {"material": "SANDSTONE", "mesh_size": 1e-3}
+    assert sweep.reading == "moving_average"
 
 
 @pytest.mark.parametrize("text, match", [
-    ("n = 2\nparticles = 3\n", r"unknown key 'particles'.*allowed: n, tolerance, groups, solver"),
+    ("n = 2\nparticles = 3\n",
+     r"unknown key 'particles'.*allowed: n, tolerance, reading, groups, solver"),
     ("n = '2'\n", r"n must be an integer >= 1.*'2'"),
     ("n = 0\n", r"n must be an integer >= 1"),
     ("tolerance = 2\n", r"tolerance must be a number in \(0, 1\)"),
@@ -339,6 +342,29 @@ def test_failed_cases_are_recorded_and_the_others_complete(tmp_path, caplog):
     with pytest.raises(ValueError, match=r"holds another sweep .*what changed: n: 1 -> 2\. "
                                          r"To resume.*to start afresh, delete"):
         run_sweep(Sweep(groups=["Rd=0.9"], n=2, solver=dict(sweep.solver)), out, workers=0)
+
+
+def test_a_sweep_generates_and_records_its_roughness_reading(tmp_path):
+    """``reading`` of a sweep file: the libraries are generated and accepted under it,
+    every row records it, and a folder of another reading is not resumed."""
+    text = ('n = 1\ngroups = ["Rd=0.9"]\nreading = "lowpass"\n[solver]\nmesh_size = 5e-3\n'
+            'friction = 0.0\nstop = { strain = 0.002 }\n')
+    path = tmp_path / "lowpass.toml"
+    path.write_text(text)
+    sweep = load_sweep(path)
+    assert sweep.reading == "lowpass"
+    out = tmp_path / "out"
+    run_sweep(sweep, out, workers=0, progress=False)
+    (row,) = read_table(out)
+    assert row["rg_reading"] == "lowpass"
+    library = shapes.load_library(out / "libraries" / "Rd_0.9.npz")
+    assert library.reading == "lowpass" and np.all(library.relative_errors <= 0.05)
+    assert row["Rg"] == shapes.measure(library.contours[0], reading="lowpass").Rg
+    with pytest.raises(ValueError, match="holds another sweep"):
+        run_sweep(dataclasses.replace(sweep, reading="moving_average"), out, workers=0)
+    path.write_text(text.replace('"lowpass"', '"smooth"'))
+    with pytest.raises(ValueError, match="roughness reading 'smooth' is not one of"):
+        load_sweep(path)
 
 
 def test_a_bad_range_is_refused_before_any_library_is_made(tmp_path, capsys):
