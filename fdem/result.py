@@ -185,10 +185,10 @@ class Result:
 
         One run's peak carries the scatter of its mesh, which no slower speed removes:
         which face fails first decides the peak. Over five meshes whose interior nodes
-        are moved by 1 % of h, at the defaults, its range is 0.2-2.1 % of the mean on the disc and three Table 2 particles
-        (``docs/accuracy/defaults/defaults.md``); read a speed or setting error below
-        that as below what one run can tell, and compare settings over several meshes
-        or particles.
+        are moved by 1 % of h, at the defaults, its range is 0.2-2.1 % of the mean on the
+        disc and three Table 2 particles (``docs/accuracy/defaults/defaults.md``); read
+        a speed or setting error below that as below what one run can tell, and compare
+        settings over several meshes or particles.
         """
         return self.peak.force if self.peak.found else float("nan")
 

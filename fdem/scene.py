@@ -133,10 +133,11 @@ MAX_HISTORY_POINTS = 1_000_000
 DAMPING_WARNING = 1.0
 #: Default stop: the force has fallen to half the first major peak, or 5 % platen strain.
 DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
-#: Default top platen speed (m/s): the accuracy report's choice, the fastest constant
-#: speed whose first major peak lies within 2 % of a converged slower reference, or within
-#: the spread over perturbed meshes, on the disc and the study particles at the default
-#: friction (``python -m studies.defaults``, ``docs/accuracy/defaults/defaults.md``).
+#: Default top platen speed (m/s). At the other defaults its first major peak lies within
+#: 1.1 % of a converged 0.003 m/s reference on the disc and two Table 2 particles, but
+#: not on the angular Rd=0.5 particle, whose peak still falls at 0.001 m/s (5.8 % below
+#: the default's; 47 % above it at 0.1 m/s): ``docs/accuracy/defaults/defaults.md``
+#: (``python -m studies.defaults``), with the spread over perturbed meshes.
 PLATEN_SPEED = 0.03
 #: Default Coulomb friction of the platens: between frictionless platens irregular
 #: particles tip over, the force peaking and falling without a crack; the friction
@@ -883,10 +884,11 @@ def compression_scene(
 
     platen_speed : float
         Top platen speed, m/s. The default (:data:`PLATEN_SPEED`, 0.03 m/s), at the other
-        defaults, peaks within 0.3-1.5 % of a 0.003 m/s reference on the 50 mm disc and
-        three Table 2 particles, against a spread of 0.2-2.1 % over perturbed meshes
-        (``python -m studies.defaults``, ``docs/accuracy/defaults/defaults.md``); at
-        0.1 m/s the angular one peaks 47 % too high.
+        defaults, peaks within 0.3-1.0 % of a converged 0.003 m/s reference on the 50 mm
+        disc and two Table 2 particles, against a spread of 0.2-2.1 % over perturbed
+        meshes; on the angular Rd=0.5 particle the peak still falls at 0.001 m/s, 5.8 %
+        below the default's (``python -m studies.defaults``,
+        ``docs/accuracy/defaults/defaults.md``).
 
     The other parameters are those of :class:`Scene`; every crushing default is read
     from :data:`DEFAULTS`.

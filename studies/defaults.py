@@ -11,7 +11,8 @@ Two questions, each with its criterion fixed before the runs:
    between the platens and its force fell without a crack); of equals, the smallest
    friction, the least confinement the test adds.
 2. **Platen speed.** For the disc and the three particles of :mod:`studies.accuracy`, at
-   the default friction and at friction 0: the constant speeds :data:`SPEEDS` on the
+   the default friction and at friction 0: the constant speeds :data:`SPEEDS` (and
+   :data:`SLOWER` where the slowest did not converge) on the
    mesh gmsh makes, and the default speed on :data:`PERTURBED_RUNS` meshes whose
    interior nodes are moved by up to :data:`PERTURBATION` of h. The spread is the range
    (max - min) of those perturbed peaks over their mean: the scatter of a single run
@@ -53,8 +54,12 @@ log = logging.getLogger(__name__)
 FRICTIONS = (0.0, 0.25, 0.5)
 #: The particles of the speed question (those of :mod:`studies.accuracy`).
 PARTICLES = ("disc", "EI=0.6/0", "Rd=0.5/0", "Rg=0.003/2")
-#: Constant platen speeds (m/s), fastest first.
+#: Constant platen speeds (m/s), fastest first ...
 SPEEDS = (0.1, 0.03, 0.01, 0.003)
+#: ... and a slower one where the slowest did not converge, by (particle, friction):
+#: Rd=0.5/0 moved by 1.47 % from 0.01 to 0.003 m/s against a spread of 0.47 %.
+SLOWER = {("Rd=0.5/0", 0.5): 0.001}
+ALL_SPEEDS = (*SPEEDS, *sorted(set(SLOWER.values()), reverse=True))
 #: Perturbed meshes per particle and friction, and their amplitude (of h, interior nodes).
 PERTURBED_RUNS = 5
 PERTURBATION = 0.01
@@ -93,7 +98,8 @@ def plan(frictions=FRICTIONS, speed_frictions=None) -> list[Case]:
            for mu in frictions for g in DEMO_GROUPS for i in range(DEMO_PARTICLES)]
     for mu in speed_frictions or (0.5, 0.0):
         for p in PARTICLES:
-            out += [Case("speed", p, mu, s) for s in SPEEDS]
+            slower = (SLOWER[p, mu],) if (p, mu) in SLOWER else ()
+            out += [Case("speed", p, mu, s) for s in (*SPEEDS, *slower)]
             out += [Case("speed", p, mu, v, seed=k) for k in range(1, PERTURBED_RUNS + 1)]
     # cheapest first within a question, so an interrupted study has the most for its time
     return sorted(out, key=lambda c: (c.question != "friction", c.friction != 0.5,
@@ -221,21 +227,23 @@ def speed_rows(records) -> list[dict]:
                 and r["friction"] == mu]
         nominal = {r["platen_speed"]: r for r in runs if not r["seed"]}
         perturbed = [r["peak_force"] for r in runs if r["seed"] and "error" not in r]
+        speeds = (*SPEEDS, *((SLOWER[particle, mu],) if (particle, mu) in SLOWER else ()))
         peaks = {v: (nominal[v]["peak_force"] if v in nominal and "error" not in nominal[v]
-                     else math.nan) for v in SPEEDS}
+                     else math.nan) for v in ALL_SPEEDS}
         spread = ((max(perturbed) - min(perturbed)) / float(np.mean(perturbed))
                   if len(perturbed) >= 2 else math.nan)
         moves = {slower: abs(peaks[slower] - peaks[faster]) / peaks[slower]
-                 for faster, slower in zip(SPEEDS[:-1], SPEEDS[1:], strict=True)}
-        reference = SPEEDS[-1]
+                 for faster, slower in zip(speeds[:-1], speeds[1:], strict=True)}
+        reference = speeds[-1]
         converged = moves[reference] <= spread  # False where a run is missing (nan)
         ref_peak = peaks[reference]
         rows.append({
             "particle": particle, "friction": mu, "peaks": peaks,
             "steps": {v: nominal[v].get("steps") if v in nominal else None
-                      for v in SPEEDS},
+                      for v in ALL_SPEEDS},
             "fracture": {v: nominal[v].get("peak_is_fracture") if v in nominal else None
-                         for v in SPEEDS},
+                         for v in ALL_SPEEDS},
+            "speeds": speeds,
             "moves": moves, "perturbed": perturbed, "spread": spread,
             "perturbed_mean": float(np.mean(perturbed)) if perturbed else math.nan,
             "reference": reference, "converged": converged,
@@ -302,16 +310,17 @@ def report(out, records, machine: str = "", commit: str = "") -> Path:
         "speed, converged if its move is within the spread. A default-speed error below "
         "the spread is below what a single run can tell.", "",
         "| particle | friction | " + " | ".join(
-            f"{v:g} m/s" + ("" if v == SPEEDS[0] else " (move)") for v in SPEEDS)
+            f"{v:g} m/s" + ("" if v == SPEEDS[0] else " (move)") for v in ALL_SPEEDS)
         + " | perturbed mean | spread | reference converged | error of "
         f"{d['platen_speed']:g} m/s | within {TARGET_ERROR:.0%} or the spread | largest "
         "energy error |",
-        "|---|---|" + "---|" * (len(SPEEDS) + 6)]
+        "|---|---|" + "---|" * (len(ALL_SPEEDS) + 6)]
     rows = speed_rows(records)
     for r in rows:
         peaks = " | ".join(
+            "not run" if v not in r["speeds"] else
             _kn(r["peaks"][v]) + ("" if v == SPEEDS[0] else f" ({_pct(r['moves'][v])})")
-            + ("" if r["fracture"][v] in (True, None) else " no crack") for v in SPEEDS)
+            + ("" if r["fracture"][v] in (True, None) else " no crack") for v in ALL_SPEEDS)
         ok = r["default_error"] <= max(TARGET_ERROR, r["spread"])
         strength = (r["fracture"][d["platen_speed"]] is not False
                     and r["fracture"][r["reference"]] is not False)
@@ -333,7 +342,7 @@ def report(out, records, machine: str = "", commit: str = "") -> Path:
                   f"{_pct(r['spread'])} over perturbed meshes.", "",
                   "| platen speed | first major peak (kN/m) | against the reference | steps |",
                   "|---|---|---|---|"]
-        for v in SPEEDS:
+        for v in r["speeds"]:
             error = ((r["peaks"][v] - r["peaks"][r["reference"]]) / r["peaks"][r["reference"]]
                      if v != r["reference"] else math.nan)
             shown = "-" if not math.isfinite(error) else f"{100 * error:+.2f} %"
