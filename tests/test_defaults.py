@@ -75,3 +75,37 @@ def test_the_default_speed_is_within_2_percent_of_a_run_three_times_slower():
           f"{slower.peak_force / 1e3:.2f} at a third of it: {100 * error:.2f} %")
     assert error < 0.02
     assert max(default.energy_balance_error, slower.energy_balance_error) < 0.02
+
+
+def _record(question, particle, friction, speed, peak, seed=0, fracture=True):
+    return {"question": question, "particle": particle, "friction": friction,
+            "platen_speed": speed, "seed": seed, "peak_force": peak,
+            "peak_is_fracture": fracture, "case_id": f"{particle}{friction}{speed}{seed}",
+            "energy_balance_error": 1e-4, "steps": 1, "n_fragments": 1,
+            "crushing_strength": peak, "peak_imbalance": 0.0}
+
+
+def test_the_defaults_study_applies_its_criteria_as_written():
+    """On made-up records: the friction with the fewest peaks that are not a fracture
+    wins, ties to the smaller; the speed reference is the slowest run, converged when
+    its move from the next faster one is within the perturbed spread."""
+    from studies import defaults as study
+
+    records = []
+    for mu, tipped in ((0.0, 5), (0.25, 1), (0.5, 1)):
+        records += [_record("friction", f"demo:Rd=0.5/{i}", mu, 0.03, 1.0, fracture=i >= tipped)
+                    for i in range(len(study.DEMO_GROUPS) * study.DEMO_PARTICLES)]
+    rows = study.friction_rows(records)
+    assert [r["not_fracture"] for r in rows] == [5, 1, 1]
+    assert study.chosen_friction(rows) == 0.25
+    peaks = {0.1: 110.0, 0.03: 101.0, 0.01: 100.2, 0.003: 100.0}
+    speed = [_record("speed", "disc", 0.5, v, f) for v, f in peaks.items()]
+    speed += [_record("speed", "disc", 0.5, 0.03, 100.0 + k, seed=k) for k in (1, 2)]
+    (row,) = study.speed_rows(speed)
+    assert row["reference"] == 0.003
+    assert row["spread"] == pytest.approx(1.0 / 101.5)
+    assert row["converged"]  # moved 0.2 %, within the 0.99 % spread
+    assert row["default_error"] == pytest.approx(0.01)
+    speed[3] = _record("speed", "disc", 0.5, 0.003, 98.0)
+    (row,) = study.speed_rows(speed)
+    assert not row["converged"]  # moved 2.2 %
