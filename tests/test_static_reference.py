@@ -178,8 +178,10 @@ def damping_load(scene, u: np.ndarray, d: float) -> np.ndarray:
 def _dynamic(damping_reference):
     theta = np.linspace(0.0, 2.0 * np.pi, 4000, endpoint=False)
     disc = RADIUS * np.column_stack([np.cos(theta), np.sin(theta)])
+    # frictionless, as the static reference is (the package default is friction 0.5)
     scene = fdem.compression_scene(disc, fdem.SANDSTONE, mesh_size=SIZE, platen_speed=0.1,
-                                   damping=DAMPING, damping_reference=damping_reference,
+                                   friction=0.0, damping=DAMPING,
+                                   damping_reference=damping_reference,
                                    stop=fdem.Stop(strain=0.005, first_failure=True))
     start = time.perf_counter()
     result = fdem.run(scene)
