@@ -582,7 +582,8 @@ class Sweep:
         """JSON-ready description (``sweep.json``): groups with seeds, n, solver grid."""
         return {
             "format": FORMAT, "version": VERSION, "n": self.n, "tolerance": self.tolerance,
-            # only where it is not the default: folders written before it resume
+            # only where it is not the default: a default sweep's description is unchanged
+            # (its results table is not: the rg_reading column is new)
             **({} if self.reading == shapes.ROUGHNESS_READING else {"reading": self.reading}),
             "groups": [dataclasses.asdict(g) for g in self.groups],
             "solver": {key: list(values) for key, values in self.solver},
