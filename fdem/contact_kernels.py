@@ -2,9 +2,17 @@
 
 Notes
 -----
-Flat platens: the bottom one is the line ``y = y_b`` (fixed), the top one ``y = y_t(t)``
-moving down at constant speed, both of half-width ``half_width`` about ``x_c``: a node
-beyond their edges touches neither. Curved jaws (``jaw_radius > 0``, the ISRM Brazilian
+Flat platens: rigid blocks whose faces are the lines ``y = y_b`` (bottom, fixed) and
+``y = y_t(t)`` (top, moving down at constant speed), both of half-width ``half_width``
+about ``x_c``. A node beyond their edges touches neither; a node inside a block
+penetrates by the nearer of its face and its side, ``g = min(g_face, half_width - |x -
+x_c|)``, and is pushed out through that one. The side matters once fragments hang over a
+platen's edge: with the face alone, a node that had passed below the face beyond the
+edge came back within it at its full depth (0.54 h, 2,262 J/m of contact energy in one
+step in a particle crushed to 15 % strain, which then blew up); with the side it meets
+the block where it is, from zero. The sides are frictionless: a face's tangential spring
+that a node takes onto a side lets go, and its energy counts as friction dissipation.
+Curved jaws (``jaw_radius > 0``, the ISRM Brazilian
 arrangement): concave circular arcs of radius ``R_j`` wrapped around the particle, whose
 innermost point (the highest of the top jaw's arc, the lowest of the bottom one's) is at
 ``y_t(t)`` or ``y_b`` above ``x_c``; a node in the jaw's half plane penetrates by
@@ -51,11 +59,15 @@ def _penetration(px, py, side, y_surface, platen):
     direction of the force on the node."""
     radius = platen[JAW_RADIUS]
     if radius <= 0.0:
-        if abs(px - platen[X_CENTRE]) > platen[HALF_WIDTH]:
+        dx = px - platen[X_CENTRE]
+        inside = platen[HALF_WIDTH] - abs(dx)
+        if inside < 0.0:
             return -1.0, 0.0, 0.0  # beyond the platen's edge
-        if side == 0:
-            return y_surface - py, 0.0, 1.0
-        return py - y_surface, 0.0, -1.0
+        gap = y_surface - py if side == 0 else py - y_surface
+        if gap > inside:
+            # nearer the platen's side than its face (module notes)
+            return inside, 1.0 if dx > 0.0 else -1.0, 0.0
+        return gap, 0.0, 1.0 if side == 0 else -1.0
     cx = platen[X_CENTRE]
     cy = y_surface + radius if side == 0 else y_surface - radius
     if (side == 0 and py >= cy) or (side == 1 and py <= cy):
@@ -118,7 +130,13 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, contact
                 fy += fn * uy
                 vertical = fn * uy
                 if mu > 0.0:
-                    if platen[JAW_RADIUS] <= 0.0:
+                    if platen[JAW_RADIUS] <= 0.0 and uy == 0.0:
+                        # on a flat platen's side, frictionless: the spring the face
+                        # held lets go, and its energy is dissipated (module notes)
+                        f = friction_state[j, side]
+                        friction_work[j] += 0.5 * f * f / (kt * w)
+                        friction_state[j, side] = 0.0
+                    elif platen[JAW_RADIUS] <= 0.0:
                         fx += _friction(j, side, v_half[i, 0] * dt, fn, kt * w, mu,
                                         friction_state, friction_work)
                     else:

@@ -325,10 +325,16 @@ def _platen_gap(point, side, surface, platen):
     """(penetration, direction of the force on the node) for platen ``side`` (0 bottom)."""
     radius = float(platen[JAW_RADIUS])
     if radius <= 0.0:
-        if abs(point[0] - float(platen[X_CENTRE])) > float(platen[HALF_WIDTH]):
+        # a block: pushed out through the nearer of its face and its side
+        across = point[0] - float(platen[X_CENTRE])
+        to_side = float(platen[HALF_WIDTH]) - abs(across)
+        if to_side < 0.0:
             return -1.0, (0.0, 0.0)  # beyond the platens' edges
-        return ((surface - point[1], (0.0, 1.0)) if side == 0
-                else (point[1] - surface, (0.0, -1.0)))
+        to_face, normal = ((surface - point[1], (0.0, 1.0)) if side == 0
+                           else (point[1] - surface, (0.0, -1.0)))
+        if to_face > to_side:
+            return to_side, (1.0 if across > 0.0 else -1.0, 0.0)
+        return to_face, normal
     centre = (float(platen[X_CENTRE]), surface + radius if side == 0 else surface - radius)
     inside_half = point[1] < centre[1] if side == 0 else point[1] > centre[1]
     if not inside_half:
@@ -369,7 +375,12 @@ def platen_contact(x, v_half, dt, y_top, contact_nodes, contact_weights, platen,
                 continue
             normal = kp * w * penetration
             on_node = [direction[0] * normal, direction[1] * normal]
-            if mu > 0.0:
+            if mu > 0.0 and not jaws and direction[0] != 0.0:
+                # a block's side is frictionless: the spring lets go, dissipating what
+                # it held
+                work[j] += 0.5 * float(springs[j, side]) ** 2 / (kt * w)
+                springs[j, side] = 0.0
+            elif mu > 0.0:
                 # the platen's velocity: the top one moves down, neither moves sideways
                 platen_velocity = (0.0, -float(platen[SPEED]) if side == 1 else 0.0)
                 relative = [float(v_half[node][d]) - platen_velocity[d] for d in range(2)]

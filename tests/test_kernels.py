@@ -661,6 +661,66 @@ def test_platen_contacts_with_offsets_act_beyond_them_and_drop_them_outside(mu):
         assert_matches(f"{name}.{column}", got[i], want[i])
 
 
+def _flat_platen(mu, half_width=1e-3):
+    """Flat platens 2 mm apart, ``half_width`` about x = 0."""
+    platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
+    kp = SANDSTONE.solid.plane_strain_modulus / SIZE
+    platen.update(y_bottom=0.0, y_top0=2e-3, speed=0.1, kp=kp, kt=kp if mu > 0 else 0.0,
+                  mu=mu, half_width=half_width)
+    return np.array([platen[c] for c in PLATEN_COLUMNS])
+
+
+@pytest.mark.parametrize("mu", [0.0, 0.3])
+def test_a_node_coming_round_a_platens_edge_meets_its_side_from_zero(mu):
+    """A node 0.3 mm below the bottom face that moves in past the edge (x from 1.002 to
+    0.998 mm, half-width 1 mm; two places beyond it, two within): it meets the block's side, so its energy starts from
+    zero, and it is pushed out sideways; deep in the block (nearer the face) it is pushed
+    up. The energy of the spring is ``kp w e^2 / 2`` with ``e`` the depth past the side
+    (the face alone put ``kp w (0.3 mm)^2 / 2`` on it at once, the blow-up of a crushed
+    particle). With friction, the spring a face-held node carries lets go onto the side
+    with its energy as friction work. Kernel and naive reference agree."""
+    platen = _flat_platen(mu)
+    kp = platen[PLATEN["kp"]]
+    w = 2e-4
+    depth = 3e-4
+    xs = 1e-3 + np.array([2e-6, 1e-9, -1e-9, -2e-6, -1e-3 + 1e-5])
+    x = np.column_stack([xs, np.full(len(xs), -depth)])
+    nodes = np.arange(len(xs), dtype=np.int64)
+    weights = np.full(len(xs), w)
+    springs = np.zeros((len(xs), 2))
+    springs[:, 0] = 0.5 * mu * kp * w * depth  # a face-held spring, half its cap
+    work = np.zeros(len(xs))
+    v = np.zeros_like(x)
+    y_top = 2e-3
+    got_springs, got_work = springs.copy(), work.copy()
+    out = np.zeros((len(xs), 2))
+    platen_contact(x, v, 5e-8, y_top, nodes, weights, np.zeros((len(xs), 2)), platen,
+                   got_springs, got_work, out, 0)
+    expected = naive.platen_contact(x, v, 5e-8, y_top, nodes, weights, platen, springs, work)
+    for name, got, want in zip(("forces", "friction_state", "friction_work"),
+                               (out, got_springs, got_work),
+                               (expected[0], expected[3], expected[4]), strict=True):
+        assert_matches(f"side(mu={mu:g}).{name}", got, want)
+    inside = np.maximum(1e-3 - xs, 0.0)
+    np.testing.assert_allclose(out[:4, 0], kp * w * inside[:4], rtol=1e-12, atol=0)
+    np.testing.assert_array_equal(out[:4, 1], 0.0)
+    # deep in the block, nearer the face: pushed up by the face (and held by its spring)
+    assert out[4, 1] == pytest.approx(kp * w * depth, rel=1e-12)
+    assert out[4, 0] == springs[4, 0]
+    energies = [platen_energy(x[[i]], y_top, nodes[:1], weights[:1], np.zeros((1, 2)),
+                              platen, np.zeros((1, 2)))[0] for i in range(len(xs))]
+    np.testing.assert_allclose(energies[:4], 0.5 * kp * w * inside[:4] ** 2, rtol=1e-12,
+                               atol=0)
+    assert energies[2] < 1e-10 * 0.5 * kp * w * depth**2  # (1 nm / 0.3 mm)^2 of it
+    if mu > 0:
+        # on the side the face's spring let go, its energy now friction work; the node
+        # deep in the block kept it (no slip); beyond the edge it is out of contact
+        assert np.all(got_springs[:4, 0] == 0.0) and got_springs[4, 0] == springs[4, 0]
+        np.testing.assert_allclose(got_work[2:4], springs[2:4, 0] ** 2 / (2 * kp * w),
+                                   rtol=1e-12)
+        assert np.all(got_work[[0, 1, 4]] == 0.0)
+
+
 def _jaw_platen(radius, mu, speed=0.1):
     """Jaws of radius 1.5 ``radius`` around a disc of that radius centred at (0, radius)."""
     platen = dict.fromkeys(PLATEN_COLUMNS, 0.0)
