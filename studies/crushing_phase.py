@@ -1,17 +1,20 @@
 """The crushing-phase family of the stability suite: runs past the peak, to large strain.
 
 ``python -m studies.crushing_phase --out docs/stability/crushing [--reduced] [--workers 2]
-[--cases NAME ...]`` crushes every particle of :func:`particles` at every post-peak speed
-of :data:`SPEEDS` to :data:`STRAIN` of platen strain and writes one JSON file per case to
-``OUT/cases`` (an interrupted family resumes where it stopped), then ``crushing.csv`` and
-``table.md``.
+[--particles NAME ...] [--speeds V ...]`` crushes every particle of :func:`particle_names`
+at every post-peak speed of :data:`SPEEDS` to :data:`STRAIN` of platen strain and writes
+one JSON file per case to ``OUT/cases`` (an interrupted family resumes where it stopped),
+then ``crushing.csv`` and ``table.md``.
 
-Particles: the 50 mm disc and two particles of each Table 2 target (seed 003), whose
-library is ``shapes.generate_library(EI, Rd, Rg, n=2, tolerance=0.05, seed=SEED)``; the EI
-and Rd targets at the baseline roughness of today's Table 2 (Rg 0.002, "middle") and at
-a smooth one (Rg 1e-4, "smooth"). The Rg targets vary the roughness itself, so they are
-the same under both baselines and run once. ``EI=0.75 Rd=0.9 Rg=1e-4`` particle 0 is the
-particle whose blow-up the family was made for (:data:`REPRODUCTION`).
+Particles: the 50 mm disc and two particles of each Table 2 target (seed 003), those of
+``shapes.generate_library(EI, Rd, Rg, n=2, tolerance=0.05, seed=SEED)`` kept as data
+(:data:`FAMILY_FILE`); the EI and Rd targets at the baseline roughness of today's Table 2
+(Rg 0.002, "middle") and at a smooth one (Rg 1e-4, "smooth"). The Rg targets vary the
+roughness itself, so they are the same under both baselines and run once; the middle of
+each group is the baseline particle, run once and reported under each of its names
+(:func:`shared_with`). ``EI=0.75 Rd=0.9 Rg=1e-4`` particle 0 is the particle whose
+blow-up the family was made for (:data:`REPRODUCTION`). Each case records the digest of
+its contour and the commit it ran at; the table leaves out a case run on another contour.
 
 Settings (Table 2's, and the adaptive loading a user runs to large strain): 1 mm mesh,
 platen friction 0.5, :data:`LOADING` (0.3 m/s on the elastic approach, the scene's
@@ -29,9 +32,11 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import logging
 import math
+import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -133,8 +138,38 @@ def particle_contour(name: str, diameter: float = 0.05) -> np.ndarray:
                              math.pi * diameter**2 / 4.0)
 
 
+def shared_with(name: str) -> str:
+    """The first family name whose particle is ``name``'s: the middle of each Table 2
+    group is the baseline particle itself (EI=0.75, Rd=0.7 and Rg=0.002 at the middle
+    baseline are one particle, as are EI=0.75 and Rd=0.7 at the smooth one), so it is
+    run once and reported under each name."""
+    if name == "disc":
+        return name
+    records = family_records()
+    if name not in records:
+        raise fdem.InvalidInputError(f"{name!r} is not a particle of the crushing family; "
+                                     f"the family: {', '.join(particle_names())}")
+
+    def key(record):
+        return (tuple(record["controls"]), record["phase_seed"], record["n_harmonics"],
+                record["tail"], record["n_points"])
+
+    return next(other for other in particle_names()[1:]
+                if key(records[other]) == key(records[name]))
+
+
+def particle_digest(contour) -> str:
+    """A digest of a contour's coordinates (16 hex digits of SHA-256), stored with each
+    case, so that a case run on another particle than the family's is recognised."""
+    data = np.ascontiguousarray(contour, dtype=np.float64)
+    return hashlib.sha256(data.tobytes()).hexdigest()[:16]
+
+
 def cases(speeds=SPEEDS) -> list[Case]:
-    return [Case(name, speed) for name in particle_names() for speed in speeds]
+    """The runs of the family: each distinct particle (:func:`shared_with`) at each
+    speed."""
+    return [Case(name, speed) for name in particle_names() if shared_with(name) == name
+            for speed in speeds]
 
 
 def band_cases(particles=("disc", REPRODUCTION), speed: float = 0.1,
@@ -211,6 +246,7 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
     particle = options.pop("particle", None)
     if particle is None:
         particle = particle_contour(case.particle, diameter)
+    digest = particle_digest(particle) if isinstance(particle, np.ndarray) else None
     if case.perturbation is not None:
         from .accuracy import perturbed_mesh
 
@@ -219,8 +255,9 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
                                   case.perturbation, size)
     row = {"case": case.name, "particle": case.particle, "speed": case.speed,
            "perturbation": case.perturbation,
-           "diameter": diameter, **{k: v for k, v in options.items()
-                                    if isinstance(v, int | float | str | bool)}}
+           "diameter": diameter, "particle_digest": digest,
+           "commit": _commit(), **{k: v for k, v in options.items()
+                                   if isinstance(v, int | float | str | bool)}}
     wall_at: dict = {}
 
     def progress(fraction: float) -> None:
@@ -244,6 +281,20 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
     return row
 
 
+def _commit() -> str | None:
+    """The commit the code runs at (``+`` if the work tree differs), None outside git."""
+    root = Path(__file__).parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True,
+                               check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+" if dirty else "")
+
+
 def _task(item):
     case, diameter = item
     return run_case(case, diameter)
@@ -261,7 +312,8 @@ def run_family(out, reduced: bool = False, workers: int = 2, names=None,
         chosen = [c for speed in speeds for c in band_cases(
             names or ("disc", REPRODUCTION), speed, band)]
     else:
-        chosen = [c for c in cases(speeds) if names is None or c.particle in names]
+        wanted = None if names is None else {shared_with(name) for name in names}
+        chosen = [c for c in cases(speeds) if wanted is None or c.particle in wanted]
     # the slowest first, so that the last ones do not leave a worker idle
     order = sorted(chosen, key=lambda c: c.speed)
     run_cases(folder, [(c.name, (c, diameter)) for c in order], _task, workers,
@@ -279,19 +331,40 @@ def _rows(folder: Path, chosen) -> list[dict]:
 
 
 def family_rows(out) -> list[dict]:
-    """The rows of every case of the family (all particles, all :data:`SPEEDS`) in
-    ``<out>/cases``, in the family's order: the table is the family's, so a run of some
-    particles or speeds keeps the others' rows (and a band run writes none)."""
-    return _rows(Path(out) / "cases", cases(SPEEDS))
+    """The rows of every case of the family in ``<out>/cases``: each family name at each
+    of :data:`SPEEDS`, in the family's order, a shared particle's row under each of its
+    names (``same_as`` the name it ran under). The table is the family's, so a run of
+    some particles or speeds keeps the others' rows (and a band run writes none). A case
+    whose particle digest is not the family particle's (run on another contour) is left
+    out with a warning."""
+    folder = Path(out) / "cases"
+    rows = []
+    for name in particle_names():
+        run_as = shared_with(name)
+        for speed in SPEEDS:
+            path = folder / f"{Case(run_as, speed).name}.json"
+            if not path.exists():
+                continue
+            row = json.loads(path.read_text())
+            digest = particle_digest(particle_contour(run_as, row["diameter"]))
+            if row.get("particle_digest") != digest:
+                log.warning("%s ran on another particle than the family's %s: left out",
+                            path.name, name)
+                continue
+            if run_as != name:
+                row.update(case=Case(name, speed).name, particle=name, same_as=row["case"])
+            rows.append(row)
+    return rows
 
 
-COLUMNS = ("case", "outcome", "energy_error", "steps", "wall_time", "steps_10", "wall_10",
-           "peak_force", "n_fragments_2", "n_fragments_5", "n_fragments_10",
+COLUMNS = ("case", "same_as", "outcome", "energy_error", "steps", "wall_time", "steps_10",
+           "wall_10", "peak_force", "n_fragments_2", "n_fragments_5", "n_fragments_10",
            "n_fragments_15", "median_diameter_15", "n_pieces", "deepest_overlap_h",
            "platen_overlap_h", "fragment_overlap_h", "failed_overlap_h", "n_ejected",
            "dt_start", "dt_end", "dt_limiting_end", "created_fraction")
 
-HEADERS = {"case": "case", "outcome": "outcome", "energy_error": "energy error",
+HEADERS = {"case": "case", "same_as": "run as", "outcome": "outcome",
+           "energy_error": "energy error",
            "steps": "steps", "wall_time": "run (s)", "steps_10": "steps to 10 %",
            "wall_10": "run to 10 % (s)", "peak_force": "F' (kN/m)",
            "n_fragments_2": "N_f 2 %", "n_fragments_5": "N_f 5 %",

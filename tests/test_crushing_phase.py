@@ -124,3 +124,34 @@ def test_the_family_particles_are_data_that_rebuild_the_reproduction_bit_for_bit
     assert np.allclose(small * 5.0, stored, rtol=0, atol=1e-12)
     with pytest.raises(ValueError, match="not a particle of the crushing family"):
         cp.particle_contour("Rd=0.9/smooth/7")
+
+
+def test_a_shared_particle_runs_once_and_a_case_of_another_particle_is_left_out(tmp_path):
+    """The middle of each Table 2 group is the baseline particle: the family runs it once
+    (25 distinct particles a speed) and reports it under each of its names; a case file
+    whose particle digest is not the family particle's (a run on another contour) is left
+    out of the family's rows."""
+    from studies import crushing_phase as cp
+    from studies.cases import write_json
+
+    assert cp.shared_with("Rd=0.7/middle/0") == cp.shared_with("Rg=0.002/-/0") == (
+        "EI=0.75/middle/0")
+    assert cp.shared_with("Rd=0.7/smooth/1") == "EI=0.75/smooth/1"
+    assert cp.shared_with("Rd=0.5/smooth/0") == "Rd=0.5/smooth/0"
+    runs = cp.cases((1.0,))
+    assert len(runs) == 25 and len({c.particle for c in runs}) == 25
+    folder = tmp_path / "cases"
+    folder.mkdir()
+    base = {"speed": 1.0, "diameter": 0.05, "passed": True, "outcome": "completed"}
+    write_json(folder / "EI=0.75_middle_0@1.json", {
+        **base, "case": "EI=0.75_middle_0@1", "particle": "EI=0.75/middle/0",
+        "particle_digest": cp.particle_digest(cp.particle_contour("EI=0.75/middle/0"))})
+    write_json(folder / "EI=0.6_middle_0@1.json", {
+        **base, "case": "EI=0.6_middle_0@1", "particle": "EI=0.6/middle/0",
+        "particle_digest": cp.particle_digest(cp.particle_contour("EI=0.6/middle/1"))})
+    rows = cp.family_rows(tmp_path)
+    assert [r["case"] for r in rows] == ["EI=0.75_middle_0@1", "Rd=0.7_middle_0@1",
+                                         "Rg=0.002_-_0@1"]
+    assert [r.get("same_as") for r in rows] == [None, "EI=0.75_middle_0@1"] + [
+        "EI=0.75_middle_0@1"]
+    assert rows[1]["particle"] == "Rd=0.7/middle/0"

@@ -673,12 +673,13 @@ def _flat_platen(mu, half_width=1e-3):
 @pytest.mark.parametrize("mu", [0.0, 0.3])
 def test_a_node_coming_round_a_platens_edge_meets_its_side_from_zero(mu):
     """A node 0.3 mm below the bottom face that moves in past the edge (x from 1.002 to
-    0.998 mm, half-width 1 mm; two places beyond it, two within): it meets the block's side, so its energy starts from
-    zero, and it is pushed out sideways; deep in the block (nearer the face) it is pushed
-    up. The energy of the spring is ``kp w e^2 / 2`` with ``e`` the depth past the side
-    (the face alone put ``kp w (0.3 mm)^2 / 2`` on it at once, the blow-up of a crushed
-    particle). With friction, the spring a face-held node carries lets go onto the side
-    with its energy as friction work. Kernel and naive reference agree."""
+    0.998 mm, half-width 1 mm; two places beyond it, two within): it meets the block's
+    side, so its energy starts from zero, and it is pushed out sideways; deep in the block
+    (nearer the face) it is pushed up. The energy of the spring is ``kp w e^2 / 2`` with
+    ``e`` the depth past the side (the face alone put ``kp w (0.3 mm)^2 / 2`` on it at
+    once, the blow-up of a crushed particle). With friction, the spring a face-held node
+    carries lets go onto the side with its energy as friction work. Kernel and naive
+    reference agree."""
     platen = _flat_platen(mu)
     kp = platen[PLATEN["kp"]]
     w = 2e-4
