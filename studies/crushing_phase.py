@@ -212,6 +212,10 @@ def measure(result: fdem.Result, wall_at: dict) -> dict:
         row[f"n_fragments_{key}"] = None if i is None else int(h["n_fragments"][i])
         row[f"median_diameter_{key}"] = None if i is None else float(
             h["median_fragment_diameter"][i])
+        # every piece's area (m^2, largest first), so that a size distribution or another
+        # fragment threshold can be read from the record
+        row[f"piece_areas_{key}"] = None if i is None else [
+            float(a) for a in result.fragments_at(i).areas]
     i = _strain_index(h, height, COST_STRAIN)
     row["steps_10"] = None if i is None else int(h["steps"][i])
     row["wall_10"] = wall_at.get(COST_STRAIN)

@@ -15,6 +15,7 @@ had platen contact).
 """
 
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -74,6 +75,12 @@ def test_the_crushing_phase_family_runs_a_reduced_case_and_writes_its_table(tmp_
     assert row["n_fragments_15"] >= row["n_fragments_2"] >= 1 and row["n_fragments_15"] >= 3
     assert row["steps_10"] < row["steps"] and 0 < row["wall_10"] <= row["wall_time"]
     assert len(row["curve"]["strain"]) <= crushing_phase.CURVE_POINTS
+    # every piece's area at each reported strain: they make up the particle, and the
+    # fragment threshold (0.1 % of the area) over them gives N_f
+    for key in ("2", "5", "10", "15"):
+        areas = np.array(row[f"piece_areas_{key}"])
+        assert areas.sum() == pytest.approx(math.pi * 0.01**2 / 4, rel=2e-3)
+        assert np.sum(areas >= 1e-3 * areas.sum()) == row[f"n_fragments_{key}"]
     # the curve ends at the stop (checked between chunks of steps, so just past it)
     assert crushing_phase.STRAIN <= row["curve"]["strain"][-1] < 1.001 * crushing_phase.STRAIN
     table = (tmp_path / "table.md").read_text()
