@@ -407,19 +407,67 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _listed(key: str) -> bool:
+    """A record's field that holds a list (the curves, the piece areas), not a cell."""
+    return key == "curve" or key.startswith("piece_areas_")
+
+
 def write_table(rows: list[dict], out) -> Path:
-    """``crushing.csv`` (every field, full precision) and ``table.md`` into ``out``."""
+    """``crushing.csv`` (every field but the curves and piece areas, full precision),
+    ``table.md`` and ``cost.md`` (:func:`cost_summary`) into ``out``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    fields = sorted({key for row in rows for key in row} - {"curve"})
+    fields = sorted({key for row in rows for key in row if not _listed(key)})
     with open(out / "crushing.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=fields)
         writer.writeheader()
         for row in rows:
             writer.writerow({k: repr(v) if isinstance(v, float) else v for k, v in row.items()
-                             if k != "curve"})
+                             if not _listed(k)})
     (out / "table.md").write_text(markdown(rows))
+    (out / "cost.md").write_text(cost_summary(rows))
     return out
+
+
+#: Particles of Table 2 (9 groups of 20) and the processes this machine runs them on, for
+#: the cost's projection.
+TABLE2_CASES = 180
+WORKERS = 2
+
+
+def _spread(rows: list[dict], key: str, fmt, mean: bool = False) -> str:
+    """``min-max`` of ``key`` over ``rows`` (``mean (min-max)`` with ``mean``)."""
+    values = [r[key] for r in rows if r.get(key) is not None]
+    if not values:
+        return ""
+    text = f"{fmt(min(values))}-{fmt(max(values))}"
+    return f"{fmt(np.mean(values))} ({text})" if mean else text
+
+
+def cost_summary(rows: list[dict]) -> str:
+    """Per post-peak speed, over the distinct runs of ``rows`` (a shared particle's row
+    counted once): runs and completed runs, energy error range, deepest overlap range and
+    the runs above :data:`OVERLAP_LIMIT`, steps and wall time to :data:`COST_STRAIN`
+    (mean and range), and the time of Table 2's :data:`TABLE2_CASES` particles to that
+    strain on :data:`WORKERS` processes at the mean wall time (a Markdown table)."""
+    lines = ["| post-peak speed (m/s) | runs | completed | energy error | deepest overlap / h "
+             "| over 5 % h | steps to 10 % (mean, range) | wall to 10 % (mean, range) "
+             "| Table 2 to 10 % |", "|" + "---|" * 9]
+    distinct = [r for r in rows if not r.get("same_as")]
+    for speed in sorted({r["speed"] for r in distinct}, reverse=True):
+        runs = [r for r in distinct if r["speed"] == speed]
+        done = [r for r in runs if r.get("passed")]
+        walls = [r["wall_10"] for r in done if r.get("wall_10") is not None]
+        hours = (TABLE2_CASES * np.mean(walls) / WORKERS / 3600) if walls else None
+        over = sum(1 for r in done if not r["deepest_overlap_h"] < OVERLAP_LIMIT)
+        lines.append(
+            f"| {speed:g} | {len(runs)} | {len(done)} | "
+            f"{_spread(done, 'energy_error', lambda v: f'{100 * v:.3f} %')} | "
+            f"{_spread(done, 'deepest_overlap_h', lambda v: f'{v:.3f}')} | {over} | "
+            f"{_spread(done, 'steps_10', lambda v: f'{v:,.0f}', mean=True)} | "
+            f"{_spread(done, 'wall_10', lambda v: f'{v:.0f} s', mean=True)} | "
+            + (f"{hours:.1f} h |" if hours is not None else " |"))
+    return "\n".join(lines) + "\n"
 
 
 def band_summary(rows: list[dict]) -> str:

@@ -162,3 +162,22 @@ def test_a_shared_particle_runs_once_and_a_case_of_another_particle_is_left_out(
     assert [r.get("same_as") for r in rows] == [None, "EI=0.75_middle_0@1"] + [
         "EI=0.75_middle_0@1"]
     assert rows[1]["particle"] == "Rd=0.7/middle/0"
+
+
+def test_the_cost_summary_counts_each_run_once_and_projects_table2():
+    """The cost table over made-up rows: a shared particle's row is not a second run;
+    the projection is 180 particles at the mean wall time to 10 % on two processes."""
+    from studies import crushing_phase as cp
+
+    def row(case, wall, steps, overlap, **extra):
+        return {"case": case, "speed": 1.0, "passed": True, "energy_error": 1e-3,
+                "deepest_overlap_h": overlap, "steps_10": steps, "wall_10": wall, **extra}
+
+    rows = [row("a@1", 100.0, 1000, 0.02), row("b@1", 300.0, 3000, 0.06),
+            row("c@1", 300.0, 3000, 0.06, same_as="b@1"),
+            {"case": "d@1", "speed": 1.0, "passed": False, "error": "InstabilityError: x"}]
+    (line,) = cp.cost_summary(rows).splitlines()[2:]
+    cells = [c.strip() for c in line.strip("|").split("|")]
+    assert cells[:6] == ["1", "3", "2", "0.100 %-0.100 %", "0.020-0.060", "1"]
+    assert cells[6] == "2,000 (1,000-3,000)" and cells[7] == "200 s (100 s-300 s)"
+    assert cells[8] == f"{180 * 200.0 / 2 / 3600:.1f} h"
