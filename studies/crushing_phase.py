@@ -524,6 +524,40 @@ def plot_curves(rows: list[dict], path, particles=None):
     return path
 
 
+def passing(areas) -> tuple[np.ndarray, np.ndarray]:
+    """The size distribution of pieces of ``areas``: area-equivalent diameters ascending
+    and the area (mass) fraction of the pieces no larger than each, every piece counted."""
+    areas = np.sort(np.asarray(areas, dtype=np.float64))
+    return np.sqrt(4.0 * areas / math.pi), np.cumsum(areas) / areas.sum()
+
+
+def plot_sizes(rows: list[dict], path, particles=None, strain: float = STRAIN):
+    """The fragment size distribution (mass fraction passing against the area-equivalent
+    diameter) at ``strain``, a line per case of ``particles`` (default all) whose record
+    holds its piece areas, written to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    key = f"piece_areas_{100 * strain:g}"
+    chosen = [r for r in rows if r.get(key) and (particles is None
+                                                  or r["particle"] in particles)]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for r in chosen:
+        size, fraction = passing(r[key])
+        ax.step(1e3 * size, fraction, where="post",
+                label=f"{r['particle']}, {r['speed']:g} m/s after the peak")
+    ax.set_xscale("log")
+    ax.set_xlabel("area-equivalent diameter (mm)")
+    ax.set_ylabel(f"area fraction passing at {100 * strain:g} % strain")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies.crushing_phase", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -547,6 +581,8 @@ def main(argv: list[str] | None = None) -> int:
     if not args.band:
         plot_curves(family_rows(args.out), args.out / "fragments_strain.png",
                     ("disc", REPRODUCTION))
+        plot_sizes(family_rows(args.out), args.out / "fragment_sizes.png",
+                   ("disc", REPRODUCTION))
     print(markdown(rows))
     failed = [row["case"] for row in rows if not row["passed"]]
     print(f"{len(rows) - len(failed)} of {len(rows)} cases passed"

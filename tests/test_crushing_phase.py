@@ -181,3 +181,13 @@ def test_the_cost_summary_counts_each_run_once_and_projects_table2():
     assert cells[:6] == ["1", "3", "2", "0.100 %-0.100 %", "0.020-0.060", "1"]
     assert cells[6] == "2,000 (1,000-3,000)" and cells[7] == "200 s (100 s-300 s)"
     assert cells[8] == f"{180 * 200.0 / 2 / 3600:.1f} h"
+
+
+def test_the_size_distribution_counts_every_piece_by_area():
+    """Pieces of areas 1, 1 and 2 (m^2): diameters sqrt(4 a / pi) ascending, passing
+    fractions 1/4, 1/2 and 1."""
+    from studies import crushing_phase as cp
+
+    size, fraction = cp.passing([2.0, 1.0, 1.0])
+    np.testing.assert_allclose(size, np.sqrt(4 * np.array([1.0, 1.0, 2.0]) / math.pi))
+    np.testing.assert_allclose(fraction, [0.25, 0.5, 1.0])
