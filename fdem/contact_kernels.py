@@ -8,18 +8,17 @@ about ``x_c``. A node beyond their edges touches neither; a node inside a block
 penetrates by the nearer of its face and its side, ``g = min(g_face, half_width - |x -
 x_c|)``, and is pushed out through that one. The side matters once fragments hang over a
 platen's edge: with the face alone, a node that had passed below the face beyond the
-edge came back within it at its full depth (0.54 h, 2,262 J/m of contact energy in one
-step in a particle crushed to 15 % strain, which then blew up); with the side it meets
-the block where it is, from zero. The sides are frictionless: a face's tangential spring
-that a node takes onto a side lets go, and its energy counts as friction dissipation.
-Curved jaws (``jaw_radius > 0``, the ISRM Brazilian
-arrangement): concave circular arcs of radius ``R_j`` wrapped around the particle, whose
-innermost point (the highest of the top jaw's arc, the lowest of the bottom one's) is at
-``y_t(t)`` or ``y_b`` above ``x_c``; a node in the jaw's half plane penetrates by
-``g = |x - c| - R_j`` and is pushed back towards the centre ``c``. A node ``i`` of
-tributary length ``w_i`` (half the reference lengths of its boundary edges) that
-penetrates by ``g > 0`` receives the normal force
-``kp w_i g`` out of the platen and stores ``kp w_i g^2 / 2``. With friction
+edge would come back within it at its full depth, its spring's energy appearing in one
+step (``docs/stability/crushing``); with the side it meets the block from zero. The
+sides are frictionless: a face's tangential spring that a node takes onto a side lets
+go, and its energy counts as friction dissipation. Curved jaws (``jaw_radius > 0``, the
+ISRM Brazilian arrangement): concave circular arcs of radius ``R_j`` wrapped around the
+particle, whose innermost point (the highest of the top jaw's arc, the lowest of the
+bottom one's) is at ``y_t(t)`` or ``y_b`` above ``x_c``; a node in the jaw's half plane
+penetrates by ``g = |x - c| - R_j`` and is pushed back towards the centre ``c``. A node
+``i`` of tributary length ``w_i`` (half the reference lengths of its boundary edges)
+that penetrates by ``g > 0`` receives the normal force ``kp w_i g`` out of the platen and
+stores ``kp w_i g^2 / 2``. With friction
 coefficient ``mu > 0`` a tangential spring ``kt w_i`` follows the node's slip along the
 platen (elastic predictor) and is capped at ``mu`` times the normal force (Coulomb
 return mapping); the capped part of the trial force times the slip it cancels is the
