@@ -260,7 +260,7 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
     row = {"case": case.name, "particle": case.particle, "speed": case.speed,
            "perturbation": case.perturbation,
            "diameter": diameter, "particle_digest": digest,
-           "commit": _commit(), **{k: v for k, v in options.items()
+           "commit": COMMIT, **{k: v for k, v in options.items()
                                    if isinstance(v, int | float | str | bool)}}
     wall_at: dict = {}
 
@@ -297,6 +297,11 @@ def _commit() -> str | None:
     except (OSError, subprocess.CalledProcessError):
         return None
     return head + ("+" if dirty else "")
+
+
+#: The commit of the code this process imported (a commit made while it runs is not its
+#: code).
+COMMIT = _commit()
 
 
 def _task(item):
