@@ -187,7 +187,9 @@ def _strain_index(history: dict, height: float, strain: float) -> int | None:
 
 
 def measure(result: fdem.Result, wall_at: dict) -> dict:
-    """The row of one completed run (JSON-ready)."""
+    """The row of one completed run (JSON-ready); ``wall_at`` holds the clock
+    (``time.perf_counter``) when the run passed :data:`COST_STRAIN` and at its end
+    (``"end"``)."""
     h = result.history
     scene = result.scene
     height, size = scene.height, scene.info["mesh_size"]
@@ -218,7 +220,11 @@ def measure(result: fdem.Result, wall_at: dict) -> dict:
             float(a) for a in result.fragments_at(i).areas]
     i = _strain_index(h, height, COST_STRAIN)
     row["steps_10"] = None if i is None else int(h["steps"][i])
-    row["wall_10"] = wall_at.get(COST_STRAIN)
+    # the run's wall time (numba's compilation left out) less what it spent past the
+    # strain: compilation happens at the first steps and the first failures, before it
+    reached = wall_at.get(COST_STRAIN)
+    row["wall_10"] = (None if reached is None
+                      else max(0.0, result.wall_time - (wall_at["end"] - reached)))
     # the fragments against strain, at up to CURVE_POINTS samples
     n = len(h["time"])
     kept = np.unique(np.linspace(0, n - 1, min(n, CURVE_POINTS)).round().astype(int))
@@ -265,18 +271,16 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
     wall_at: dict = {}
 
     def progress(fraction: float) -> None:
-        for strain in (COST_STRAIN,):
-            if strain not in wall_at and fraction >= strain / STRAIN:
-                wall_at[strain] = time.perf_counter() - begun[0]
+        if COST_STRAIN not in wall_at and fraction >= COST_STRAIN / STRAIN:
+            wall_at[COST_STRAIN] = time.perf_counter()
 
-    begun = [time.perf_counter()]
     try:
         settings = dict(mesh_size=MESH_SIZE, friction=FRICTION, loading=loading(case.speed),
                         stop=fdem.Stop(strain=STRAIN))
         settings.update(options)
         scene = fdem.compression_scene(particle, **settings)
-        begun[0] = time.perf_counter()
         result = fdem.run(scene, progress=progress)
+        wall_at["end"] = time.perf_counter()
         row.update(measure(result, wall_at))
     except fdem.errors.FdemError as error:
         row["error"] = f"{type(error).__name__}: {error}"
