@@ -604,18 +604,23 @@ def onset_measure(x, side_a, side_b, law, state):
 
 @kernel
 def failed_face_gaps(x, side_a, side_b, weights, state, reach):
-    """Deepest overlap ``max <-dn>`` of the node pairs of failed elements that still face
-    (``|ds| < L_0 / 2``) and that the penalty alone holds (``|d| < reach``, the start of
-    the handover window, and a midline guard above 0: beyond them fragment contact is on
-    and measures the overlap itself, and ``dn`` in the frame of a far-apart pair measures
-    no overlap), and their largest slip ``max |ds| / L_0`` (0, 0 if none failed)."""
+    """Deepest overlap ``max <-dn>`` of the node pairs of failed elements whose faces
+    still face each other (a midline guard of 1, ``|m| >= L_0 / 2``, and ``|ds| < L_0 /
+    2``) and that the penalty alone holds (``|d| < reach``, the start of the handover
+    window), and their largest slip ``max |ds| / L_0`` (0, 0 if none failed).
+
+    Beyond the window fragment contact is on and measures the overlap itself. A guard
+    below 1 means the faces have opened by more than 120 degrees about one pair, like a
+    hinge, so that the other pair is far apart and fragment contact between the two
+    triangles is on; ``dn`` in the turned frame of the shrunk midline is then no overlap
+    (the hinge pair's copies 0.135 h apart read as 0.128 h deep)."""
     overlap = 0.0
     slip = 0.0
     for k in range(len(side_a)):
         if state[k, FAILED] == 0.0:
             continue
         tx, ty, nx, ny, dn_a, ds_a, dn_b, ds_b, length = _element_frame(k, x, side_a, side_b)
-        if midline_guard(length, 2.0 * weights[k])[0] > 0.0:
+        if midline_guard(length, 2.0 * weights[k])[0] >= 1.0:
             if abs(ds_a) < weights[k] and dn_a * dn_a + ds_a * ds_a < reach * reach:
                 overlap = max(overlap, -dn_a)
             if abs(ds_b) < weights[k] and dn_b * dn_b + ds_b * ds_b < reach * reach:

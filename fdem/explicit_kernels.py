@@ -504,11 +504,11 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     and of the tangential springs in their state rows ``pair_state``
     (:func:`fdem.fragment_contact_kernels.spring_energy`),
     ``failed_overlap`` the deepest overlap of the faces of a failed cohesive element that
-    its compression penalty alone holds (closer than the handover window's start, where
-    fragment contact, which measures its own, is off), ``failed_slip``
-    their largest tangential slip over the reference face length, ``fragment_friction``
-    the energy friction between fragments dissipated: on the faces of failed elements
-    (state column ``W_f``) and, ``sliding``, between contact pairs.
+    face each other and that its compression penalty alone holds (closer than the
+    handover window's start, where fragment contact, which measures its own, is off),
+    ``failed_slip`` their largest tangential slip over the reference face length,
+    ``fragment_friction`` the energy friction between fragments dissipated: on the faces
+    of failed elements (state column ``W_f``) and, ``sliding``, between contact pairs.
     """
     result = np.zeros(len(ENERGY_COLUMNS))
     scratch = np.empty((3, 2))

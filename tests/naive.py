@@ -485,7 +485,8 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
         tangent = 0.5 * ((pa[1] + pb[1]) - (pa[0] + pb[0]))
         tangent /= np.hypot(*tangent)
         normal = np.array([tangent[1], -tangent[0]])
-        guarded = midline_guard(x, side_a, side_b, k, weights)[0] > 0.0
+        # faces that face each other: the midline at half its reference length at least
+        guarded = midline_guard(x, side_a, side_b, k, weights)[0] >= 1.0
         for p in range(2):
             gap = pb[p] - pa[p]
             # faces that still face each other, held by the penalty (inside the window)

@@ -24,6 +24,7 @@ from fdem.cohesive_kernels import (
     STATE_COLUMNS,
     cohesive_element,
     cohesive_energy,
+    failed_face_gaps,
     initial_state,
     law_array,
     onset_measure,
@@ -386,6 +387,31 @@ def test_cohesive_element_matches_naive_in_every_branch(power):
                     weights[e] * KN * max(-dn_p, 0.0), rel=2 * slip, abs=1e-300), name
         if name.startswith("compression"):
             assert dn < 0.0
+
+
+def test_the_failed_face_overlap_is_read_where_the_faces_face_each_other():
+    """A failed element of 1 mm faces: with face B 0.1 mm into face A its overlap is 0.1
+    mm; opened like a hinge by 150 degrees about pair b (whose copies are 0.135 mm apart)
+    the midline has shrunk to 0.26 of its length, the guard is below 1, and the turned
+    frame reads no overlap (fragment contact between the two triangles is on there and
+    measures its own)."""
+    L0, reach = 1e-3, 0.2e-3
+    side_a = np.array([[0, 1]], dtype=np.int32)
+    side_b = np.array([[2, 3]], dtype=np.int32)
+    weights = np.array([0.5 * L0])
+    state = initial_state(1)
+    state[0, STATE_COLUMNS.index("failed")] = 1.0
+    face_a = np.array([[0.0, 0.0], [L0, 0.0]])
+    facing = np.vstack([face_a, face_a + [0.0, 1e-4]])
+    overlap, slip = failed_face_gaps(facing, side_a, side_b, weights, state, reach)
+    assert overlap == pytest.approx(1e-4, rel=1e-12) and slip == 0.0
+    hinge_b = face_a[1] + [0.0, 1.35e-4]
+    angle = np.radians(150.0)
+    hinge = np.vstack([face_a, hinge_b + L0 * np.array([np.cos(angle), -np.sin(angle)])
+                       * [-1.0, 1.0], hinge_b])
+    midline = 0.5 * ((hinge[1] - hinge[0]) + (hinge[3] - hinge[2]))
+    assert 0.25 < np.hypot(*midline) / L0 < 0.3
+    assert failed_face_gaps(hinge, side_a, side_b, weights, state, reach)[0] == 0.0
 
 
 def test_failed_elements_with_friction_match_naive():
