@@ -540,27 +540,32 @@ def passing(areas) -> tuple[np.ndarray, np.ndarray]:
     return np.sqrt(4.0 * areas / math.pi), np.cumsum(areas) / areas.sum()
 
 
-def plot_sizes(rows: list[dict], path, particles=None, strain: float = STRAIN):
-    """The fragment size distribution (mass fraction passing against the area-equivalent
-    diameter) at ``strain``, a line per case of ``particles`` (default all) whose record
-    holds its piece areas, written to ``path``."""
+def plot_sizes(rows: list[dict], path, strain: float = STRAIN):
+    """The fragment size distributions (area fraction passing against the area-equivalent
+    diameter) at ``strain``, a line per distinct run whose record holds its piece areas,
+    coloured by post-peak speed, written to ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     key = f"piece_areas_{100 * strain:g}"
-    chosen = [r for r in rows if r.get(key) and (particles is None
-                                                  or r["particle"] in particles)]
+    chosen = [r for r in rows if r.get(key) and not r.get("same_as")]
+    speeds = sorted({r["speed"] for r in chosen})
+    colours = dict(zip(speeds, plt.rcParams["axes.prop_cycle"].by_key()["color"],
+                       strict=False))
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for r in chosen:
-        size, fraction = passing(r[key])
-        ax.step(1e3 * size, fraction, where="post",
-                label=f"{r['particle']}, {r['speed']:g} m/s after the peak")
+    for speed in speeds:
+        runs = [r for r in chosen if r["speed"] == speed]
+        for i, r in enumerate(runs):
+            size, fraction = passing(r[key])
+            ax.step(1e3 * size, fraction, where="post", color=colours[speed], lw=0.8,
+                    alpha=0.7, label=(f"{speed:g} m/s after the peak ({len(runs)} runs)"
+                                      if i == 0 else None))
     ax.set_xscale("log")
     ax.set_xlabel("area-equivalent diameter (mm)")
     ax.set_ylabel(f"area fraction passing at {100 * strain:g} % strain")
-    ax.legend(fontsize=7)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -590,8 +595,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.band:
         plot_curves(family_rows(args.out), args.out / "fragments_strain.png",
                     ("disc", REPRODUCTION))
-        plot_sizes(family_rows(args.out), args.out / "fragment_sizes.png",
-                   ("disc", REPRODUCTION))
+        plot_sizes(family_rows(args.out), args.out / "fragment_sizes.png")
     print(markdown(rows))
     failed = [row["case"] for row in rows if not row["passed"]]
     print(f"{len(rows) - len(failed)} of {len(rows)} cases passed"
