@@ -4,7 +4,8 @@
 [--particles NAME ...] [--speeds V ...]`` crushes every particle of :func:`particle_names`
 at every post-peak speed of :data:`SPEEDS` to :data:`STRAIN` of platen strain and writes
 one JSON file per case to ``OUT/cases`` (an interrupted family resumes where it stopped),
-then ``crushing.csv`` and ``table.md``.
+then ``crushing.csv``, ``table.md``, ``cost.md`` and the figures of N_f against strain and
+of the fragment sizes.
 
 Particles: the 50 mm disc and two particles of each Table 2 target (seed 003), those of
 ``shapes.generate_library(EI, Rd, Rg, n=2, tolerance=0.05, seed=SEED)`` kept as data
@@ -17,7 +18,7 @@ blow-up the family was made for (:data:`REPRODUCTION`). Each case records the di
 its contour and the commit it ran at; the table leaves out a case run on another contour.
 
 Settings (Table 2's, and the adaptive loading a user runs to large strain): 1 mm mesh,
-platen friction 0.5, :data:`LOADING` (0.3 m/s on the elastic approach, the scene's
+platen friction 0.5, :func:`loading` (0.3 m/s on the elastic approach, the scene's
 default speed from near the onset of damage through the first major peak, then the
 case's post-peak speed), the package defaults otherwise; the default stop is replaced by
 :data:`STRAIN`. ``--reduced`` crushes 10 mm particles instead (the tests' size).
