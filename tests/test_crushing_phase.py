@@ -159,8 +159,7 @@ def test_a_shared_particle_runs_once_and_a_case_of_another_particle_is_left_out(
     rows = cp.family_rows(tmp_path)
     assert [r["case"] for r in rows] == ["EI=0.75_middle_0@1", "Rd=0.7_middle_0@1",
                                          "Rg=0.002_-_0@1"]
-    assert [r.get("same_as") for r in rows] == [None, "EI=0.75_middle_0@1"] + [
-        "EI=0.75_middle_0@1"]
+    assert [r.get("same_as") for r in rows] == [None, *2 * ["EI=0.75_middle_0@1"]]
     assert rows[1]["particle"] == "Rd=0.7/middle/0"
 
 
