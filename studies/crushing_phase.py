@@ -353,6 +353,7 @@ def family_rows(out) -> list[dict]:
     out with a warning."""
     folder = Path(out) / "cases"
     rows = []
+    digests: dict = {}  # (particle, diameter): digest, each contour synthesised once
     for name in particle_names():
         run_as = shared_with(name)
         for speed in SPEEDS:
@@ -360,8 +361,10 @@ def family_rows(out) -> list[dict]:
             if not path.exists():
                 continue
             row = json.loads(path.read_text())
-            digest = particle_digest(particle_contour(run_as, row["diameter"]))
-            if row.get("particle_digest") != digest:
+            key = (run_as, row["diameter"])
+            if key not in digests:
+                digests[key] = particle_digest(particle_contour(*key))
+            if row.get("particle_digest") != digests[key]:
                 log.warning("%s ran on another particle than the family's %s: left out",
                             path.name, name)
                 continue
@@ -593,10 +596,10 @@ def main(argv: list[str] | None = None) -> int:
     if args.band:
         (args.out / "band.md").write_text(band_summary(rows))
         print(band_summary(rows))
-    if not args.band:
-        plot_curves(family_rows(args.out), args.out / "fragments_strain.png",
-                    ("disc", REPRODUCTION))
-        plot_sizes(family_rows(args.out), args.out / "fragment_sizes.png")
+    else:
+        family = family_rows(args.out)
+        plot_curves(family, args.out / "fragments_strain.png", ("disc", REPRODUCTION))
+        plot_sizes(family, args.out / "fragment_sizes.png")
     print(markdown(rows))
     failed = [row["case"] for row in rows if not row["passed"]]
     print(f"{len(rows) - len(failed)} of {len(rows)} cases passed"
