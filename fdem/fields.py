@@ -3,7 +3,7 @@
 Notes
 -----
 With ``F = sum_a x_a (x) g_a``, its polar rotation ``R`` and Biot strain ``e = R^T F - I``
-(as in :mod:`fdem.triangle_kernels`), the Biot stress is ``s = lambda tr(e) I + 2 mu e``,
+(as in :mod:`fdem.kernels.triangle`), the Biot stress is ``s = lambda tr(e) I + 2 mu e``,
 the first Piola-Kirchhoff stress ``P = R s`` and the Cauchy stress
 ``sigma = P F^T / det F`` (plane strain; the out-of-plane component is not written).
 """

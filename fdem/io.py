@@ -129,6 +129,17 @@ def to_meshio(
     return meshio.Mesh(points3, cells, point_data=points_out, cell_data=cells_out)
 
 
+def require_h5py() -> None:
+    """Refuse to write XDMF without h5py, an optional dependency (``pip install
+    "fdem-particles[xdmf]"``): meshio's XDMF writer imports it even for XML data."""
+    try:
+        import h5py  # noqa: F401
+    except ImportError:
+        raise InvalidInputError('writing XDMF needs the package h5py (pip install h5py, or '
+                                'pip install "fdem-particles[xdmf]"); write .vtu instead'
+                                ) from None
+
+
 def write_mesh(
     path: str | os.PathLike,
     mesh: TriMesh | CohesiveMesh,
@@ -157,12 +168,7 @@ def write_mesh(
     )
     suffix = os.fspath(path).lower().rsplit(".", 1)[-1]
     if file_format == "xdmf" or (file_format is None and suffix in ("xdmf", "xmf")):
-        try:
-            import h5py  # noqa: F401
-        except ImportError:
-            raise InvalidInputError(
-                "writing XDMF needs the package h5py (pip install h5py); write .vtu instead"
-            ) from None
+        require_h5py()
     try:
         meshio.write(path, converted, file_format=file_format, **writer_options)
     except (meshio.ReadError, meshio.WriteError, KeyError, ValueError, OSError) as error:

@@ -17,7 +17,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from .triangle_kernels import reference_gradients
+from .kernels.triangle import reference_gradients
 
 __all__ = ["cohesive_pair_blocks", "lumped_masses", "stiffness_matrix", "triangle_stiffness"]
 

@@ -7,7 +7,7 @@ major peak, and hardly on an elastic approach. It holds for the disc; it does no
 for irregular particles, which seat, slide on frictional platens and chip corners on the
 approach, all path-dependent (``python -m studies accuracy``, ``docs/accuracy``: no
 controller tried beat the best constant speed at 2 % error on the Table 2 particles, and
-:func:`studies.accuracy.adaptive_ceiling` bounds what any can save from the constant
+:func:`studies.verification.accuracy.adaptive_ceiling` bounds what any can save from the constant
 runs' histories).
 :class:`AdaptiveLoading` drives the platen at ``fast`` until the largest
 QUADS measure of the intact cohesive elements (eq 3, 1 at onset) reaches ``onset``, at

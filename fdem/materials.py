@@ -93,7 +93,7 @@ class CohesiveLaw:
         "seed003": damage ``D = sqrt(D_n^2 + D_s^2)`` from the per-mode eqs 4-6, as the
         paper writes it; with any mode mix at onset an element then fails near 3.3 onset
         separations and dissipates about 7 % of GIc (17.8 % of GIIc in mode II) instead of
-        all of it (:mod:`fdem.cohesive_kernels`). "effective": the effective-separation
+        all of it (:mod:`fdem.kernels.cohesive`). "effective": the effective-separation
         law of Abaqus COH2D4 (what seed 003 ran), which dissipates the power-law
         mixed-mode toughness of eq 11 on any proportional path. Pure modes agree.
     shear_friction : float
@@ -198,7 +198,7 @@ class CohesiveLaw:
 
         In 1D the cohesive springs in series with elements of size h leave
         ``1 / (1 + E / (kn h)) = alpha / (1 + alpha)`` of the intact stiffness. Measured on
-        the 50 mm disc (``python -m studies.penalty_report``): alpha = 10 keeps 86 % and
+        the 50 mm disc (``python -m studies penalty-report``): alpha = 10 keeps 86 % and
         alpha = 50 keeps 97 % of the stiffness (Table 1's kn: 43 / 27 / 16 % at 2 / 1 /
         0.5 mm), at a stable time step of 0.24 and 0.11 times the intact one (Table 1's
         kn: 0.58-0.69).

@@ -27,7 +27,7 @@ import numpy as np
 
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import DamagedFileError, InvalidInputError
-from .explicit_kernels import ENERGY_COLUMNS
+from .kernels.columns import ENERGY_COLUMNS
 from .loading import peak_search_start
 from .materials import CohesiveLaw, Elastic
 from .measures import (
@@ -359,11 +359,12 @@ class Result:
         import meshio
 
         from .fields import cauchy_stress
-        from .io import to_meshio
+        from .io import require_h5py, to_meshio
 
         if "snapshot_time" not in self.state:
             raise InvalidInputError("this result has no snapshots: run the scene with "
                                     "outputs=('snapshots',)")
+        require_h5py()
         path = Path(path)
         if path.suffix not in (".xdmf", ".xmf"):
             path = path.with_suffix(path.suffix + ".xdmf")

@@ -25,12 +25,12 @@ from scipy.sparse.csgraph import connected_components
 
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import InvalidInputError, UnstableTimeStepError
+from .kernels.triangle import corner_major, reference_gradients
 from .linear import lumped_masses, stiffness_ratio
 from .loading import AdaptiveLoading
 from .materials import SANDSTONE, CohesiveLaw, Elastic, Rock
 from .mesh import TriMesh, mesh_contour
 from .timestep import TimeStep, stable_time_step
-from .triangle_kernels import corner_major, reference_gradients
 
 __all__ = ["OUTPUTS", "Scene", "Stop", "compression_scene"]
 
@@ -136,7 +136,7 @@ DEFAULT_STOP = Stop(strain=0.05, post_peak=0.5)
 #: Default top platen speed (m/s). At the other defaults its first major peak lies within
 #: 2 % of a converged slower reference on the disc and two Table 2 particles, but not on
 #: the angular Rd=0.5 particle, whose peak keeps falling down to 0.0003 m/s (7 % below
-#: the default's): ``docs/accuracy/defaults/defaults.md`` (``python -m studies.defaults``),
+#: the default's): ``docs/accuracy/defaults/defaults.md`` (``python -m studies defaults``),
 #: with the spread over perturbed meshes.
 PLATEN_SPEED = 0.03
 #: Default Coulomb friction of the platens: between frictionless platens irregular
@@ -200,7 +200,7 @@ class Scene:
         quasi-static motion follows, so only vibration is damped.
     friction : float
         Coulomb coefficient between particle and platens (flat ones or jaws: a
-        tangential spring per contact node, :mod:`fdem.contact_kernels`); its dissipation
+        tangential spring per contact node, :mod:`fdem.kernels.platen`); its dissipation
         is the history's ``friction``. Default :data:`PLATEN_FRICTION` (0.5): between
         frictionless platens irregular particles tip over before they break, and the
         peak of a disc is decided by which face fails first
@@ -208,8 +208,8 @@ class Scene:
     fragment_friction : float
         Coulomb coefficient between fragments: on the closed faces of failed cohesive
         elements (a tangential spring ``ks`` with Coulomb slip,
-        :mod:`fdem.cohesive_kernels`) and between fragment-contact pairs (a tangential
-        spring per pair and face, :mod:`fdem.fragment_contact_kernels`); its dissipation
+        :mod:`fdem.kernels.cohesive`) and between fragment-contact pairs (a tangential
+        spring per pair and face, :mod:`fdem.kernels.fragment_contact`); its dissipation
         is the history's
         ``fragment_friction``. 0 (the default, as in seed 003): frictionless.
     platen_penalty : float
@@ -251,7 +251,7 @@ class Scene:
         failed cohesive elements) with each other and with the triangles near them,
         active once a face is free: Munjiza's potential with
         exact forces, handed over smoothly from a failed pair's compression penalty
-        (:mod:`fdem.fragment_contact_kernels`); ignored without cohesive elements.
+        (:mod:`fdem.kernels.fragment_contact`); ignored without cohesive elements.
     handover_window : (float, float)
         Separations ``(s0, s1)``, in mean edge lengths, of a shared corner's two copies
         over which contact between two triangles that share an edge fades in and the
@@ -282,7 +282,7 @@ class Scene:
         (:attr:`fragment_vertex_stiffness`): each node inside a contact target stores
         ``k_v d^2 / 2``, ``d`` its depth, so that a corner pressed into a face meets a
         force that grows with its depth, not with the overlap's area
-        (:mod:`fdem.fragment_contact_kernels`). Default :data:`CORNER_PENALTY`; 0 leaves
+        (:mod:`fdem.kernels.fragment_contact`). Default :data:`CORNER_PENALTY`; 0 leaves
         it out. It also stiffens a straight face (about 2 times ``kn d`` with 2).
         Why the defaults are what they are, with every candidate measured:
         ``docs/stability/crushing``.
@@ -700,7 +700,7 @@ class Scene:
     def force_slots(self) -> tuple[np.ndarray, np.ndarray]:
         """CSR (ptr, rows) of the force rows each node sums, in the row-major numbering
         (triangle ``t`` rows ``3 t + a``, cohesive element ``k`` rows ``R_c + 4 k + r``,
-        then the platen contacts) of :mod:`studies.numpy_step`."""
+        then the platen contacts) of :mod:`studies.verification.numpy_step`."""
         tri = self.triangles.ravel()
         nodes = [tri]
         rows = [np.arange(len(tri))]
@@ -725,18 +725,18 @@ class Scene:
         """Fixed-width (n, s) int32 rows of the solver's force buffer that each node sums,
         padded with the zero row.
 
-        The buffer is component-major (2, rows) (:mod:`fdem.explicit_kernels`): row
+        The buffer is component-major (2, rows) (:mod:`fdem.kernels.step`): row
         ``a m + t`` for corner ``a`` of triangle ``t``, ``R_c + r n_k + k`` for node ``r``
         of cohesive element ``k``, ``R_p + j`` for platen contact ``j``. A node sums its
         rows in the order of :attr:`force_slots`. In a corner-major mesh
-        (:func:`fdem.triangle_kernels.corner_major`) node ``i``'s triangle row is row
+        (:func:`fdem.kernels.triangle.corner_major`) node ``i``'s triangle row is row
         ``i``, which the solver adds first without the table: the table leaves it out.
 
         A cohesive element before onset writes only the forces on its side-A nodes (rows
         ``r = 0, 1``), and side B's are their negatives: a side-B node's entry is
         ``~(R_c + r n_k + k)`` (negative), the row read negated. The solver points it to
         the node's own row ``R_c + (r + 2) n_k + k`` once the element is past onset
-        (:func:`fdem.explicit_kernels.advance`), so it changes a copy of this table.
+        (:func:`fdem.kernels.step.advance`), so it changes a copy of this table.
         """
         ptr, rows = self.force_slots
         m, n_k = self.n_triangles, self.n_cohesive
@@ -886,7 +886,7 @@ def compression_scene(
         Top platen speed, m/s. The default (:data:`PLATEN_SPEED`, 0.03 m/s), at the other
         defaults, peaks within 2 % of a converged slower reference on the 50 mm disc and
         two Table 2 particles, within the spread over perturbed meshes; on the angular
-        Rd=0.5 particle it reads the peak 7 % high (``python -m studies.defaults``,
+        Rd=0.5 particle it reads the peak 7 % high (``python -m studies defaults``,
         ``docs/accuracy/defaults/defaults.md``).
 
     The other parameters are those of :class:`Scene`; every crushing default is read

@@ -7,9 +7,9 @@ rebuilds what the failure changed before the steps go on (:meth:`_State.rebuild_
 
 - the candidate pairs of fragment contact, with the clusters of nodes joined by intact
   elements: a pair sharing one corner whose fan has split between its triangles gets the
-  offset of its potential (:mod:`fdem.fragment_contact_kernels`);
+  offset of its potential (:mod:`fdem.kernels.fragment_contact`);
 - platen contacts at both ends of each freed face, starting at the penetration they have
-  (:mod:`fdem.contact_kernels`), and the stable step with their rows
+  (:mod:`fdem.kernels.platen`), and the stable step with their rows
   (:func:`fdem.timestep.time_step_of`): the step falls if the limit does;
 - the pieces that have left the platens (wholly beyond their edges, clear of the others)
   are held at rest from then on, their kinetic energy a term of the balance
@@ -45,38 +45,52 @@ from numba.core import event as numba_event
 
 from shapes.progress import reporter
 
-from .cohesive_kernels import (
+from .config import PARALLEL_MIN_ELEMENTS
+from .errors import InstabilityError, InvalidInputError
+from .kernels.cohesive import initial_state, law_array, onset_measure
+from .kernels.columns import (
+    CLOCK_COLUMNS,
     DAMAGE,
     DN0,
     DS0,
-    FAILED,
-    FRICTION,
-    N_LAW,
-    ONSET,
-    initial_state,
-    law_array,
-    onset_measure,
-)
-from .config import PARALLEL_MIN_ELEMENTS
-from .contact_kernels import PLATEN_COLUMNS, penetrations, platen_energy
-from .errors import InstabilityError, InvalidInputError
-from .explicit_kernels import (
-    CLOCK_COLUMNS,
     ENERGY_COLUMNS,
-    FAILURE_EVENT,
-    NOT_FINITE,
-    REBUILD,
-    advance,
-    energies,
-)
-from .fragment_contact_kernels import (
+    FAILED,
+    FORCE_BOTTOM,
+    FORCE_TOP,
+    FRAGMENT_CREATED,
+    FRAGMENT_DEPTH,
+    FRICTION,
+    IMPULSE_BOTTOM,
+    IMPULSE_TOP,
+    N_LAW,
+    N_PAIR,
     OFFSET,
-    PAIR_COLUMNS,
+    ONSET,
+    PLATEN_COLUMNS,
+    SPEED,
+    TIME,
+    WORK,
+    Y_BOTTOM,
+    Y_TOP,
+    Y_TOP0,
+)
+from .kernels.fragment_contact import (
     candidate_pairs,
     fragment_energy,
     pair_potentials,
     shared_copies,
 )
+from .kernels.groups import (
+    Assembly,
+    Cohesive,
+    Damping,
+    FragmentContact,
+    Nodes,
+    Platens,
+    Solid,
+)
+from .kernels.platen import penetrations, platen_energy
+from .kernels.step import FAILURE_EVENT, NOT_FINITE, REBUILD, advance, energies
 from .loading import APPROACH, PEAK, POST_PEAK, peak_search_start
 from .measures import PEAK_WINDOW, first_major_peak, scene_fragments
 from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, LIMITING_TERMS, Result
@@ -156,7 +170,7 @@ class _State:
         self.reference = self.v.copy()  # running mean velocity (damping_reference "mean")
         self.buffer = np.zeros((2, scene.buffer_rows))
         self.clock = np.zeros(len(CLOCK_COLUMNS))
-        self.clock[CLOCK_COLUMNS.index("y_top")] = surface_top
+        self.clock[Y_TOP] = surface_top
         self.ptr, self.rows = scene.force_slots
         # the solver points the table's rows of failed elements (see Scene.force_table)
         self.table = scene.force_table.copy()
@@ -174,10 +188,10 @@ class _State:
         self.friction_force = np.zeros((scene.n_nodes, 2))
         self.pairs = np.zeros((0, 2), dtype=np.int64)
         self.pair_copies = np.zeros((0, 4), dtype=np.int64)  # shared corners' copies
-        self.pair_state = np.zeros((0, PAIR_COLUMNS))
+        self.pair_state = np.zeros((0, N_PAIR))
         # clusters of the nodes joined by intact cohesive elements, and the failures they
         # were made for: a corner-sharing pair whose corner's fan has split between them
-        # gets its offset (fdem.fragment_contact_kernels)
+        # gets its offset (fdem.kernels.fragment_contact)
         self.clusters = mesh.node_clusters() if k else np.arange(scene.n_nodes)
         self.clustered_failures = 0
         # when each element failed (nan: intact), and the fragments of the last failures
@@ -190,7 +204,7 @@ class _State:
         self.fragment_nodes = np.zeros(0, dtype=np.int64)
         self.built_at = np.zeros((0, 2))
         self.fragments = scene.has_fragment_contact
-        # (k_t, k_v) per target triangle (fdem.fragment_contact_kernels)
+        # (k_t, k_v) per target triangle (fdem.kernels.fragment_contact)
         self.contact_stiffness = (
             np.column_stack([scene.fragment_contact_stiffness, scene.fragment_vertex_stiffness])
             if self.fragments else np.zeros((0, 2)))
@@ -217,7 +231,7 @@ class _State:
             self.clusters = mesh.node_clusters(failed)
             self.clustered_failures = int(failed.sum())
             self.update_platen_contacts(scene, failed)
-            self.clock[CLOCK_COLUMNS.index("fragment_created")] += (self.platen_energy()
+            self.clock[FRAGMENT_CREATED] += (self.platen_energy()
                                                                     - before)
         self.eject(scene, failed)
         free = np.zeros(scene.n_triangles, dtype=np.bool_)
@@ -247,7 +261,7 @@ class _State:
         self.pair_copies = np.ascontiguousarray(copies[~closed])
         # the state of the pairs kept (both lists are sorted by this key): their friction
         # springs and offsets; a new pair has neither
-        self.pair_state = np.zeros((len(self.pairs), PAIR_COLUMNS))
+        self.pair_state = np.zeros((len(self.pairs), N_PAIR))
         self.pair_state[:, OFFSET] = math.inf
         kept = np.zeros(len(self.pairs), dtype=bool)
         dropped = np.ones(len(old), dtype=bool)
@@ -269,13 +283,13 @@ class _State:
                    - fragment_energy(self.x, old[dropped], self.triangles, old_copies[dropped],
                                      self.contact_stiffness, np.array(scene.handover),
                                      old_state[dropped]))
-        self.clock[CLOCK_COLUMNS.index("fragment_created")] += created
+        self.clock[FRAGMENT_CREATED] += created
 
     def _offset_split_pairs(self, scene: Scene, candidates: np.ndarray) -> None:
         """Give the ``candidates`` among the pairs that share one original corner whose
         copies lie in different clusters (the fan around it has split between the two
         triangles) the offset ``Phi_0``, their potential now
-        (:mod:`fdem.fragment_contact_kernels`): their energy stays what it was."""
+        (:mod:`fdem.kernels.fragment_contact`): their energy stays what it was."""
         copies = self.pair_copies
         one = (copies[:, 0] >= 0) & (copies[:, 2] < 0)
         rows = np.flatnonzero(candidates & one)
@@ -335,7 +349,7 @@ class _State:
     def note_failures(self, failed: np.ndarray) -> None:
         """Record the time of the elements ``failed`` now that have none yet."""
         new = failed & np.isnan(self.failure_time)
-        self.failure_time[new] = float(self.clock[CLOCK_COLUMNS.index("time")])
+        self.failure_time[new] = float(self.clock[TIME])
 
     def fragment_measures(self, scene: Scene) -> dict[str, float]:
         """Fragments now (:meth:`pieces`, recomputed only after new
@@ -354,7 +368,7 @@ class _State:
     def update_platen_contacts(self, scene: Scene, failed: np.ndarray) -> None:
         """Give the ends of the faces that failures freed platen contacts, one per end
         with half the face's reference length, starting at the penetration they have
-        (:mod:`fdem.contact_kernels`), and take the step the new rows allow
+        (:mod:`fdem.kernels.platen`), and take the step the new rows allow
         (:func:`fdem.timestep.time_step_of`).
 
         A freed face is a surface like the boundary: a fragment turned onto a platen by its
@@ -368,7 +382,7 @@ class _State:
         mesh = scene.mesh
         nodes = np.column_stack([mesh.cohesive_side_a[new], mesh.cohesive_side_b[new]]).ravel()
         offsets = np.zeros((len(nodes), 2))
-        penetrations(self.x, nodes, float(self.clock[CLOCK_COLUMNS.index("y_top")]),
+        penetrations(self.x, nodes, float(self.clock[Y_TOP]),
                      self.platen, offsets)
         np.maximum(offsets, 0.0, out=offsets)
         self.contact_nodes = np.concatenate([self.contact_nodes, nodes])
@@ -387,7 +401,7 @@ class _State:
 
     def platen_energy(self) -> float:
         """Energy of the platen contact springs (normal and tangential)."""
-        return float(platen_energy(self.x, float(self.clock[CLOCK_COLUMNS.index("y_top")]),
+        return float(platen_energy(self.x, float(self.clock[Y_TOP]),
                                    self.contact_nodes, self.contact_weights,
                                    self.contact_offsets, self.platen, self.friction_state)[0])
 
@@ -402,12 +416,12 @@ class _State:
 
     @property
     def speed(self) -> float:
-        return float(self.platen[PLATEN_COLUMNS.index("speed")])
+        return float(self.platen[SPEED])
 
     @property
     def displacement(self) -> float:
         """Platen displacement (gap decrease) so far."""
-        return self.y_top_start - float(self.clock[CLOCK_COLUMNS.index("y_top")])
+        return self.y_top_start - float(self.clock[Y_TOP])
 
     def set_speed(self, scene: Scene, speed: float) -> None:
         """Drive the top platen at ``speed`` from now on, with the affine increment of the
@@ -415,12 +429,12 @@ class _State:
         old = self.speed
         if speed == old:
             return
-        time = float(self.clock[CLOCK_COLUMNS.index("time")])
-        y_top = float(self.clock[CLOCK_COLUMNS.index("y_top")])
-        y_bottom = float(self.platen[PLATEN_COLUMNS.index("y_bottom")])
+        time = float(self.clock[TIME])
+        y_top = float(self.clock[Y_TOP])
+        y_bottom = float(self.platen[Y_BOTTOM])
         # the kernel places the platen at y_top0 - speed t: keep it where it is
-        self.platen[PLATEN_COLUMNS.index("y_top0")] = y_top + speed * time
-        self.platen[PLATEN_COLUMNS.index("speed")] = speed
+        self.platen[Y_TOP0] = y_top + speed * time
+        self.platen[SPEED] = speed
         increment = -(speed - old) * (self.x[:, 1] - y_bottom) / (y_top - y_bottom)
         increment *= scene.free[:, 1]
         # between chunks v is the full-step velocity: the leapfrog kinetic energy
@@ -428,7 +442,7 @@ class _State:
         work = 0.5 * float(scene.masses @ ((self.v[:, 1] + increment) ** 2 - self.v[:, 1] ** 2))
         self.v[:, 1] += increment
         self.reference[:, 1] += increment
-        self.clock[CLOCK_COLUMNS.index("external_work")] += work
+        self.clock[WORK] += work
         self.speed_change_work += work
         logger.info("platen speed %.3g -> %.3g m/s at %.4g mm, impulse work %.3g J/m", old,
                     speed, 1e3 * self.displacement, work)
@@ -456,37 +470,38 @@ class _State:
                 numba.set_num_threads(threads)
         return self._advance(scene, n_steps, dt, stop_on_failure)
 
+    def groups(self, scene: Scene) -> tuple:
+        """The arguments of the kernels (:mod:`fdem.kernels.groups`), on this state's
+        arrays: ``(nodes, solid, cohesive, platens, damping, assembly, contact)``."""
+        return (
+            Nodes(self.x, self.v, self.a, scene.masses, self.inverse_mass),
+            Solid(self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
+                  scene.solid.shear_modulus),
+            Cohesive(self.side_a, self.side_b, self.weights, self.law, self.state),
+            Platens(self.contact_nodes, self.contact_weights, self.contact_offsets,
+                    self.platen, self.friction_state, self.friction_work),
+            Damping(scene.damping_coefficient, scene.damping_time, self.reference,
+                    self.damping_force, self.damping_work),
+            Assembly(self.table, self.buffer),
+            FragmentContact(self.fragments, self.pairs, self.pair_copies,
+                            self.contact_stiffness, self.contact_force, self.fragment_nodes,
+                            self.built_at, 0.5 * scene.contact_skin, self.pair_state,
+                            self.friction_force))
+
     def _advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
-        return advance(
-            n_steps, dt, self.clock, self.x, self.v, self.a, scene.masses, self.inverse_mass,
-            self.triangles, scene.gradients, scene.areas, scene.solid.lame_lambda,
-            scene.solid.shear_modulus, self.side_a, self.side_b, self.weights, self.law,
-            self.state, self.contact_nodes, self.contact_weights, self.contact_offsets,
-            self.platen, self.friction_state, self.friction_work, scene.damping_coefficient,
-            scene.damping_time, self.reference, self.damping_force, self.damping_work,
-            self.table, self.buffer,
-            stop_on_failure, self.fragments, self.pairs, self.pair_copies,
-            self.contact_stiffness,
-            self.contact_force, self.fragment_nodes, self.built_at, 0.5 * scene.contact_skin,
-            self.pair_state, self.friction_force, numba.get_num_threads())
+        return advance(n_steps, dt, self.clock, *self.groups(scene), stop_on_failure,
+                       numba.get_num_threads())
 
     def energies(self, scene: Scene) -> dict[str, float]:
-        values = energies(
-            self.x, self.v, self.a, self.dt, scene.masses, self.triangles, scene.gradients,
-            scene.areas,
-            scene.solid.lame_lambda, scene.solid.shear_modulus, self.side_a, self.side_b,
-            self.weights, self.law, self.state, self.contact_nodes, self.contact_weights,
-            self.contact_offsets, self.platen, self.friction_state, self.friction_work,
-            self.damping_work,
-            self.clock[CLOCK_COLUMNS.index("y_top")], self.pairs, self.pair_copies,
-            self.contact_stiffness, self.pair_state,
-            self.clock[CLOCK_COLUMNS.index("fragment_sliding")])
+        nodes, solid, cohesive, platens, damping, _, contact = self.groups(scene)
+        values = energies(nodes, self.dt, solid, cohesive, platens, damping, contact,
+                          self.clock)
         terms = dict(zip(ENERGY_COLUMNS, values.tolist(), strict=True))
         # deepest fragment-contact penetration since the last sample
-        depth = CLOCK_COLUMNS.index("fragment_depth")
+        depth = FRAGMENT_DEPTH
         terms["fragment_penetration"] = float(self.clock[depth])
         self.clock[depth] = 0.0
-        terms["fragment_created"] = float(self.clock[CLOCK_COLUMNS.index("fragment_created")])
+        terms["fragment_created"] = float(self.clock[FRAGMENT_CREATED])
         terms["ejected"] = self.ejected_energy
         return terms
 
@@ -502,7 +517,7 @@ class _Snapshots:
                                        "damage": [], "failed": []}
 
     def take(self, force: bool = False) -> None:
-        time = float(self.state.clock[CLOCK_COLUMNS.index("time")])
+        time = float(self.state.clock[TIME])
         displacement = self.state.displacement
         if not force and displacement < self.next:
             return
@@ -611,7 +626,6 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
     limit = scene.stop.displacement_limit(scene.height)
     max_steps = scene.stop.max_steps
     history = {name: [] for name in (*HISTORY_COLUMNS, *INTERNAL_COLUMNS)}
-    clock = dict(zip(CLOCK_COLUMNS, range(len(CLOCK_COLUMNS)), strict=True))
     speeds = (None if scene.loading is None
               else scene.loading.speeds(scene.platen_speed))
     phase = PEAK if speeds is None else APPROACH
@@ -649,17 +663,16 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
 
     def record() -> dict[str, float]:
         terms = state.energies(scene)
-        work = float(state.clock[clock["external_work"]])
+        work = float(state.clock[WORK])
         terms["energy_error"] = _balance_error(work, terms, state.initial_kinetic, floor)
-        t = float(state.clock[clock["time"]])
-        impulses = [float(state.clock[clock[name]]) for name in ("impulse_top", "impulse_bottom")]
+        t = float(state.clock[TIME])
+        impulses = [float(state.clock[IMPULSE_TOP]), float(state.clock[IMPULSE_BOTTOM])]
         if t > since[0]:
             # the mean force over the interval since the sample before (impulse / time)
             top, bottom = ((j - j0) / (t - since[0]) for j, j0 in zip(impulses, since[1:],
                                                                          strict=True))
         else:
-            top, bottom = (float(state.clock[clock[name]]) for name in ("force_top",
-                                                                        "force_bottom"))
+            top, bottom = float(state.clock[FORCE_TOP]), float(state.clock[FORCE_BOTTOM])
         since[:] = [t, *impulses]
         sample = {"time": t, "displacement": state.displacement,
                   "platen_speed": state.speed, "speed_change_work": state.speed_change_work,

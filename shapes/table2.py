@@ -8,7 +8,7 @@ is a choice, named and recorded with the results:
   Every group is then as rough as the middle Rg group.
 - ``"smooth"``: EI = 0.75 and Rd = 0.7 as in ``"middle"``, and for the groups that do not
   vary Rg the smallest Rg the library generator reaches, under the roughness reading, on
-  every one of those groups within eq 25's tolerance 0.05 (``python -m studies.designs``,
+  every one of those groups within eq 25's tolerance 0.05 (``python -m studies designs``,
   ``docs/table2/designs.md``). The paper places its EI groups at the disc's strength, its
   Rd groups above it and every Rg group, 0.001 included, below it, so its EI and Rd groups
   were smoother than Rg = 0.001.

@@ -2,7 +2,9 @@
 
 A case is written to ``<folder>/<name>.json`` when it finishes, atomically (a temporary
 file renamed), so an interrupted study loses at most the cases under way and resumes by
-running only those without a file.
+running only those without a file. Also what every study's records name beside their
+results (:data:`COMMIT`, :data:`ENVIRONMENT`) and the perturbed meshes of a band of
+runs (:func:`perturbed_mesh`).
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import json
 import logging
 import multiprocessing
 import os
+import subprocess
 import threading
 import time
 from collections.abc import Callable, Iterable
@@ -19,6 +22,8 @@ from pathlib import Path
 
 import numba
 import numpy as np
+
+import fdem
 
 log = logging.getLogger(__name__)
 
@@ -99,3 +104,61 @@ def init_worker(parent: int) -> None:
     numba.config.reload_config()
     numba.set_num_threads(1)
     threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _commit() -> str | None:
+    """The commit the code runs at (``+`` if the work tree differs), None outside git."""
+    root = Path(__file__).parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
+                              capture_output=True, text=True, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
+                               cwd=root, capture_output=True, text=True,
+                               check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    return head + ("+" if dirty else "")
+
+
+#: The commit of the code this process imported (a commit made while it runs is not its
+#: code).
+COMMIT = _commit()
+
+
+def _environment() -> str:
+    """The versions that decide a run's round-off beside the commit (numba and LLVM
+    compile the kernels; numpy, scipy and gmsh build the mesh and the scene) and the
+    processor: the same commit on another machine gives another sample of the crushing
+    phase (``docs/stability/crushing``)."""
+    import platform
+    from importlib import metadata
+
+    versions = []
+    for name in ("numba", "llvmlite", "numpy", "scipy", "gmsh"):
+        try:
+            versions.append(f"{name} {metadata.version(name)}")
+        except metadata.PackageNotFoundError:
+            versions.append(f"{name} ?")
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as handle:
+            cpu = next((line.split(":", 1)[1].strip() for line in handle
+                        if line.startswith("model name")), cpu)
+    except OSError:
+        pass
+    return ", ".join(versions) + f", {cpu}"
+
+
+#: :func:`_environment` of this process, read once.
+ENVIRONMENT = _environment()
+
+
+def perturbed_mesh(mesh: fdem.TriMesh, amplitude: float, seed: int, h: float):
+    """``mesh`` with its interior nodes moved by up to ``amplitude h`` in x and y
+    (uniform), the boundary kept."""
+    points = np.array(mesh.points, dtype=float)
+    boundary = np.unique(np.asarray(mesh.boundary_edges).ravel())
+    interior = np.setdiff1d(np.arange(len(points)), boundary)
+    rng = np.random.default_rng(seed)
+    points[interior] += amplitude * h * rng.uniform(-1.0, 1.0, (len(interior), 2))
+    return fdem.TriMesh(points, mesh.triangles, size=mesh.size)

@@ -26,16 +26,13 @@ report
 breakage
     A sweep's breakage data for population-balance and DEM breakage models
     (:mod:`studies.breakage`): per-particle measures, fragments, fits, breakage matrix.
-bench
-    Speed of the explicit solver (``python -m studies bench --help``; the same as
-    ``python -m studies.bench_solver``).
-accuracy
-    Error against run time (:mod:`studies.accuracy`): the disc and three Table 2 particles
-    over platen speed, adaptive loading, damping, safety factor, mesh and penalty, against
-    converged references; a CSV, a summary and the error-time figure with its Pareto front.
-stability
-    The numerical stability suite on stiff and extreme cases (:mod:`studies.stability`):
-    each case completes with a small energy error or is refused with a clear error.
+Studies that verify the solver, study the paper's choices and time the code, each a module
+of its own with its own options (``python -m studies <command> --help``), listed in
+:data:`FORWARDED`: ``bench`` (:mod:`studies.bench.solver`), ``bench-crush``,
+``bench-meshing``, ``bench-libraries`` (:mod:`studies.bench`); ``accuracy``,
+``stability``, ``crushing-phase``, ``brazilian``, ``penalty-report``, ``defaults``,
+``reference-runs`` (:mod:`studies.verification`); ``designs``, ``roughness-readings``,
+``pilot``, ``size-effect`` (the Table 2 fidelity and the size effect).
 """
 
 from __future__ import annotations
@@ -192,15 +189,9 @@ def _parser() -> argparse.ArgumentParser:
                         "(the paper's reference)")
     r.add_argument("--title", default="Table 2", help="title of the report (default Table 2)")
 
-    sub.add_parser("bench", add_help=False,
-                   help="solver speed: ns per element-step, threads, numpy baseline, compile, "
-                        "memory (options: python -m studies bench --help)")
-    sub.add_parser("accuracy", add_help=False,
-                   help="error against run time, adaptive loading, defaults (options: "
-                        "python -m studies accuracy --help)")
-    sub.add_parser("stability", add_help=False,
-                   help="stability suite on stiff and extreme cases (options: "
-                        "python -m studies stability --help)")
+    for name, (_, text) in FORWARDED.items():
+        sub.add_parser(name, add_help=False,
+                       help=f"{text} (options: python -m studies {name} --help)")
     return p
 
 
@@ -243,6 +234,34 @@ EXIT_CODES = """exit codes:
   2  bad input: an argument, a sweep file, a missing or damaged file
   130 interrupted (Ctrl-C); what was finished is kept"""
 
+#: Commands run by a study module's own ``main``: name -> (module, what it does).
+FORWARDED = {
+    "bench": ("bench.solver", "solver speed: ns per element-step, threads, numpy baseline, "
+                              "compile, memory"),
+    "bench-crush": ("bench.crush", "time whole crushing runs: jaws and flat platens, "
+                                   "penalties, the crushing phase"),
+    "bench-meshing": ("bench.meshing", "time the meshing and the cohesive insertion"),
+    "bench-libraries": ("bench.libraries", "time the generation of particle libraries"),
+    "accuracy": ("verification.accuracy", "error against run time, adaptive loading, "
+                                          "defaults"),
+    "stability": ("verification.stability", "stability suite on stiff and extreme cases"),
+    "crushing-phase": ("verification.crushing_phase", "the crushing-phase family: runs past "
+                                                      "the peak to 15 % strain"),
+    "brazilian": ("verification.brazilian", "the Brazilian disc: splitting stress and "
+                                            "crack path"),
+    "penalty-report": ("verification.penalty_report", "stiffness and time step of the "
+                                                      "cohesive penalties"),
+    "defaults": ("verification.defaults", "the study behind the package's defaults"),
+    "reference-runs": ("verification.reference_runs", "five reference runs and their "
+                                                      "bitwise digest"),
+    "designs": ("designs", "the smooth Table 2 design: the smallest Rg the generator "
+                           "reaches"),
+    "roughness-readings": ("roughness_readings", "the roughness readings on the Table 2 "
+                                                 "targets"),
+    "pilot": ("pilot", "the pilot of the Table 2 criterion over every candidate"),
+    "size-effect": ("size_effect", "strength and specific fracture energy against size"),
+}
+
 #: Errors that mean the input is wrong: a one-line message and exit code 2.
 _BAD_INPUT = (shapes.ShapesError, ValueError, OSError, ImportError)
 
@@ -250,15 +269,16 @@ _BAD_INPUT = (shapes.ShapesError, ValueError, OSError, ImportError)
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = argv[:1] == ["--debug"]
-    modules = {"bench": "bench_solver", "accuracy": "accuracy", "stability": "stability"}
     name = argv[debug] if len(argv) > debug else None
-    if name in modules:
+    if name in FORWARDED:
         import functools
         import importlib
+        import inspect
 
-        entry = importlib.import_module(f"studies.{modules[name]}").main
-        return _guarded(functools.partial(entry, argv[debug + 1:],
-                                          prog=f"python -m studies {name}"), debug)
+        entry = importlib.import_module(f"studies.{FORWARDED[name][0]}").main
+        keywords = ({"prog": f"python -m studies {name}"}
+                    if "prog" in inspect.signature(entry).parameters else {})
+        return _guarded(functools.partial(entry, argv[debug + 1:], **keywords), debug)
     args = _parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")

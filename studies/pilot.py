@@ -1,7 +1,7 @@
 """The pilot of the Table 2 fidelity criterion (:mod:`studies.fidelity`): every candidate
 (design x roughness reading) crushed on small groups, and the disc beside them.
 
-``python -m studies.pilot --out docs/table2/pilot [--workers 2]`` runs, for every
+``python -m studies pilot --out docs/table2/pilot [--workers 2]`` runs, for every
 candidate of :data:`studies.fidelity.CANDIDATES`, the nine Table 2 groups of
 :data:`studies.fidelity.PILOT_PARTICLES` particles each at the Table 2 settings (a sweep
 per candidate, ``OUT/<design>_<reading>/``), and the 50 mm disc on
@@ -39,7 +39,7 @@ import shapes
 from shapes.table2 import TargetGroup, table2_groups
 
 from . import fidelity
-from .cases import read_cases, run_cases
+from .cases import perturbed_mesh, read_cases, run_cases
 from .report import PAPER, bootstrap_interval, group_summaries
 from .sweep import SOLVER_DEFAULTS, crush_options, measures, read_table, run_sweep, table2_sweep
 
@@ -83,8 +83,6 @@ def _disc_options() -> dict:
 def run_disc(seed: int) -> dict:
     """Crush the 50 mm disc on the mesh perturbed with ``seed`` at the Table 2 settings;
     its :func:`studies.sweep.measures`, or its error (never raises a run's error)."""
-    from .accuracy import perturbed_mesh
-
     options = _disc_options()
     size = options["mesh_size"]
     mesh = perturbed_mesh(fdem.mesh_contour(shapes.disc(DISC_DIAMETER, DISC_VERTICES), size),
@@ -173,7 +171,7 @@ def markdown(judged: dict, discs) -> str:
     names = [candidate_name(c) for c in judged]
     low, high = bootstrap_interval(discs, confidence=fidelity.CONFIDENCE)
     lines = ["# The pilot of the Table 2 criterion: every candidate, first stage", "",
-             "Written by `python -m studies.pilot` (module docstring: the stages, the seeds). "
+             "Written by `python -m studies pilot` (module docstring: the stages, the seeds). "
              f"{fidelity.PILOT_PARTICLES} particles per group and candidate, 1 mm, the Table "
              "2 settings, the default half-peak stop; library seeds of the pilot's own. "
              "Strengths in MPa, means with 90 % percentile-bootstrap intervals over the "
@@ -184,13 +182,14 @@ def markdown(judged: dict, discs) -> str:
              "## Group mean strengths", "",
              "| group | paper | " + " | ".join(names) + " |",
              "|---|---|" + "---|" * len(names)]
-    groups = [s.name for s in next(iter(judged.values()))["summaries"]] if judged else []
+    groups = list(dict.fromkeys(s.name for item in judged.values() for s in item["summaries"]))
     for group in groups:
         paper = PAPER["mean_strength"].get(group)
         cells = []
         for item in judged.values():
-            s = next(s for s in item["summaries"] if s.name == group)
-            cells.append(f"{s.mean * 1e-6:.2f} [{s.interval[0] * 1e-6:.2f}, "
+            s = next((s for s in item["summaries"] if s.name == group), None)
+            cells.append("not run" if s is None else
+                         f"{s.mean * 1e-6:.2f} [{s.interval[0] * 1e-6:.2f}, "
                          f"{s.interval[1] * 1e-6:.2f}] ({len(s.strengths)}/{s.cases})")
         lines.append(f"| {group} | {'-' if paper is None else f'{paper:g}'} | "
                      + " | ".join(cells) + " |")
@@ -214,21 +213,22 @@ def markdown(judged: dict, discs) -> str:
               "| cost: steps, CPU time | | "
               + " | ".join(f"{item['steps']:,}, {item['wall_time'] / 60:.1f} min"
                            for item in judged.values()) + " |", ""]
-    if judged:
+    complete = [c for c, item in judged.items() if len(item["rows"])
+                >= len(shapes.table2_groups(*c)) * fidelity.PILOT_PARTICLES]
+    if len(complete) == len(fidelity.CANDIDATES):
         possible = still_possible(first)
+        provisional = fidelity.choose({c: (item["statements"], item["deviation"])
+                                       for c, item in judged.items()})
         lines += ["Candidates the end of test can still make the default (first-peak count + "
                   f"{len(END_OF_TEST)} >= the best first-peak count, "
                   f"{max(first.values())}): "
-                  + ", ".join(candidate_name(c) for c in possible) + ".", ""]
-        if len(judged) == len(fidelity.CANDIDATES):
-            provisional = fidelity.choose({c: (item["statements"], item["deviation"])
-                                           for c, item in judged.items()})
-            lines += [f"Provisional choice (all ten statements, the end-of-test ones at the "
-                      f"half-peak stop): {candidate_name(provisional)}. It stands only once "
-                      "the second stage has judged d, e1 and e2 at the end of test.", ""]
-        else:
-            lines += [f"{len(judged)} of {len(fidelity.CANDIDATES)} candidates have run: "
-                      "no choice yet.", ""]
+                  + ", ".join(candidate_name(c) for c in possible) + ".", "",
+                  f"Provisional choice (all ten statements, the end-of-test ones at the "
+                  f"half-peak stop): {candidate_name(provisional)}. It stands only once the "
+                  "second stage has judged d, e1 and e2 at the end of test.", ""]
+    else:
+        lines += [f"{len(complete)} of {len(fidelity.CANDIDATES)} candidates have run every "
+                  "group: no choice yet.", ""]
     lines += ["## Evidence", ""]
     for c, item in judged.items():
         lines += [f"### {candidate_name(c)}", ""]
@@ -240,7 +240,7 @@ def markdown(judged: dict, discs) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.pilot", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m studies pilot", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True, help="folder of the pilot")
     p.add_argument("--workers", type=int, default=2, help="processes (0: in this one)")

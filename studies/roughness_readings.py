@@ -1,5 +1,5 @@
 """What each roughness reading makes of Table 2's targets:
-``python -m studies.roughness_readings [--out docs/table2] [-n 5]``.
+``python -m studies roughness-readings [--out docs/table2] [-n 5]``.
 
 For every reading of eq 14's outline r' (:data:`shapes.ROUGHNESS_READINGS`) and every
 Table 2 target, a library of ``n`` particles (the group's seed, 50 mm, eq 25's
@@ -107,7 +107,7 @@ def markdown(rows: list[dict], n: int, machine: str, commit: str) -> str:
     if machine or commit:
         lines += [f"Measured on {machine} at commit {commit}.", ""]
     lines += [
-        f"Written by `python -m studies.roughness_readings` ({n} particles per target, the "
+        f"Written by `python -m studies roughness-readings` ({n} particles per target, the "
         "group's seed, 50 mm area-equivalent diameter, tolerance 0.05). Band: polar "
         "harmonics n >= 16 of the radial signal about the area centroid. Valley: deepest "
         "point below the n <= 15 outline (largest over the particles); tip: the smallest "
@@ -130,7 +130,7 @@ def markdown(rows: list[dict], n: int, machine: str, commit: str) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.roughness_readings",
+    p = argparse.ArgumentParser(prog="python -m studies roughness-readings",
                                 description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=Path("docs/table2"))

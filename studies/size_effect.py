@@ -1,7 +1,7 @@
 """The size effect on strength and specific fracture energy: the disc and one Table 2
 group crushed at several sizes on one element size, under both penalties.
 
-``python -m studies.size_effect --out docs/size_effect [--group Rd=0.7] [--particles 20]
+``python -m studies size-effect --out docs/size_effect [--group Rd=0.7] [--particles 20]
 [--sizes 10 25 50 100] [--workers 2]`` crushes the disc and the first ``--particles``
 particles of the group's library (its Table 2 seed, the package's default design and
 roughness reading unless ``--design`` / ``--reading`` say otherwise), each scaled to the
@@ -221,7 +221,7 @@ def markdown(rows) -> str:
     law = fdem.SANDSTONE
     l_ch = law.solid.E * law.cohesive.GIc / law.cohesive.tn0**2
     lines = ["# Size effect: strength and specific fracture energy against size", "",
-             "Written by `python -m studies.size_effect` (module docstring: the cases, the "
+             "Written by `python -m studies size-effect` (module docstring: the cases, the "
              f"settings, the fits). Element size {MESH_SIZE * 1e3:g} mm at every size; the "
              f"cohesive length E G_Ic / tn0^2 of Table 1 is {l_ch * 1e3:.0f} mm.", "",
              "| set | penalty | d (mm) | used / cases | strength MPa [90 %] | specific "
@@ -296,7 +296,7 @@ def run(out, group: str = GROUP, n: int = PARTICLES, sizes=SIZES, penalties=tupl
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.size_effect", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m studies size-effect", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True, help="folder of the study")
     p.add_argument("--group", default=GROUP, help="Table 2 group (default %(default)s)")

@@ -7,7 +7,7 @@ function returns fresh arrays. The kernels are checked against these in test_ker
 - :func:`triangle_internal_force`: co-rotational CST with the polar decomposition taken
   from ``U = sqrt(F^T F)`` by an eigen-decomposition (the kernel uses a closed-form angle);
 - :func:`cohesive_element`, :func:`cohesive_energy`: the seed 003 law of
-  ``fdem/cohesive_kernels.py``;
+  ``fdem/kernels/cohesive.py``;
 - :func:`platen_contact`, :func:`platen_energy`: penalty platens with Coulomb friction;
 - :func:`energies`: the energy account in the order of ``ENERGY_COLUMNS``;
 - :func:`advance_one_step`: one velocity-Verlet step of the whole system.
@@ -19,34 +19,33 @@ import math
 
 import numpy as np
 
-from fdem.cohesive_kernels import (
+from fdem.kernels.columns import (
+    CLOCK_COLUMNS,
     CORNER0,
     CORNER1,
+    ENERGY_COLUMNS,
     FADE0,
     FADE1,
     FRICTION,
     GIC,
     GIIC,
+    HALF_WIDTH,
+    JAW_RADIUS,
     KN,
+    KP,
     KS,
+    KT,
+    MU,
     MU_KN_TS0,
     POWER,
+    SPEED,
     STATE_COLUMNS,
     TN0,
     TS0,
-)
-from fdem.contact_kernels import (
-    HALF_WIDTH,
-    JAW_RADIUS,
-    KP,
-    KT,
-    MU,
-    SPEED,
     X_CENTRE,
     Y_BOTTOM,
     Y_TOP0,
 )
-from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS
 
 __all__ = [
     "advance_one_step",

@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from studies import accuracy
+from studies.cases import perturbed_mesh
+from studies.verification import accuracy
 from studies.weibull import fit_mle
 
 
@@ -190,7 +191,7 @@ def test_perturbed_mesh_keeps_the_boundary():
 
     theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
     mesh = fdem.mesh_contour(5e-3 * np.column_stack([np.cos(theta), np.sin(theta)]), 1e-3)
-    moved = accuracy.perturbed_mesh(mesh, 0.25, 1, 1e-3)
+    moved = perturbed_mesh(mesh, 0.25, 1, 1e-3)
     boundary = np.unique(np.asarray(mesh.boundary_edges).ravel())
     shift = np.abs(np.asarray(moved.points) - np.asarray(mesh.points))
     np.testing.assert_array_equal(shift[boundary], 0.0)

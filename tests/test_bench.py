@@ -13,7 +13,7 @@ def test_bench_quick_runs_and_reports(capsys):
 
 
 def test_penalty_report_runs(capsys):
-    from studies.penalty_report import main as report
+    from studies.verification.penalty_report import main as report
 
     assert report(["--sizes", "2e-3", "--radius", "5e-3", "--alpha", "50"]) == 0
     out = capsys.readouterr().out
@@ -21,7 +21,7 @@ def test_penalty_report_runs(capsys):
 
 
 def test_crushing_benchmark_runs(capsys):
-    from studies.bench_crush import main as bench_crush
+    from studies.bench.crush import main as bench_crush
 
     assert bench_crush(["--sizes", "1e-3", "--radius", "2.5e-3", "--penalties", "table",
                         "--baseline-steps", "200"]) == 0
@@ -35,7 +35,7 @@ def test_crushing_benchmark_runs(capsys):
 
 
 def test_crushing_benchmark_refuses_a_negative_baseline(capsys):
-    from studies.bench_crush import main as bench_crush
+    from studies.bench.crush import main as bench_crush
 
     with pytest.raises(SystemExit):
         bench_crush(["--baseline-steps", "-1"])

@@ -1,4 +1,4 @@
-"""The centre-face onset of :mod:`studies.brazilian` on faces of known orientation."""
+"""The centre-face onset of :mod:`studies.verification.brazilian` on faces of known orientation."""
 
 import math
 from types import SimpleNamespace
@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import fdem
-from studies.brazilian import centre_face_onset
+from studies.verification.brazilian import centre_face_onset
 
 LAW = fdem.SANDSTONE.cohesive
 

@@ -12,19 +12,9 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem.cohesive_kernels import (
-    DAMAGE,
-    DN0,
-    DS0,
-    FAILED,
-    G_I,
-    G_II,
-    ONSET,
-    cohesive_element,
-    cohesive_energy,
-    initial_state,
-)
-from fdem.cohesive_kernels import law_array as make_law_array
+from fdem.kernels.cohesive import cohesive_element, cohesive_energy, initial_state
+from fdem.kernels.cohesive import law_array as make_law_array
+from fdem.kernels.columns import DAMAGE, DN0, DS0, FAILED, G_I, G_II, ONSET
 
 LAW = fdem.SANDSTONE.cohesive
 LENGTH = 1e-3
@@ -170,7 +160,7 @@ def test_mixed_mode_law_is_not_camanho_davila():
 def test_any_shear_at_onset_makes_the_law_brittle():
     """Eqs 4-6 with path onset components: a 1e-4 shear ratio already ends the element
     near 3.3 onset separations with 7 % of GIc dissipated (pure mode I: 45, 100 %). This
-    documents the law as read (module notes of fdem.cohesive_kernels); it is not a fit."""
+    documents the law as read (module notes of fdem.kernels.cohesive); it is not a fit."""
     lam0, _, lam_fail, g1, g2 = _expected_mixed(1e-4)
     assert lam_fail / lam0 == pytest.approx(3.3, abs=0.1)
     assert g1 / LAW.GIc == pytest.approx(0.073, abs=0.002)
@@ -303,7 +293,8 @@ def test_removal_by_eq11_before_full_damage_keeps_the_energy():
     it at D < 1. Stored energy plus fracture energy is continuous across that step (to the
     work of the step): the elastic energy (1 - D) Y it still held is counted as fracture
     energy, not lost."""
-    from fdem.cohesive_kernels import DN0, DN_MAX, ONSET, Y_I, cohesive_energy
+    from fdem.kernels.cohesive import cohesive_energy
+    from fdem.kernels.columns import DN0, DN_MAX, ONSET, Y_I
 
     mesh = _element()
     side_a, side_b = mesh.cohesive_side_a, mesh.cohesive_side_b
@@ -506,7 +497,7 @@ def test_rigid_rotation_of_a_prestressed_element_does_no_work(damage):
 def test_element_before_onset_carries_its_pair_forces_only():
     """Before onset the frame's share is left out (the solver's side-B nodes read the
     side-A rows negated): side B's forces are exactly minus side A's, and their torque is
-    the second-order ``w sum_p (kn - ks) dn_p ds_p`` (fdem.cohesive_kernels)."""
+    the second-order ``w sum_p (kn - ks) dn_p ds_p`` (fdem.kernels.cohesive)."""
     x, side_a, side_b, weights, state = _prestressed(0.0, angle=0.4, onset=False)
     out = np.zeros((4, 2))
     cohesive_element(0, x, side_a, side_b, weights, make_law_array(LAW), state, out, 0)

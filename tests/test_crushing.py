@@ -15,7 +15,7 @@ flat-platen figures below were measured so; the package default friction is test
   splits along the axis. With the Mohr-Coulomb onset shear strength ts0 + 0.6 <-tn>
   (``CohesiveLaw.shear_friction``) the contact zones hold: the first face fails 0.31 mm
   from the centre at 404 kN/m, the crack runs 4.0 degrees and 0.02 mm from the axis, and
-  the arc-corrected splitting stress is 1.02 tn0 (``studies.brazilian`` keeps the
+  the arc-corrected splitting stress is 1.02 tn0 (``studies.verification.brazilian`` keeps the
   elastic-zone evidence: 8 mm zones give the same 1.02 tn0);
 - flat platens: peak 150.6 kN/m, crushing strength 2.71 MPa; the first face fails at
   147 kN/m, 1.3 mm inside the disc above the bottom platen, while the disc is one piece,

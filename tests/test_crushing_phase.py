@@ -9,7 +9,7 @@ it stopped with ``InstabilityError`` at step 161,630 on its way to 10 % strain: 
 folded over a neighbour it shared one corner with, out of contact because the corner's
 copies stayed together, until they parted with the whole overlap inside
 (``docs/stability``). The full run is in the crushing-phase family (``python -m
-studies.crushing_phase``); here it runs at 1 m/s after the peak to 3 % strain, where the
+studies crushing-phase``); here it runs at 1 m/s after the peak to 3 % strain, where the
 faces that failures free already met the platens (they passed through them before they
 had platen contact).
 """
@@ -65,7 +65,7 @@ def test_the_crushing_phase_family_runs_a_reduced_case_and_writes_its_table(tmp_
     """One case of the family at the reduced size (the 10 mm disc at 1 m/s after the peak,
     to 15 % strain): it completes within the pass rule, its fragments are read at every
     reported strain and against strain, and its row makes the table."""
-    from studies import crushing_phase
+    from studies.verification import crushing_phase
 
     assert crushing_phase.REPRODUCTION in crushing_phase.particle_names()
     rows = crushing_phase.run_family(tmp_path, reduced=True, workers=0, names=["disc"],
@@ -106,7 +106,7 @@ def test_the_band_runs_the_particle_on_perturbed_meshes(tmp_path):
     """The band a lever is held to: the same particle on meshes whose interior nodes are
     moved by 1 % of h, one seed each; each run is its own case, and the summary gives the
     mean and spread of N_f over them."""
-    from studies import crushing_phase
+    from studies.verification import crushing_phase
 
     rows = crushing_phase.run_family(tmp_path, reduced=True, workers=0, names=["disc"],
                                      speeds=(1.0,), band=2)
@@ -127,8 +127,8 @@ def test_the_band_runs_the_particle_on_perturbed_meshes(tmp_path):
 
 
 def test_the_family_particles_are_data_that_rebuild_the_reproduction_bit_for_bit():
-    """The family's Table 2 particles come from studies/crushing_family.json, not from a
-    library generated anew (a change of the shape measures would change them): every
+    """The family's Table 2 particles come from studies/verification/crushing_family.json,
+    not from a library generated anew (a change of the shape measures would change them): every
     family particle has a record, and the record of the reproduction rebuilds its stored
     contour exactly."""
     from studies import crushing_phase as cp

@@ -8,9 +8,8 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem.fragment_contact_kernels import (
-    OFFSET,
-    PAIR_COLUMNS,
+from fdem.kernels.columns import N_PAIR, OFFSET
+from fdem.kernels.fragment_contact import (
     candidate_pairs,
     edge_in_triangle,
     fragment_contact,
@@ -78,7 +77,7 @@ WINDOWS = np.array([*WINDOW, *CORNER])
 
 def pair_state(springs=None, offset=math.inf):
     """One pair's state row: its face springs (tensions, stiffnesses) and its offset."""
-    row = np.zeros((1, PAIR_COLUMNS))
+    row = np.zeros((1, N_PAIR))
     if springs is not None:
         row[0, :6] = np.ravel(springs)
     row[0, OFFSET] = offset
@@ -117,7 +116,7 @@ def test_pairs_an_edge_line_separates_have_no_overlap_and_the_others_are_not_ski
     independent clipping of tests/naive.py), and every pair that overlaps is not called
     separated; two triangles sharing a face are not (they touch), and a gap of 1e-12 h
     across it is."""
-    from fdem.fragment_contact_kernels import _separated
+    from fdem.kernels.fragment_contact import _separated
 
     def counter_clockwise(corners):
         (x0, y0), (x1, y1), (x2, y2) = corners
@@ -534,7 +533,7 @@ def test_corner_sharing_pair_fades_in_with_the_corner_opening(gap, shared):
     force, _ = _pair_forces(contactor, target, k, corners, kv=k)
     window = CORNER if shared == 1 else WINDOW
     weight = naive.handover(gap if shared == 1 else max(gap, 0.25e-3), *window)[0]
-    energy = fdem.fragment_contact_kernels.fragment_energy(
+    energy = fdem.kernels.fragment_contact.fragment_energy(
         x, PAIR, TWO, shared_copies(PAIR, TWO, corners), np.full((2, 2), k), WINDOWS,
         pair_state())
     assert energy == pytest.approx(_energy(x, k, corners), rel=1e-10, abs=1e-30)
@@ -570,7 +569,7 @@ def test_a_pair_whose_fan_has_split_resists_a_fold_beyond_its_offset(angle, shar
     assert not force.any()
     offset = share * potential
     force, depth = _pair_forces(contactor, TRIANGLE, k, corners, offset=offset)
-    energy = fdem.fragment_contact_kernels.fragment_energy(
+    energy = fdem.kernels.fragment_contact.fragment_energy(
         x, PAIR, TWO, shared_copies(PAIR, TWO, corners), np.full((2, 2), k), WINDOWS,
         pair_state(None, offset))
     expected = naive.beyond(potential, offset)
@@ -586,7 +585,7 @@ def test_a_pair_whose_fan_has_split_resists_a_fold_beyond_its_offset(angle, shar
 def test_the_ramp_beyond_an_offset_is_continuous_with_its_slope():
     """``B`` and ``dB/dPhi`` of the kernel equal tests/naive.py's and its central
     difference, and are continuous where the ramp starts and ends."""
-    from fdem.fragment_contact_kernels import beyond
+    from fdem.kernels.fragment_contact import beyond
 
     offset = 2.5e-3
     for potential in (0.0, 0.5 * offset, offset, 1.3 * offset, 2 * offset, 5 * offset):
@@ -614,7 +613,7 @@ def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
     x = np.vstack([contactor, TRIANGLE])
     offset = 0.5 * k * naive.overlap_energy(contactor, TRIANGLE)
     law = np.zeros(20)
-    from fdem.cohesive_kernels import CORNER0, CORNER1, FADE0, FADE1
+    from fdem.kernels.columns import CORNER0, CORNER1, FADE0, FADE1
     law[[FADE0, FADE1, CORNER0, CORNER1]] = WINDOWS
 
     def energy(y):
@@ -623,7 +622,7 @@ def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
     weight = naive.pair_weight(x, TWO, corners, 0, 1, *WINDOW, *CORNER)
     assert 0.0 < weight < 1.0 or gap > CORNER[1]
     force, _ = _pair_forces(contactor, TRIANGLE, k, corners, offset=offset)
-    assert fdem.fragment_contact_kernels.fragment_energy(
+    assert fdem.kernels.fragment_contact.fragment_energy(
         x, PAIR, TWO, shared_copies(PAIR, TWO, corners), np.full((2, 2), [k, 0.0]), WINDOWS,
         pair_state(None, offset)) == pytest.approx(energy(x), rel=1e-10)
     assert_forces_are_minus_gradient(force, energy, x, 1e-10)
@@ -631,7 +630,7 @@ def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
 
 def _failed_element():
     """One failed cohesive element between node pairs (0, 1) and (2, 3), weight 0.5 mm."""
-    from fdem.cohesive_kernels import initial_state
+    from fdem.kernels.cohesive import initial_state
 
     state = initial_state(1)
     state[0, 5] = 1.0   # damage
@@ -640,7 +639,7 @@ def _failed_element():
 
 
 def _failed_element_forces(x, law, element):
-    from fdem.cohesive_kernels import cohesive_element
+    from fdem.kernels.cohesive import cohesive_element
 
     out = np.zeros((5, 2))
     cohesive_element(0, x, *element[:3], law, element[3], out, 0)
@@ -650,7 +649,7 @@ def _failed_element_forces(x, law, element):
 def _assert_failed_element_matches_naive(x, law, element):
     """The kernel's forces and energy equal the loop-by-loop reference, and the forces are
     minus the gradient of the energy by central differences; returns both."""
-    from fdem.cohesive_kernels import cohesive_energy
+    from fdem.kernels.cohesive import cohesive_energy
 
     got = _failed_element_forces(x, law, element)
     expected, _, _ = naive.cohesive_element(x, *element[:3], law, element[3])
@@ -669,7 +668,7 @@ def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
     pair stores (1 - W(|d|)) w kn dn^2 / 2, and the forces (fade and the rotation of the
     element's frame included) are minus its gradient by central differences; the kernel
     equals the loop-by-loop reference (matrix chain rule) in forces and energy."""
-    from fdem.cohesive_kernels import law_array
+    from fdem.kernels.cohesive import law_array
 
     faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
     x = np.array([[0.0, 0.0], [1e-3, 0.0], [0.0, 0.0], [1e-3, 0.0]])
@@ -687,7 +686,7 @@ def test_failed_pair_of_crossing_faces_fades_out_with_its_midline():
     and the forces, H's own included, are minus the gradient of the stored energy; the
     kernel equals the naive reference. The same element with its faces further crossed
     (the midline below a quarter of the length) stores and exerts nothing."""
-    from fdem.cohesive_kernels import cohesive_energy, law_array, midline_guard
+    from fdem.kernels.cohesive import cohesive_energy, law_array, midline_guard
 
     faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
     element = _failed_element()
@@ -828,15 +827,8 @@ def test_a_closed_crack_sliding_under_load_dissipates_mu_n_times_the_slip():
     force rises along ks to mu N and stays there, the work done on it equals the energy it
     stores plus its friction dissipation, and past the elastic part the dissipation grows
     by mu N per unit slip."""
-    from fdem.cohesive_kernels import (
-        DAMAGE,
-        FAILED,
-        W_F,
-        cohesive_element,
-        cohesive_energy,
-        initial_state,
-        law_array,
-    )
+    from fdem.kernels.cohesive import cohesive_element, cohesive_energy, initial_state, law_array
+    from fdem.kernels.columns import DAMAGE, FAILED, W_F
 
     mu = 0.5
     law = law_array(fdem.SANDSTONE.cohesive, friction=mu)

@@ -19,9 +19,7 @@ import pytest
 import fdem
 import shapes
 from fdem import SANDSTONE
-from fdem.cohesive_kernels import (
-    MU_KN_TS0,
-    STATE_COLUMNS,
+from fdem.kernels.cohesive import (
     cohesive_element,
     cohesive_energy,
     failed_face_gaps,
@@ -29,11 +27,30 @@ from fdem.cohesive_kernels import (
     law_array,
     onset_measure,
 )
-from fdem.contact_kernels import PLATEN_COLUMNS, platen_contact, platen_energy
-from fdem.explicit_kernels import CLOCK_COLUMNS, ENERGY_COLUMNS, advance, energies
-from fdem.fragment_contact_kernels import OFFSET, PAIR_COLUMNS, shared_copies
+from fdem.kernels.columns import (
+    CLOCK_COLUMNS,
+    ENERGY_COLUMNS,
+    FRAGMENT_SLIDING,
+    MU_KN_TS0,
+    N_PAIR,
+    OFFSET,
+    PLATEN_COLUMNS,
+    STATE_COLUMNS,
+)
+from fdem.kernels.fragment_contact import shared_copies
+from fdem.kernels.groups import (
+    Assembly,
+    Cohesive,
+    Damping,
+    FragmentContact,
+    Nodes,
+    Platens,
+    Solid,
+)
+from fdem.kernels.platen import platen_contact, platen_energy
+from fdem.kernels.step import advance, energies
+from fdem.kernels.triangle import reference_gradients, triangle_internal_force, triangle_jacobian
 from fdem.solver import _State
-from fdem.triangle_kernels import reference_gradients, triangle_internal_force, triangle_jacobian
 
 RTOL = 1e-12
 RADIUS = 1e-3  # a 2 mm particle
@@ -933,10 +950,27 @@ def system(square):
 
 
 def NO_FRAGMENT_CONTACT(n):
-    """The fragment-contact arguments of ``advance`` for a scene without free faces."""
-    return (False, np.zeros((0, 2), dtype=np.int64), np.zeros((0, 3), dtype=np.int64),
-            np.zeros((0, 2)), np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)),
-            1.0, np.zeros((0, PAIR_COLUMNS)), np.zeros((n, 2)))
+    """The fragment-contact group of ``advance`` for a scene without free faces."""
+    return FragmentContact(False, np.zeros((0, 2), dtype=np.int64),
+                           np.zeros((0, 3), dtype=np.int64), np.zeros((0, 2)),
+                           np.zeros((n, 2)), np.zeros(0, dtype=np.int64), np.zeros((0, 2)), 1.0,
+                           np.zeros((0, N_PAIR)), np.zeros((n, 2)))
+
+
+def kernel_groups(arrays, contact):
+    """The named groups of ``advance`` and ``energies`` from a system's arrays."""
+    return (Nodes(arrays["x"], arrays["v"], arrays["a"], arrays["mass"],
+                  arrays["free"] / arrays["mass"][:, None]),
+            Solid(arrays["triangles"], arrays["gradients"], arrays["areas"], arrays["lam"],
+                  arrays["mu"]),
+            Cohesive(arrays["side_a"], arrays["side_b"], arrays["weights"], arrays["law"],
+                     arrays["state"]),
+            Platens(arrays["contact_nodes"], arrays["contact_weights"],
+                    arrays["contact_offsets"], arrays["platen"], arrays["friction_state"],
+                    arrays["friction_work"]),
+            Damping(arrays["alpha"], arrays["tau"], arrays["reference"],
+                    arrays["damping_force"], arrays["damping_work"]),
+            Assembly(arrays["slot_table"], arrays["buffer"]), contact)
 
 
 NAIVE_STEP_ARGS = ("dt", "clock", "x", "v", "a", "mass", "free", "triangles", "gradients",
@@ -953,18 +987,9 @@ def run_kernel(system, n_steps, stop_on_failure=False):
               and value.dtype == np.float64 else value for name, value in system.items()}
     # advance points the table's rows of the elements that fail
     arrays["slot_table"] = np.copy(system["slot_table"])
-    status, done = advance(
-        n_steps, arrays["dt"], arrays["clock"], arrays["x"], arrays["v"], arrays["a"],
-        arrays["mass"], arrays["free"] / arrays["mass"][:, None], arrays["triangles"],
-        arrays["gradients"],
-        arrays["areas"], arrays["lam"], arrays["mu"], arrays["side_a"], arrays["side_b"],
-        arrays["weights"], arrays["law"], arrays["state"], arrays["contact_nodes"],
-        arrays["contact_weights"], arrays["contact_offsets"], arrays["platen"],
-        arrays["friction_state"],
-        arrays["friction_work"], arrays["alpha"], arrays["tau"], arrays["reference"],
-        arrays["damping_force"],
-        arrays["damping_work"], arrays["slot_table"], arrays["buffer"],
-        stop_on_failure, *NO_FRAGMENT_CONTACT(len(arrays["x"])))
+    status, done = advance(n_steps, arrays["dt"], arrays["clock"],
+                           *kernel_groups(arrays, NO_FRAGMENT_CONTACT(len(arrays["x"]))),
+                           stop_on_failure)
     return status, done, {name: arrays[name] for name in MUTATED}
 
 
@@ -1075,6 +1100,7 @@ def test_energies_match_naive_in_every_column(system):
              "side_b", "weights", "law", "state", "contact_nodes", "contact_weights",
              "contact_offsets", "platen",
              "friction_state", "friction_work", "damping_work")
+    clock = np.array(after["clock"])
     y_top = after["clock"][CLOCK_COLUMNS.index("y_top")]
     # two neighbouring triangles overlap after the random perturbation of the system
     overlapping = [(c, t) for c in range(len(args["triangles"])) for t in range(c)
@@ -1087,14 +1113,18 @@ def test_energies_match_naive_in_every_column(system):
     corners = np.arange(3 * len(args["triangles"])).reshape(-1, 3)
     # tangential springs on the pairs' faces, one of them unloaded (stiffness 0), and no
     # offsets
-    springs = np.zeros((len(pairs), PAIR_COLUMNS))
+    springs = np.zeros((len(pairs), N_PAIR))
     springs[:, :3] = 1e3
     springs[:, 3:6] = 1e11
     springs[0, 4] = 0.0
     springs[:, OFFSET] = np.inf
     copies = shared_copies(pairs, args["triangles"], corners)
-    got = energies(*(args[name] for name in names), y_top, pairs, copies, stiffness, springs,
-                   2e-9)
+    clock[FRAGMENT_SLIDING] = 2e-9
+    contact = NO_FRAGMENT_CONTACT(len(args["x"]))._replace(
+        pairs=pairs, copies=copies, stiffness=stiffness, state=springs)
+    nodes, solid, cohesive, platens, damping, _, contact = kernel_groups(
+        {**args, "slot_table": None, "buffer": None}, contact)
+    got = energies(nodes, args["dt"], solid, cohesive, platens, damping, contact, clock)
     expected = naive.energies(*(args[name] for name in names), y_top, pairs, corners,
                               stiffness, springs, 2e-9)
     assert len(got) == len(ENERGY_COLUMNS)

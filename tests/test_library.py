@@ -190,7 +190,7 @@ def test_the_table2_designs_differ_only_in_the_baseline():
 @pytest.mark.parametrize("reading", sorted(shapes.ROUGHNESS_READINGS))
 def test_every_group_that_does_not_vary_rg_reaches_the_smooth_baseline(reading):
     """A particle of each of the six groups (their own seeds) within tolerance 0.05 at
-    the smooth design's Rg (the search behind it: ``python -m studies.designs``)."""
+    the smooth design's Rg (the search behind it: ``python -m studies designs``)."""
     for g in shapes.table2_groups("smooth", reading):
         if not g.name.startswith("Rg="):
             lib = shapes.generate_library(*g.targets, 1, seed=g.seed, reading=reading)

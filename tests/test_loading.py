@@ -5,9 +5,8 @@ import pytest
 
 import fdem
 from fdem import solver
-from fdem.cohesive_kernels import onset_measure
-from fdem.contact_kernels import PLATEN_COLUMNS
-from fdem.explicit_kernels import CLOCK_COLUMNS
+from fdem.kernels.cohesive import onset_measure
+from fdem.kernels.columns import CLOCK_COLUMNS, PLATEN_COLUMNS
 
 ROCK = fdem.SANDSTONE
 
@@ -62,7 +61,7 @@ def test_speed_change_is_an_affine_kick_whose_work_is_the_kinetic_change(disc_me
 def test_onset_measure_is_the_quads_measure_of_the_most_loaded_element():
     """Two triangles joined by one element: opening it by ``dn`` and sliding it by ``ds``
     gives ``(kn dn / tn0)^2 + (ks ds / ts0)^2``; after onset the measure is 1."""
-    from fdem.cohesive_kernels import law_array
+    from fdem.kernels.cohesive import law_array
 
     law = ROCK.cohesive
     side_a = np.array([[0, 1]])

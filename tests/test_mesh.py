@@ -178,7 +178,7 @@ def test_rough_synthetic_particles(seed, roughness, elongation):
 
 
 def test_table2_particles():
-    from studies.bench_mesh import table2_contours
+    from studies.bench.meshing import table2_contours
 
     particles = table2_contours(30)
     assert len(particles) == 30
@@ -192,7 +192,7 @@ def test_table2_particles():
 
 
 def test_benchmark_script_runs_at_a_small_size(capsys):
-    from studies import bench_mesh
+    from studies.bench import meshing as bench_mesh
 
     bench_mesh.main(["--runs", "1"])
     out = capsys.readouterr().out
@@ -201,7 +201,7 @@ def test_benchmark_script_runs_at_a_small_size(capsys):
 
 
 def test_benchmark_table2_runs_at_a_small_size(capsys):
-    from studies import bench_mesh
+    from studies.bench import meshing as bench_mesh
 
     bench_mesh.bench_table2(per_group=1)
     out = capsys.readouterr().out

@@ -3,7 +3,7 @@
 Meshing at 1 mm replaces the contour by chords about 1 mm long. EI and Rd, which live
 on scales well above 1 mm, barely move; Rg, measured with a 5-sample window (about
 0.8 mm on a 50 mm particle), sees the chord kinks as roughness and rises by 10-25 %
-(``python -m studies.bench_mesh --table2`` reports all 180 particles).
+(``python -m studies bench-meshing --table2`` reports all 180 particles).
 """
 
 import numpy as np

@@ -88,12 +88,21 @@ def test_the_report_counts_what_the_rows_hold_and_chooses_only_with_every_candid
     text = pilot.markdown(two, discs)
     assert f"| first-peak statements held (of {len(pilot.FIRST_PEAK)}) | | 7 | 0 |" in text
     assert "no choice yet" in text
-    # the second stage may only lift the candidates that can still reach seven
-    assert "still make the default" in text and pilot.candidate_name(
-        fidelity.CANDIDATES[1]) not in text.split("still make the default")[1].split("\n")[0]
+    # a candidate stopped part-way shows the groups it has not run as such
+    part = pilot.judge_candidate([r for r in rows_of(FAITHFUL) if r["group"] != "Rg=0.003"],
+                                 contours(), DISC)
+    partial = pilot.markdown({fidelity.CANDIDATES[0]: good, fidelity.CANDIDATES[1]: part},
+                             discs)
+    row = next(line for line in partial.splitlines() if line.startswith("| Rg=0.003 |"))
+    assert row.endswith("| not run |")
+    assert "still make the default" not in text
     every = {c: (good if i == 2 else bad) for i, c in enumerate(fidelity.CANDIDATES)}
     text = pilot.markdown(every, discs)
     assert "Provisional choice" in text
+    # the second stage may only lift the candidates that can still reach seven
+    possible = text.split("still make the default")[1].split("\n")[0]
+    assert pilot.candidate_name(fidelity.CANDIDATES[2]) in possible
+    assert pilot.candidate_name(fidelity.CANDIDATES[1]) not in possible
     assert pilot.candidate_name(fidelity.CANDIDATES[2]) in text.split("Provisional choice")[1]
     # the group table holds each group's mean and interval beside the paper's
     row = next(line for line in text.splitlines() if line.startswith("| Rd=0.9 |"))

@@ -1,4 +1,4 @@
-"""The numerical stability suite (``studies.stability``) at its reduced size.
+"""The numerical stability suite (``studies.verification.stability``) at its reduced size.
 
 Every case must meet the suite's pass rule (complete with a closed energy balance and
 finite measures, or be refused with a clear error); beside it, the physics each case
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import fdem
-from studies import stability
+from studies.verification import stability
 
 REDUCED = stability.REDUCED
 

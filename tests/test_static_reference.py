@@ -117,9 +117,9 @@ def corotational_forces(scene):
 
     Plane-strain CST with the polar rotation of ``F`` and the Biot strain (stress
     ``R s``), cohesive springs ``kn dn, ks ds`` in the frame of the current mid-line, both
-    re-derived from the module notes of triangle_kernels and cohesive_kernels.
+    re-derived from the module notes of fdem.kernels.triangle and fdem.kernels.cohesive.
     """
-    from fdem.triangle_kernels import reference_gradients
+    from fdem.kernels.triangle import reference_gradients
 
     points = np.asarray(scene.points)
     areas, gradients = reference_gradients(points, scene.triangles)

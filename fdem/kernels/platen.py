@@ -42,14 +42,20 @@ from __future__ import annotations
 
 import math
 
-from .config import kernel, outlined
+from ..config import kernel, outlined
+from .columns import (
+    HALF_WIDTH,
+    JAW_RADIUS,
+    KP,
+    KT,
+    MU,
+    SPEED,
+    X_CENTRE,
+    Y_BOTTOM,
+)
 
-__all__ = ["PLATEN_COLUMNS", "penetrations", "platen_contact", "platen_energy"]
+__all__ = ["penetrations", "platen_contact", "platen_energy"]
 
-#: Entries of the platen parameter array.
-PLATEN_COLUMNS = ("y_bottom", "y_top0", "speed", "kp", "kt", "mu", "jaw_radius", "x_centre",
-                  "half_width")
-Y_BOTTOM, Y_TOP0, SPEED, KP, KT, MU, JAW_RADIUS, X_CENTRE, HALF_WIDTH = range(9)
 
 
 @kernel

@@ -1,6 +1,6 @@
 """Where the Brazilian disc splits, and why: the contact zones against the centre.
 
-``python -m studies.brazilian`` crushes the 50 mm disc between the ISRM jaws (Table 1
+``python -m studies brazilian`` crushes the 50 mm disc between the ISRM jaws (Table 1
 sandstone, 0.1 m/s) with the cohesive elements within ``r`` of the two contact points
 kept elastic (``elastic_zone=r``; r = 0 is the plain test) and prints, per ``r``: the
 first major peak, the splitting stress (the Brazilian formula corrected for the contact
@@ -32,7 +32,7 @@ import numpy as np
 
 import fdem
 
-from .bench_solver import disc
+from ..bench.solver import disc
 
 
 def centre_face_onset(mesh, centre, law, reach: float) -> tuple[float, float]:
@@ -102,7 +102,7 @@ def measure(radius: float, mesh_size: float, zone: float, speed: float,
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(prog="python -m studies.brazilian", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m studies brazilian", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--zones", type=float, nargs="+", default=[0.0, 3e-3, 5e-3, 8e-3],
                         help="elastic-zone radii, m")

@@ -1,7 +1,7 @@
 """Five reference runs and their digest: what a restructuring of the code must leave
 unchanged, bit for bit.
 
-``python -m studies.reference_runs --write FILE`` runs them and writes their digest;
+``python -m studies reference-runs --write FILE`` runs them and writes their digest;
 ``--check FILE`` runs them and compares (exit 1 on a difference, naming the run and what
 moved); ``--mesh`` regenerates the stored meshes (only for a new reference: a mesh is
 gmsh's, and another gmsh version may move a node).
@@ -42,7 +42,7 @@ import fdem
 import shapes
 from shapes.polygon import area_centroid
 
-from .crushing_phase import COMMIT, ENVIRONMENT
+from ..cases import COMMIT, ENVIRONMENT
 
 #: The stored meshes of the runs (points and triangles per run).
 MESHES = Path(__file__).parent.parent / "tests" / "data" / "reference_meshes.npz"
@@ -144,7 +144,7 @@ def compare(found: dict, expected: dict) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.reference_runs", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m studies reference-runs", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     group = p.add_mutually_exclusive_group(required=True)
     group.add_argument("--write", type=Path, metavar="FILE", help="write the digest")

@@ -1,6 +1,6 @@
 """The crushing-phase family of the stability suite: runs past the peak, to large strain.
 
-``python -m studies.crushing_phase --out docs/stability/crushing [--reduced] [--workers 2]
+``python -m studies crushing-phase --out docs/stability/crushing [--reduced] [--workers 2]
 [--particles NAME ...] [--speeds V ...]`` crushes every particle of :func:`particle_names`
 at every post-peak speed of :data:`SPEEDS` to :data:`STRAIN` of platen strain and writes
 one JSON file per case to ``OUT/cases`` (an interrupted family resumes where it stopped),
@@ -37,7 +37,6 @@ import hashlib
 import json
 import logging
 import math
-import subprocess
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -48,7 +47,7 @@ import fdem
 import shapes
 from shapes.table2 import TABLE2_GROUPS
 
-from .cases import run_cases
+from ..cases import COMMIT, ENVIRONMENT, perturbed_mesh, run_cases
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +73,7 @@ FAMILY_FILE = Path(__file__).parent / "crushing_family.json"
 #: Samples of the fragments against strain kept per case.
 CURVE_POINTS = 300
 #: Meshes of the band and the amplitude of their interior-node perturbation over h (the
-#: accuracy study's, :func:`studies.accuracy.perturbed_mesh`).
+#: accuracy study's, :func:`studies.cases.perturbed_mesh`).
 BAND_MESHES = 5
 PERTURBATION = 0.01
 ENERGY_LIMIT = 0.02
@@ -259,8 +258,6 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
         particle = particle_contour(case.particle, diameter)
     digest = particle_digest(particle) if isinstance(particle, np.ndarray) else None
     if case.perturbation is not None:
-        from .accuracy import perturbed_mesh
-
         size = options.get("mesh_size", MESH_SIZE)
         particle = perturbed_mesh(fdem.mesh_contour(particle, size), PERTURBATION,
                                   case.perturbation, size)
@@ -291,51 +288,6 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
     return row
 
 
-def _commit() -> str | None:
-    """The commit the code runs at (``+`` if the work tree differs), None outside git."""
-    root = Path(__file__).parent
-    try:
-        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root,
-                              capture_output=True, text=True, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"],
-                               cwd=root, capture_output=True, text=True,
-                               check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
-    return head + ("+" if dirty else "")
-
-
-#: The commit of the code this process imported (a commit made while it runs is not its
-#: code).
-COMMIT = _commit()
-
-
-def _environment() -> str:
-    """The versions that decide a run's round-off beside the commit (numba and LLVM
-    compile the kernels; numpy, scipy and gmsh build the mesh and the scene) and the
-    processor: the same commit on another machine gives another sample of the crushing
-    phase (``docs/stability/crushing``)."""
-    import platform
-    from importlib import metadata
-
-    versions = []
-    for name in ("numba", "llvmlite", "numpy", "scipy", "gmsh"):
-        try:
-            versions.append(f"{name} {metadata.version(name)}")
-        except metadata.PackageNotFoundError:
-            versions.append(f"{name} ?")
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as handle:
-            cpu = next((line.split(":", 1)[1].strip() for line in handle
-                        if line.startswith("model name")), cpu)
-    except OSError:
-        pass
-    return ", ".join(versions) + f", {cpu}"
-
-
-#: :func:`_environment` of this process, read once.
-ENVIRONMENT = _environment()
 
 
 def _task(item):
@@ -620,7 +572,7 @@ def plot_sizes(rows: list[dict], path, strain: float = STRAIN):
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.crushing_phase", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m studies crushing-phase", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, required=True, help="folder of the cases and tables")
     p.add_argument("--reduced", action="store_true", help="10 mm particles (the tests' size)")

@@ -51,7 +51,7 @@ import numpy as np
 import fdem
 import shapes
 
-from .cases import read_cases, run_cases
+from ..cases import perturbed_mesh, read_cases, run_cases
 
 log = logging.getLogger(__name__)
 
@@ -136,7 +136,7 @@ def particle_contour(name: str, folder: Path | None = None, diameter: float = 0.
         return shapes.disc(diameter)
     from shapes.table2 import PARTICLES_PER_GROUP, TABLE2_GROUPS
 
-    from .libraries import write_libraries
+    from ..libraries import write_libraries
 
     group, index = name.split("/")
     chosen = [g for g in TABLE2_GROUPS if g.name == group]
@@ -146,17 +146,6 @@ def particle_contour(name: str, folder: Path | None = None, diameter: float = 0.
     libraries = write_libraries(folder or Path("."), chosen, n=PARTICLES_PER_GROUP,
                                 figures=False)
     return np.array(libraries[group].contours[int(index)])
-
-
-def perturbed_mesh(mesh: fdem.TriMesh, amplitude: float, seed: int, h: float):
-    """``mesh`` with its interior nodes moved by up to ``amplitude h`` in x and y
-    (uniform), the boundary kept."""
-    points = np.array(mesh.points, dtype=float)
-    boundary = np.unique(np.asarray(mesh.boundary_edges).ravel())
-    interior = np.setdiff1d(np.arange(len(points)), boundary)
-    rng = np.random.default_rng(seed)
-    points[interior] += amplitude * h * rng.uniform(-1.0, 1.0, (len(interior), 2))
-    return fdem.TriMesh(points, mesh.triangles, size=mesh.size)
 
 
 def run_setting(setting: Setting, contour: np.ndarray) -> dict:
@@ -529,8 +518,8 @@ def weibull_cv(m: float) -> float:
 def group_spread(table, group: str) -> dict | None:
     """The strength CV of a Table 2 group and its unbiased ML Weibull modulus, from a
     sweep table (fracture peaks only)."""
-    from .sweep import read_table
-    from .weibull import fit_mle
+    from ..sweep import read_table
+    from ..weibull import fit_mle
 
     if table is None or not Path(table).exists():
         return None
@@ -672,7 +661,7 @@ def summary_markdown(rows: list[dict], table2=None) -> str:
              "These runs set damping, safety and friction explicitly and ran at the fragment "
              "contact of their time (factors 1 and 0); the defaults as shipped, with a "
              "converged reference and the spread over perturbed meshes, are in "
-             "[defaults/defaults.md](defaults/defaults.md) (`python -m studies.defaults`).", ""]
+             "[defaults/defaults.md](defaults/defaults.md) (`python -m studies defaults`).", ""]
     main = [r for r in rows if r["mesh_size"] == 1e-3 and r["penalty"] == "table"
             and r["perturbation"] == 0.0 and r["density_scale"] == 1.0]
     spread = spreads(rows)
@@ -829,7 +818,7 @@ def write_report(rows: list[dict], out, table2=None) -> dict:
     return paths
 
 
-def _parser(prog: str = "python -m studies.accuracy") -> argparse.ArgumentParser:
+def _parser(prog: str = "python -m studies accuracy") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=prog, description=__doc__.split(
         "\n\n")[0])
     p.add_argument("--out", type=Path, default=Path("accuracy-output"),
@@ -848,7 +837,7 @@ def _parser(prog: str = "python -m studies.accuracy") -> argparse.ArgumentParser
     return p
 
 
-def main(argv=None, prog: str = "python -m studies.accuracy") -> int:
+def main(argv=None, prog: str = "python -m studies accuracy") -> int:
     args = _parser(prog).parse_args(argv)
     size = "reduced" if args.reduced else "full"
     if args.report_only:

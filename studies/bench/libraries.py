@@ -3,7 +3,7 @@
 Prints, per target: the acceptance rate (accepted / contours measured), attempts per
 particle, wall time per accepted particle and for the 20-particle library, and the
 indices the regressions of eqs 22-24 give before any correction (the bias the inverse
-Monte Carlo loop removes). Run: ``python -m studies.bench_shapes [-n 20]``.
+Monte Carlo loop removes). Run: ``python -m studies bench-libraries [-n 20]``.
 """
 
 from __future__ import annotations

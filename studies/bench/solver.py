@@ -6,15 +6,15 @@ stop=Stop(strain=0.01))``,
 for each mesh size ``h`` this prints
 
 - the node, triangle and cohesive counts and the time step;
-- the cost of the numba step driver :func:`fdem.explicit_kernels.advance` in ns per
+- the cost of the numba step driver :func:`fdem.kernels.step.advance` in ns per
   element (triangle or cohesive element) per time step, single-threaded
   (``numba.set_num_threads(1)``) and on all ``numba.config.NUMBA_NUM_THREADS`` threads:
   best of ``--repeats`` warm runs from a fresh state, timed with ``time.perf_counter``;
 - whether the 1-thread and the all-thread states after those steps are bitwise identical
   (the parallel assembly is meant to be race-free and thread-count independent);
-- the same for the vectorised numpy twin of the step (:mod:`studies.numpy_step`), with the
-  ratio numba / numpy of the costs and the largest position difference from numba after
-  the same steps;
+- the same for the vectorised numpy twin of the step
+  (:mod:`studies.verification.numpy_step`), with the ratio numba / numpy of the costs and
+  the largest position difference from numba after the same steps;
 
 then the numba compile time (first call in a fresh process with ``NUMBA_CACHE_DIR`` at an
 empty temporary directory) and the cached load (a fresh process with the normal cache),
@@ -31,7 +31,7 @@ Timings share the machine with whatever else runs: the load average is printed b
 regions, each ending in a barrier: with another process busy on one of two cores, the
 OpenMP layer's 2-thread steps can be tens of times slower than 1 thread).
 
-Run: ``python -m studies.bench_solver [--sizes 2e-3 1e-3 5e-4] [--steps 2000] [--full]``;
+Run: ``python -m studies bench [--sizes 2e-3 1e-3 5e-4] [--steps 2000] [--full]``;
 ``--quick`` is a tiny run (a coarse mesh, few steps, no compile from scratch) for tests.
 """
 
@@ -54,10 +54,10 @@ import numpy as np
 
 import fdem
 import shapes
-from fdem.explicit_kernels import advance
+from fdem.kernels.step import advance
 from fdem.solver import _State
 
-from .numpy_step import GATHERS, numpy_advance
+from ..verification.numpy_step import GATHERS, numpy_advance
 
 DISC_RADIUS = 0.025
 DISC_VERTICES = 4000
@@ -283,7 +283,7 @@ import json, time
 start = time.perf_counter()
 import numpy as np
 import fdem
-from fdem.explicit_kernels import advance, energies
+from fdem.kernels.step import advance, energies
 from fdem.solver import _State
 imported = time.perf_counter()
 theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
@@ -340,7 +340,7 @@ _FAILURE_PROBE = r"""
 import json, resource, sys, time, tracemalloc
 import numpy as np
 import fdem
-from studies.bench_solver import disc
+from studies.bench.solver import disc
 size = float(sys.argv[1])
 contour = disc()
 # load the kernels from the cache before anything is measured
@@ -412,7 +412,7 @@ def _mb(n_bytes: float) -> str:
     return f"{n_bytes / 2**20:.1f} MB"
 
 
-def _parser(prog: str = "python -m studies.bench_solver") -> argparse.ArgumentParser:
+def _parser(prog: str = "python -m studies bench") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=prog,
                                 description=__doc__.splitlines()[0])
     p.add_argument("--sizes", type=float, nargs="+", default=list(SIZES),
@@ -434,7 +434,7 @@ def _parser(prog: str = "python -m studies.bench_solver") -> argparse.ArgumentPa
     return p
 
 
-def main(argv: list[str] | None = None, prog: str = "python -m studies.bench_solver") -> int:
+def main(argv: list[str] | None = None, prog: str = "python -m studies bench") -> int:
     args = _parser(prog).parse_args(argv)
     failure_threads = args.failure_threads
     if args.quick:

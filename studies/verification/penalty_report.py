@@ -1,6 +1,6 @@
 """What the cohesive penalty costs: stiffness kept and stable time step, by mesh size.
 
-``python -m studies.penalty_report`` prints, for the 50 mm disc at 2, 1 and 0.5 mm, the
+``python -m studies penalty-report`` prints, for the 50 mm disc at 2, 1 and 0.5 mm, the
 static stiffness the cohesive springs leave the particle (``Scene.stiffness_ratio``: the
 compliance ratio under a uniform uniaxial boundary traction, intact over cohesive) and
 the stable time step (``Scene.time_step``) with Table 1's penalty (kn = 9.5e12 Pa/m) and
@@ -18,7 +18,7 @@ import shapes
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.penalty_report", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m studies penalty-report", description=__doc__)
     p.add_argument("--sizes", type=float, nargs="+", default=[2e-3, 1e-3, 5e-4])
     p.add_argument("--alpha", type=float, nargs="+", default=[10.0, 50.0])
     p.add_argument("--radius", type=float, default=0.025)

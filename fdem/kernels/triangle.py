@@ -20,7 +20,7 @@ import math
 
 import numpy as np
 
-from .config import kernel, outlined
+from ..config import kernel, outlined
 
 __all__ = ["corner_major", "reference_gradients", "triangle_block", "triangle_forces",
            "triangle_internal_force"]

@@ -119,16 +119,17 @@ import math
 
 import numpy as np
 
-from .config import kernel, outlined
+from ..config import kernel, outlined
+from .columns import (
+    OFFSET,
+    STIFFNESS0,
+    TENSION0,
+)
 
-__all__ = ["OFFSET", "PAIR_COLUMNS", "beyond", "candidate_pairs", "edge_in_triangle",
+__all__ = ["beyond", "candidate_pairs", "edge_in_triangle",
            "fragment_contact", "fragment_energy", "handover", "overlap_energy",
            "pair_potentials", "shared_copies", "spring_energy", "vertex_depth"]
 
-#: Columns of a contact pair's state row: the tensions of its contactor's three face
-#: springs, their stiffnesses, and ``Phi_0`` (module notes).
-PAIR_COLUMNS = 7
-OFFSET = 6
 
 
 @kernel
@@ -436,8 +437,10 @@ def _corners(x, triangles, t, out):
 @kernel
 def _held(springs, p, e):
     """``T^2 / (2 k_s)`` of spring ``e`` of pair ``p`` (0 if unloaded, ``k_s = 0``)."""
-    if springs[p, 3 + e] > 0.0:
-        return 0.5 * springs[p, e] * springs[p, e] / springs[p, 3 + e]
+    stiffness = springs[p, STIFFNESS0 + e]
+    if stiffness > 0.0:
+        tension = springs[p, TENSION0 + e]
+        return 0.5 * tension * tension / stiffness
     return 0.0
 
 
@@ -445,8 +448,8 @@ def _held(springs, p, e):
 def _drop_spring(springs, p, e):
     """Set spring ``e`` of pair ``p`` to 0; return the energy it held."""
     held = _held(springs, p, e)
-    springs[p, e] = 0.0
-    springs[p, 3 + e] = 0.0
+    springs[p, TENSION0 + e] = 0.0
+    springs[p, STIFFNESS0 + e] = 0.0
     return held
 
 
@@ -473,14 +476,14 @@ def _face_friction(v, dt, mu, k, ax, ay, bx, by, depth, na, nb, t0, t1, t2, i1, 
              * ex
              + (wa * v[na, 1] + wb * v[nb, 1] - w0 * v[t0, 1] - w1 * v[t1, 1] - w2 * v[t2, 1])
              * ey)
-    tension = springs[p, e] + stiffness * slide * dt
+    tension = springs[p, TENSION0 + e] + stiffness * slide * dt
     cap = mu * normal
     dissipated = 0.0
     if abs(tension) > cap:
         dissipated = cap * (abs(tension) - cap) / stiffness
         tension = math.copysign(cap, tension)
-    springs[p, e] = tension
-    springs[p, 3 + e] = stiffness
+    springs[p, TENSION0 + e] = tension
+    springs[p, STIFFNESS0 + e] = stiffness
     fx = -tension * ex
     fy = -tension * ey
     friction[na, 0] += wa * fx

@@ -1,6 +1,6 @@
 """Numerical stability suite: stiff penalties, extreme materials, shapes, sizes and speeds.
 
-``python -m studies.stability [--reduced] [--out FOLDER] [--cases NAME ...]`` crushes one
+``python -m studies stability [--reduced] [--out FOLDER] [--cases NAME ...]`` crushes one
 particle per case (:data:`CASES`) and prints one row per case: the outcome, the energy
 balance error, the time step and its limit, steps, wall time, the first major peak and
 crushing strength, fragments, failed faces, the deepest platen and fragment penetrations
@@ -698,7 +698,7 @@ def _print_scan(rows: list[dict]) -> None:
               f"{r['energy_error']:>9.2e}  {r['outcome']}")
 
 
-def _parser(prog: str = "python -m studies.stability") -> argparse.ArgumentParser:
+def _parser(prog: str = "python -m studies stability") -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog=prog, description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--reduced", action="store_true",
@@ -713,7 +713,7 @@ def _parser(prog: str = "python -m studies.stability") -> argparse.ArgumentParse
     return p
 
 
-def main(argv: list[str] | None = None, prog: str = "python -m studies.stability") -> int:
+def main(argv: list[str] | None = None, prog: str = "python -m studies stability") -> int:
     args = _parser(prog).parse_args(argv)
     size = "reduced" if args.reduced else "full"
     if args.dt_scan:

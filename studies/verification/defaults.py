@@ -1,5 +1,5 @@
 """The defaults of a crushing test, at the settings where they are used:
-``python -m studies.defaults``.
+``python -m studies defaults``.
 
 Two questions, each with its criterion fixed before the runs:
 
@@ -10,10 +10,11 @@ Two questions, each with its criterion fixed before the runs:
    not a fracture (:attr:`fdem.Result.peak_is_fracture` false: the particle tipped over
    between the platens and its force fell without a crack); of equals, the smallest
    friction, the least confinement the test adds.
-2. **Platen speed.** For the disc and the three particles of :mod:`studies.accuracy`, at
-   the default friction and at friction 0: the constant speeds :data:`SPEEDS` on the
-   mesh gmsh makes, and the default speed on :data:`PERTURBED_RUNS` meshes whose
-   interior nodes are moved by up to :data:`PERTURBATION` of h. The spread is the range
+2. **Platen speed.** For the disc and the three particles of
+   :mod:`studies.verification.accuracy`, at the default friction and at friction 0: the
+   constant speeds :data:`SPEEDS` on the mesh gmsh makes, and the default speed on
+   :data:`PERTURBED_RUNS` meshes whose interior nodes are moved by up to
+   :data:`PERTURBATION` of h. The spread is the range
    (max - min) of those perturbed peaks over their mean: the scatter of a single run
    that no speed removes. The reference is the slowest speed; it is converged if its
    peak moves from the next faster speed's by no more than the spread. Where it is not
@@ -43,14 +44,14 @@ import numpy as np
 
 import fdem
 
-from .accuracy import particle_contour, perturbed_mesh
-from .cases import read_cases, run_cases
+from ..cases import perturbed_mesh, read_cases, run_cases
+from .accuracy import particle_contour
 
 log = logging.getLogger(__name__)
 
 #: Platen friction candidates.
 FRICTIONS = (0.0, 0.25, 0.5)
-#: The particles of the speed question (those of :mod:`studies.accuracy`).
+#: The particles of the speed question (those of :mod:`studies.verification.accuracy`).
 PARTICLES = ("disc", "EI=0.6/0", "Rd=0.5/0", "Rg=0.003/2")
 #: Constant platen speeds (m/s) every particle runs, fastest first ...
 SPEEDS = (0.1, 0.03, 0.01, 0.003)
@@ -107,7 +108,7 @@ def contour_of(particle: str, folder: Path) -> np.ndarray:
     if particle.startswith("demo:"):
         from shapes.table2 import TABLE2_GROUPS
 
-        from .libraries import write_libraries
+        from ..libraries import write_libraries
 
         group, index = particle.removeprefix("demo:").split("/")
         chosen = [g for g in TABLE2_GROUPS if g.name == group]
@@ -293,7 +294,7 @@ def report(out, records, machine: str = "", commit: str = "") -> Path:
     if machine or commit:
         lines += [f"Measured on {machine} at commit {commit}.", ""]
     lines += [
-        "Written by `python -m studies.defaults` (criteria in its docstring). Every run "
+        "Written by `python -m studies defaults` (criteria in its docstring). Every run "
         "sets only the mesh size, the platen speed and the platen friction; the rest is "
         "`fdem.DEFAULTS`: " + ", ".join(f"{k} {_show(v)}" for k, v in d.items()) + ".", "",
         "## Platen friction", "",
@@ -399,7 +400,7 @@ def _show(value) -> str:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.defaults", description=__doc__,
+    p = argparse.ArgumentParser(prog="python -m studies defaults", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", type=Path, default=Path("docs/accuracy/defaults"))
     p.add_argument("--workers", type=int, default=2)

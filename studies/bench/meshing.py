@@ -6,7 +6,7 @@ quality. With ``--table2``: meshes the 180 particles of Table 2 of seed 003 (nin
 groups of 20 from :mod:`shapes`) at 1 mm and prints the distributions of area error and
 smallest angle, and the shape indices of the meshed boundary beside the contour's.
 
-Run: ``python -m studies.bench_mesh [--runs 7] [--table2] [--per-group 20]``.
+Run: ``python -m studies bench-meshing [--runs 7] [--table2] [--per-group 20]``.
 """
 
 from __future__ import annotations

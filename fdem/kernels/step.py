@@ -30,7 +30,7 @@ contact ``j`` in row ``R_p + j``; each node then sums its rows from a fixed-widt
 table (:attr:`fdem.Scene.force_table`, padded with the buffer's last row, which stays
 zero). A cohesive element before onset writes only its rows r = 0, 1 (side A): its
 side-B nodes read them negated, which is exact for its pair forces
-(:mod:`fdem.cohesive_kernels`); past onset it writes all four. No two threads write the
+(:mod:`fdem.kernels.cohesive`); past onset it writes all four. No two threads write the
 same row, so the parallel assembly is race-free and the sums are in a fixed order:
 results do not depend on the number of threads.
 
@@ -50,48 +50,44 @@ import math
 import numpy as np
 from numba import get_thread_id, prange
 
-from .cohesive_kernels import (
+from ..config import driver, kernel, outlined
+from .cohesive import cohesive_block, cohesive_energy, failed_face_gaps
+from .columns import (
     CORNER0,
     CORNER1,
     DAMAGE,
+    ENERGY_COLUMNS,
     FADE0,
     FADE1,
     FAILED,
+    FORCE_BOTTOM,
+    FORCE_TOP,
+    FRAGMENT_DEPTH,
+    FRAGMENT_SLIDING,
     FRICTION,
     G_I,
     G_II,
+    IMPULSE_BOTTOM,
+    IMPULSE_TOP,
     ONSET,
+    SPEED,
+    TIME,
     W_F,
-    cohesive_block,
-    cohesive_energy,
-    failed_face_gaps,
+    WORK,
+    Y_BOTTOM,
+    Y_TOP,
+    Y_TOP0,
 )
-from .config import driver, kernel, outlined
-from .contact_kernels import SPEED, Y_BOTTOM, Y_TOP0, platen_contact, platen_energy
-from .fragment_contact_kernels import (
+from .fragment_contact import (
     fragment_contact,
     fragment_energy,
     moved_beyond,
     spring_energy,
 )
-from .triangle_kernels import corner_major, triangle_block, triangle_forces, triangle_jacobian
+from .platen import platen_contact, platen_energy
+from .triangle import corner_major, triangle_block, triangle_forces, triangle_jacobian
 
-__all__ = ["CLOCK_COLUMNS", "ENERGY_COLUMNS", "advance", "energies"]
-
-#: Entries of the clock array carried between chunks.
-CLOCK_COLUMNS = ("time", "external_work", "force_top", "force_bottom", "y_top",
-                 "fragment_created", "fragment_depth", "fragment_sliding", "impulse_top",
-                 "impulse_bottom")
-(TIME, WORK, FORCE_TOP, FORCE_BOTTOM, Y_TOP, FRAGMENT_CREATED, FRAGMENT_DEPTH,
- FRAGMENT_SLIDING, IMPULSE_TOP, IMPULSE_BOTTOM) = range(10)
-
-#: Entries returned by :func:`energies`.
-ENERGY_COLUMNS = ("kinetic", "kinetic_shadow", "strain", "cohesive_elastic", "fracture_I",
-                  "fracture_II",
-                  "damping", "contact", "friction", "min_jacobian", "max_penetration",
-                  "n_failed", "max_damage", "contact_half_width_top",
-                  "contact_half_width_bottom", "fragment_contact", "failed_overlap",
-                  "failed_slip", "fragment_friction")
+__all__ = ["advance", "energies"]
 
 #: Elements per block of the parallel loops (one kernel call per block).
 BLOCK = 256
@@ -120,7 +116,7 @@ def _drift(start, stop, dt, x, v, a, damping_force, damping_work):
 
 
 @outlined
-def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alpha, tau,
+def _update_nodes(start, stop, dt, x, v, a, mass, inverse_mass, buffer, slot_table, alpha, tau,
                   reference, damping_force, damping_work, speed, y_bottom, height, last,
                   contact_force, fragments, own, work):
     """Sum each node's force rows, add damping, and finish the step for nodes in the block.
@@ -184,14 +180,14 @@ def _update_nodes(start, stop, dt, x, v, a, mass, free, buffer, slot_table, alph
         for d in range(2):
             for j in range(count):
                 damping[d, j] = 0.0
-    # free[d, i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
+    # inverse_mass[d, i] is 1 / m_i for a free degree of freedom and 0 for a fixed one (whose
     # velocity starts at 0 and so stays 0). The damping force's work is the trapezoid over
     # the drifts on either side of the step, (dt/2) f . (v_{n+1/2} + v_{n+3/2}): the
     # second half is added here when the next drift follows at once, else by the next
     # call's first drift from the force kept in damping_force
     for d in range(2):
         # one row when both degrees of freedom of every node are free (1 / m_i)
-        inverse = free[min(d, free.shape[0] - 1)]
+        inverse = inverse_mass[min(d, inverse_mass.shape[0] - 1)]
         if last:
             for j in range(count):
                 i = first + j
@@ -258,19 +254,14 @@ def _point_cohesive_rows(side_b, state, slot_table, row):
 
 
 @driver
-def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas, lam, mu,
-            side_a, side_b, weights, law, state, contact_nodes, contact_weights,
-            contact_offsets, platen,
-            friction_state, friction_work, alpha, tau, reference, damping_force, damping_work,
-            slot_table, buffer, stop_on_failure, fragments, pairs, copies, contact_stiffness,
-            contact_force, fragment_nodes, built_at, half_skin, pair_state, friction_force,
-            threads=1):
+def advance(n_steps, dt, clock, nodes, solid, cohesive, platens, damping, assembly, contact,
+            stop_on_failure, threads=1):
     """Advance ``n_steps`` explicit steps in place; return ``(status, steps_done)``.
 
-    ``x, v, a`` are positions, velocities and accelerations at the current full step;
-    ``free`` (n, 2) is ``1 / m_i`` for a free degree of freedom and 0.0 for a fixed one
-    (whose velocity must start at 0);
-    ``clock`` holds time, external work, platen forces and the top platen position.
+    The arguments come in the named groups of :mod:`fdem.kernels.groups` (``nodes``,
+    ``solid``, ``cohesive``, ``platens``, ``damping``, ``assembly`` and the fragment
+    ``contact``); ``clock`` (:data:`fdem.kernels.columns.CLOCK_COLUMNS`) holds time,
+    external work, platen forces and the top platen position.
     The run returns early with status 1 after the step in which a cohesive element
     failed (if ``stop_on_failure`` or ``fragments``), with status 3 after a step in which
     a node of ``fragment_nodes`` moved more than ``half_skin`` from ``built_at`` (the
@@ -278,7 +269,7 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     state is not finite.
 
     Fragment contact (``fragments``): the forces of the candidate pairs
-    (:func:`fdem.fragment_contact_kernels.fragment_contact`, ``copies`` the copies of the
+    (:func:`fdem.kernels.fragment_contact.fragment_contact`, ``copies`` the copies of the
     corners each pair shares, ``pair_state`` (pairs, 7) the pairs' state rows) go to
     ``contact_force``;
     with friction between fragments (``law[friction] > 0``) the tangential springs of the
@@ -300,6 +291,15 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     :attr:`fdem.Scene.force_table`), so that the element and node loops read
     consecutive entries.
     """
+    x, v, a, mass, inverse_mass = nodes
+    triangles, gradients, areas, lam, mu = solid
+    side_a, side_b, weights, law, state = cohesive
+    contact_nodes, contact_weights, contact_offsets, platen, friction_state, friction_work = \
+        platens
+    alpha, tau, reference, damping_force, damping_work = damping
+    slot_table, buffer = assembly
+    (fragments, pairs, copies, contact_stiffness, contact_force, fragment_nodes, built_at,
+     half_skin, pair_state, friction_force) = contact
     n_nodes = len(x)
     n_triangles = len(triangles)
     n_cohesive = len(side_a)
@@ -321,19 +321,19 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
     ac = np.empty((2, n_nodes))
     uniform = True
     for i in range(n_nodes):
-        if free[i, 0] != free[i, 1]:
+        if inverse_mass[i, 0] != inverse_mass[i, 1]:
             uniform = False
             break
-    free_c = np.empty((2 if not uniform else 1, n_nodes))
+    inverse_mass_c = np.empty((2 if not uniform else 1, n_nodes))
     reference_c = np.empty((2, n_nodes))
     damping_c = np.empty((2, n_nodes))
     _to_components(x, xc)
     _to_components(v, vc)
     _to_components(a, ac)
     if uniform:
-        free_c[0] = free[:, 0]
+        inverse_mass_c[0] = inverse_mass[:, 0]
     else:
-        _to_components(free, free_c)
+        _to_components(inverse_mass, inverse_mass_c)
     _to_components(reference, reference_c)
     _to_components(damping_force, damping_c)
     g = np.empty((6, n_triangles))
@@ -457,7 +457,8 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
             work = _work(scratch)
             for c in range(segments):
                 _update_nodes(c * span + b * BLOCK, c * span + min((b + 1) * BLOCK, span), dt,
-                              xc, vc, ac, mass, free_c, buffer, slot_table, alpha, tau,
+                              xc, vc, ac, mass, inverse_mass_c, buffer, slot_table, alpha,
+                              tau,
                               reference_c, damping_c, damping_work, speed, y_bottom,
                               y_top - y_bottom, last, contact_force, fragments, own, work)
             if own and not last:
@@ -486,11 +487,9 @@ def advance(n_steps, dt, clock, x, v, a, mass, free, triangles, gradients, areas
 
 
 @kernel
-def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, side_b, weights, law,
-             state, contact_nodes, contact_weights, contact_offsets, platen, friction_state,
-             friction_work, damping_work, y_top, pairs, copies, contact_stiffness, pair_state,
-             sliding=0.0):
-    """The energy account of the current state (J per unit thickness), in a fixed order.
+def energies(nodes, dt, solid, cohesive, platens, damping, contact, clock):
+    """The energy account of the current state (J per unit thickness), in a fixed order;
+    the arguments are those of :func:`advance` (:mod:`fdem.kernels.groups`).
 
     Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
     ``-dt^2/8 sum m |a|^2``: added to the kinetic energy it gives the leapfrog kinetic
@@ -500,16 +499,27 @@ def energies(x, v, a, dt, mass, triangles, gradients, areas, lam, mu, side_a, si
     ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
     platen penetration, the number of failed elements and the largest damage, the
     half-widths of the platen contacts; ``fragment_contact`` is the energy of the
-    fragment-contact ``pairs`` (:func:`fdem.fragment_contact_kernels.fragment_energy`)
+    fragment-contact ``pairs`` (:func:`fdem.kernels.fragment_contact.fragment_energy`)
     and of the tangential springs in their state rows ``pair_state``
-    (:func:`fdem.fragment_contact_kernels.spring_energy`),
+    (:func:`fdem.kernels.fragment_contact.spring_energy`),
     ``failed_overlap`` the deepest overlap of the faces of a failed cohesive element that
     face each other and that its compression penalty alone holds (closer than the
     handover window's start, where fragment contact, which measures its own, is off),
     ``failed_slip`` their largest tangential slip over the reference face length,
     ``fragment_friction`` the energy friction between fragments dissipated: on the faces
-    of failed elements (state column ``W_f``) and, ``sliding``, between contact pairs.
+    of failed elements (state column ``W_f``) and between contact pairs (the clock's
+    ``fragment_sliding``).
     """
+    x, v, a, mass, _ = nodes
+    triangles, gradients, areas, lam, mu = solid
+    side_a, side_b, weights, law, state = cohesive
+    contact_nodes, contact_weights, contact_offsets, platen, friction_state, friction_work = \
+        platens
+    damping_work = damping.work
+    pairs, copies, contact_stiffness, pair_state = (contact.pairs, contact.copies,
+                                                    contact.stiffness, contact.state)
+    y_top = clock[Y_TOP]
+    sliding = clock[FRAGMENT_SLIDING]
     result = np.zeros(len(ENERGY_COLUMNS))
     scratch = np.empty((3, 2))
     kinetic = 0.0

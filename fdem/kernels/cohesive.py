@@ -67,7 +67,7 @@ Law (seed 003):
   is continuous when the face frees. With fragment contact the penalty of a pair fades
   out as the pair's separation ``|d|`` grows through the handover window ``(s0, s1)``
   while fragment contact between the two triangles fades in with the same weight
-  (:func:`fdem.fragment_contact_kernels.handover`): the energy stays continuous. The
+  (:func:`fdem.kernels.fragment_contact.handover`): the energy stays continuous. The
   penalty also fades out, over ``0.5 L_0 > |m| > 0.25 L_0`` of the midline's length
   (factor ``H``, :func:`midline_guard`), once the faces cross: the frame follows the
   midline, which vanishes when the faces have turned over each other, and a pair still
@@ -95,28 +95,51 @@ import math
 
 import numpy as np
 
-from .config import kernel, outlined
-from .fragment_contact_kernels import handover
+from ..config import kernel, outlined
+from .columns import (
+    DAMAGE,
+    DN0,
+    DN_MAX,
+    DNF,
+    DS0,
+    DS_MAX,
+    DSF,
+    EFFECTIVE,
+    FADE0,
+    FADE1,
+    FAILED,
+    FRICTION,
+    G_I,
+    G_II,
+    GIC,
+    GIIC,
+    KN,
+    KN_TN0,
+    KS,
+    KS_TS0,
+    MU_KN_TS0,
+    N_STATE,
+    ONSET,
+    POWER,
+    SLIP_A,
+    SLIP_B,
+    TN0,
+    TS0,
+    W_F,
+    Y_I,
+    Y_II,
+)
+from .fragment_contact import handover
 
-__all__ = ["STATE_COLUMNS", "cohesive_block", "cohesive_element", "cohesive_elements",
+__all__ = ["cohesive_block", "cohesive_element", "cohesive_elements",
            "cohesive_energy", "failed_face_gaps", "law_array", "midline_guard",
            "onset_measure", "quads"]
 
-#: Columns of the per-element state array.
-STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_II",
-                 "Y_I", "Y_II", "failed", "slip_a", "slip_b", "W_f")
-(ONSET, DN0, DS0, DN_MAX, DS_MAX, DAMAGE, G_I, G_II, Y_I, Y_II, FAILED, SLIP_A, SLIP_B,
- W_F) = range(14)
-N_STATE = 14
 
 # Onset component, relative to the pure-mode onset separation, below which a mode counts
 # as absent from the onset (pure-mode loading up to round-off).
 ABSENT = 1e-9
 
-# Columns of the law array.
-(KN, KS, TN0, TS0, DNF, DSF, GIC, GIIC, POWER, EFFECTIVE, KN_TN0, KS_TS0, FADE0, FADE1,
- FRICTION, CORNER0, CORNER1, MU_KN_TS0) = range(18)
-N_LAW = 18
 
 
 def law_array(law, handover: tuple[float, ...] = (math.inf, math.inf),
@@ -270,7 +293,7 @@ def _failed_pair(dn, ds, sign, nx, ny, tx, ty, w, kn, ks, slip, twice_length, la
     The pair stores ``E = H (1 - W(|d|)) E_0``, ``E_0 = w kn <-dn>^2 / 2`` (plus
     ``w ks (ds - p)^2 / 2`` with friction, ``p`` the slip after the Coulomb return), with
     ``W`` the handover weight of its separation
-    (:func:`fdem.fragment_contact_kernels.handover`) and ``H`` the element's midline guard
+    (:func:`fdem.kernels.fragment_contact.handover`) and ``H`` the element's midline guard
     ``guard`` (:func:`midline_guard`). The forces at fixed ``H`` are ``-dE/dx`` exactly:
     ``dn = d . n`` and ``ds = d . t`` with the frame turning with the element's midline
     ``m``, so ``d dn / dm = -ds n / |m|`` and ``d ds / dm = dn n / |m|``, which puts
@@ -522,7 +545,7 @@ def cohesive_block(start, stop, x, side_a, side_b, weights, law, state, active, 
             i = side_b[k, j]
             positions[4 + 2 * j, k - start] = x[0, i]
             positions[5 + 2 * j, k - start] = x[1, i]
-    # unsigned indices and rows of length n (see fdem.triangle_kernels.triangle_block)
+    # unsigned indices and rows of length n (see fdem.kernels.triangle.triangle_block)
     first = np.uint64(start)
     out_x = out[0, row:row + 4 * n].reshape((4, n))
     out_y = out[1, row:row + 4 * n].reshape((4, n))

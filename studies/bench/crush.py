@@ -1,6 +1,6 @@
 """One crushing test of the 50 mm disc to the default stop, and its mesh sensitivity.
 
-``python -m studies.bench_crush`` runs ``fdem.crush`` (Table 1 sandstone, the default
+``python -m studies bench-crush`` runs ``fdem.crush`` (Table 1 sandstone, the default
 platen speed or ``--speed``, damping 0.1, the default post-peak stop) for each mesh size,
 penalty and platen choice asked for, and prints the first major peak, crushing and
 Brazilian strengths, the displacement at the peak, the failed faces at the stop and how
@@ -10,8 +10,8 @@ and the Python side (history, guards, stop checks), and the driver's cost in ns 
 element (triangle or cohesive element) per step. Beside each run, a baseline timed in the
 same process on the same scene from its intact state: ``--baseline-steps`` numba steps
 (scaled as h^2 from 1 mm: the same work) and the vectorised numpy twin of the step
-(:mod:`studies.numpy_step`), in ns per element per step. The two baselines tell how fast
-the machine runs today (its load varies by several times from day to day), so a wall
+(:mod:`studies.verification.numpy_step`), in ns per element per step. The two baselines
+tell how fast the machine runs today (its load varies by several times from day to day), so a wall
 time is read against them, not against another day's; they do not slow by the same
 factor (numba 1.6 times and numpy 2.3 times on one slow day against a fast one), so they
 give a range, not one calibration factor. The ratio run / intact numba is
@@ -36,11 +36,11 @@ import numpy as np
 
 import fdem
 
-from .bench_solver import disc, scaled_steps, time_numba, time_numpy
+from .solver import disc, scaled_steps, time_numba, time_numpy
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m studies.bench_crush", description=__doc__)
+    p = argparse.ArgumentParser(prog="python -m studies bench-crush", description=__doc__)
     p.add_argument("--sizes", type=float, nargs="+", default=[2e-3, 1e-3])
     p.add_argument("--penalties", nargs="+", default=["table", "50"],
                    help="'table' (Table 1 kn) and/or mesh-objective alpha values")

@@ -1,16 +1,16 @@
-"""A pure-numpy, vectorised twin of the numba step driver :func:`fdem.explicit_kernels.advance`.
+"""A pure-numpy, vectorised twin of the numba step driver :func:`fdem.kernels.step.advance`.
 
-It is the baseline of :mod:`studies.bench_solver`: the same velocity-Verlet step, written
+It is the baseline of :mod:`studies.bench.solver`: the same velocity-Verlet step, written
 with whole-array numpy operations instead of numba loops, mutating the arrays of the same
 ``fdem.solver._State`` object, so both run side by side in one process and can be
 compared step for step.
 
 Every formula follows the numba kernels term by term and in the same order of
-operations (the co-rotational CST of :mod:`fdem.triangle_kernels`, the seed 003 cohesive
-law of :mod:`fdem.cohesive_kernels` with its branches as ``np.where`` / boolean masks,
-the penalty platens with Coulomb friction of :mod:`fdem.contact_kernels`, and the
+operations (the co-rotational CST of :mod:`fdem.kernels.triangle`, the seed 003 cohesive
+law of :mod:`fdem.kernels.cohesive` with its branches as ``np.where`` / boolean masks,
+the penalty platens with Coulomb friction of :mod:`fdem.kernels.platen`, and the
 damping, the damping-work and external-work trapezoids of
-:mod:`fdem.explicit_kernels`). The element forces go into a row buffer of its own,
+:mod:`fdem.kernels.step`). The element forces go into a row buffer of its own,
 row-major (triangle ``t`` rows ``3 t + a``, not the kernel's component-major layout);
 each node sums its rows in the CSR order of ``scene.force_slots`` (through a padded CSR
 table, or ``np.add.at``), and the platen force totals are running sums, so every sum is
@@ -30,7 +30,7 @@ Example
 >>> import numpy as np
 >>> import fdem
 >>> from fdem.solver import _State
->>> from studies.numpy_step import numpy_advance
+>>> from studies.verification.numpy_step import numpy_advance
 >>> theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
 >>> scene = fdem.compression_scene(1e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
 ...                                mesh_size=5e-4, damping=0.1)
@@ -45,8 +45,8 @@ import math
 
 import numpy as np
 
-from fdem.cohesive_kernels import (
-    ABSENT,
+from fdem.kernels.cohesive import ABSENT
+from fdem.kernels.columns import (
     DAMAGE,
     DN0,
     DN_MAX,
@@ -56,33 +56,34 @@ from fdem.cohesive_kernels import (
     DSF,
     EFFECTIVE,
     FAILED,
+    FORCE_BOTTOM,
+    FORCE_TOP,
     G_I,
     G_II,
     GIC,
     GIIC,
+    IMPULSE_BOTTOM,
+    IMPULSE_TOP,
     KN,
+    KP,
     KS,
+    KT,
+    MU,
     MU_KN_TS0,
     ONSET,
     POWER,
+    SPEED,
+    TIME,
     TN0,
     TS0,
+    WORK,
+    Y_BOTTOM,
     Y_I,
     Y_II,
-)
-from fdem.contact_kernels import KP, KT, MU, SPEED, Y_BOTTOM, Y_TOP0
-from fdem.explicit_kernels import (
-    FAILURE_EVENT,
-    FORCE_BOTTOM,
-    FORCE_TOP,
-    IMPULSE_BOTTOM,
-    IMPULSE_TOP,
-    NOT_FINITE,
-    OK,
-    TIME,
-    WORK,
     Y_TOP,
+    Y_TOP0,
 )
+from fdem.kernels.step import FAILURE_EVENT, NOT_FINITE, OK
 
 __all__ = ["GATHERS", "numpy_advance", "numpy_advance_arrays"]
 
@@ -373,7 +374,7 @@ def numpy_advance_arrays(n_steps, dt, clock, x, v, a, mass, free, triangles, gra
                          contact_weights, platen, friction_state, friction_work, alpha, tau,
                          reference, damping_force, damping_work, slot_ptr, slot_rows, buffer,
                          stop_on_failure, gather="csr"):
-    """:func:`fdem.explicit_kernels.advance` in numpy: same arguments, same mutation, same return.
+    """:func:`fdem.kernels.step.advance` in numpy: same arguments, same mutation, same return.
 
     ``gather`` is "csr" (the padded CSR table of the rows of each node) or "add_at"
     (``np.add.at`` scattered by node); see :func:`_gather`.
