@@ -131,7 +131,7 @@ def test_the_family_particles_are_data_that_rebuild_the_reproduction_bit_for_bit
     not from a library generated anew (a change of the shape measures would change them): every
     family particle has a record, and the record of the reproduction rebuilds its stored
     contour exactly."""
-    from studies import crushing_phase as cp
+    from studies.verification import crushing_phase as cp
 
     records = cp.family_records()
     assert set(records) == set(cp.particle_names()) - {"disc"}
@@ -149,8 +149,8 @@ def test_a_shared_particle_runs_once_and_a_case_of_another_particle_is_left_out(
     (25 distinct particles a speed) and reports it under each of its names; a case file
     whose particle digest is not the family particle's (a run on another contour) is left
     out of the family's rows."""
-    from studies import crushing_phase as cp
     from studies.cases import write_json
+    from studies.verification import crushing_phase as cp
 
     assert cp.shared_with("Rd=0.7/middle/0") == cp.shared_with("Rg=0.002/-/0") == (
         "EI=0.75/middle/0")
@@ -177,7 +177,7 @@ def test_a_shared_particle_runs_once_and_a_case_of_another_particle_is_left_out(
 def test_the_cost_summary_counts_each_run_once_and_projects_table2():
     """The cost table over made-up rows: a shared particle's row is not a second run;
     the projection is 180 particles at the mean wall time to 10 % on two processes."""
-    from studies import crushing_phase as cp
+    from studies.verification import crushing_phase as cp
 
     def row(case, wall, steps, overlap, **extra):
         return {"case": case, "speed": 1.0, "passed": True, "energy_error": 1e-3,
@@ -196,7 +196,7 @@ def test_the_cost_summary_counts_each_run_once_and_projects_table2():
 def test_the_size_distribution_counts_every_piece_by_area():
     """Pieces of areas 1, 1 and 2 (m^2): diameters sqrt(4 a / pi) ascending, passing
     fractions 1/4, 1/2 and 1."""
-    from studies import crushing_phase as cp
+    from studies.verification import crushing_phase as cp
 
     size, fraction = cp.passing([2.0, 1.0, 1.0])
     np.testing.assert_allclose(size, np.sqrt(4 * np.array([1.0, 1.0, 2.0]) / math.pi))

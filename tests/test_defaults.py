@@ -8,8 +8,9 @@ import pytest
 
 import fdem
 import shapes
-from studies import accuracy, crushing_phase, sweep
+from studies import sweep
 from studies.cli import _parser
+from studies.verification import accuracy, crushing_phase
 
 #: The keys of a crushing default that the builder and the scene declare as keywords.
 KEYWORDS = ("platen_speed", "friction", "damping", "safety", "fragment_penalty",
@@ -89,7 +90,7 @@ def test_the_defaults_study_applies_its_criteria_as_written():
     """On made-up records: the friction with the fewest peaks that are not a fracture
     wins, ties to the smaller; the speed reference is the slowest run, converged when
     its move from the next faster one is within the perturbed spread."""
-    from studies import defaults as study
+    from studies.verification import defaults as study
 
     records = []
     for mu, tipped in ((0.0, 5), (0.25, 1), (0.5, 1)):

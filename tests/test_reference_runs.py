@@ -4,7 +4,7 @@ import numpy as np
 
 import fdem
 import shapes
-from studies import reference_runs as rr
+from studies.verification import reference_runs as rr
 
 
 def test_the_digest_repeats_and_moves_with_any_bit_of_the_run():

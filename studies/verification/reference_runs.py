@@ -45,9 +45,9 @@ from shapes.polygon import area_centroid
 from ..cases import COMMIT, ENVIRONMENT
 
 #: The stored meshes of the runs (points and triangles per run).
-MESHES = Path(__file__).parent.parent / "tests" / "data" / "reference_meshes.npz"
+MESHES = Path(__file__).parents[2] / "tests" / "data" / "reference_meshes.npz"
 #: The reproduction particle of the crushing family (its contour, stored).
-REPRODUCTION = Path(__file__).parent.parent / "tests" / "data" / "crushing_reproduction.npz"
+REPRODUCTION = Path(__file__).parents[2] / "tests" / "data" / "crushing_reproduction.npz"
 MESH_SIZE = 1e-3
 RUNS = ("fragment_friction", "affine_damping", "effective_law", "jaws", "disc50")
 
