@@ -193,7 +193,8 @@ def _options(parser: argparse.ArgumentParser):
             yield (action.option_strings or [action.dest])[0], action
 
 
-@pytest.mark.parametrize("module", ["cli", "bench_solver", "accuracy", "stability"])
+@pytest.mark.parametrize("module", ["cli", "bench.solver", "verification.accuracy",
+                                    "verification.stability"])
 def test_every_cli_option_has_a_help_text_with_its_default(module):
     import importlib
 
@@ -213,7 +214,7 @@ def test_every_cli_option_has_a_help_text_with_its_default(module):
     assert not no_default, f"optional values whose help gives no default: {no_default}"
 
 
-@pytest.mark.parametrize("command", ["bench", "stability", "accuracy"])
+@pytest.mark.parametrize("command", list(cli.FORWARDED))
 def test_dispatched_commands_print_their_own_program_name(command, capsys):
     with pytest.raises(SystemExit) as exit_:
         cli.main([command, "--help"])

@@ -27,7 +27,8 @@ def _regression_bias(group, samples: int = 40) -> np.ndarray:
 
 
 def main(argv=None) -> None:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m studies bench-libraries",
+                                description=__doc__.splitlines()[0])
     p.add_argument("-n", type=int, default=20, help="particles per library")
     p.add_argument("--tolerance", type=float, default=0.05)
     args = p.parse_args(argv)

@@ -130,7 +130,8 @@ def bench_table2(per_group: int) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m studies bench-meshing",
+                                     description=__doc__.splitlines()[0])
     parser.add_argument("--runs", type=int, default=7, help="repetitions per disc size")
     parser.add_argument("--table2", action="store_true", help="mesh the Table 2 particles")
     parser.add_argument("--per-group", type=int, default=20, help="Table 2 particles per group")
