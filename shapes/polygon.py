@@ -23,6 +23,7 @@ __all__ = [
     "intersecting_segments",
     "normalized_contour",
     "polygon_area",
+    "scaled_to_diameter",
     "principal_angle",
     "second_moments",
 ]
@@ -96,6 +97,14 @@ def area_centroid(contour: np.ndarray) -> tuple[float, np.ndarray]:
     cx = ((x + xn) * cross).sum() / (6.0 * area)
     cy = ((y + yn) * cross).sum() / (6.0 * area)
     return float(area), np.array([cx + origin[0], cy + origin[1]])
+
+
+def scaled_to_diameter(contour: np.ndarray, diameter: float) -> np.ndarray:
+    """``contour`` centred on its area centroid and scaled to the area-equivalent
+    ``diameter`` (``pi d^2 / 4`` of area, either orientation)."""
+    contour = np.asarray(contour, dtype=float)
+    area, centroid = area_centroid(contour)
+    return (contour - centroid) * math.sqrt(math.pi * diameter**2 / 4.0 / abs(area))
 
 
 def second_moments(contour: np.ndarray) -> tuple[float, float, float]:

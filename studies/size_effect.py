@@ -45,7 +45,7 @@ import numpy as np
 
 import fdem
 import shapes
-from shapes.polygon import area_centroid
+from shapes.polygon import scaled_to_diameter
 from shapes.table2 import DESIGN, table2_groups
 
 from .breakage import size_effect_fit, tavares_size_fit
@@ -71,14 +71,6 @@ DISC_VERTICES = 1024
 _COST = {"table": 1.0, "alpha50": 6.0}
 
 
-def scaled(contour, diameter: float) -> np.ndarray:
-    """``contour`` scaled about its centroid to the area-equivalent ``diameter`` (m)."""
-    contour = np.asarray(contour, dtype=float)
-    area, centroid = area_centroid(contour)
-    factor = math.sqrt(math.pi * diameter**2 / 4.0 / abs(area))
-    return (contour - centroid) * factor
-
-
 def case_name(particle: str, size: float, penalty: str) -> str:
     """The record name of a case: ``<particle>@<size>mm_<penalty>``."""
     return f"{particle.replace('/', '_')}@{size:g}mm_{penalty}"
@@ -96,7 +88,7 @@ def particles(group: str = GROUP, n: int = PARTICLES, design: str = DESIGN,
         raise fdem.InvalidInputError(f"n must be an integer >= 0 (particles), got {n!r}")
     out = {"disc": shapes.disc(0.05, DISC_VERTICES)}
     if n:
-        library = write_libraries(folder or Path("."), chosen, n=max(n, 1), figures=False,
+        library = write_libraries(folder or Path("."), chosen, n=n, figures=False,
                                   reading=reading)[group]
         out.update({f"{group}/{i:02d}": np.asarray(c) for i, c in
                     enumerate(library.contours[:n])})
@@ -124,8 +116,8 @@ def run_case(item) -> dict:
     row = {"particle": particle, "set": particle.split("/")[0], "size_mm": size,
            "penalty": penalty}
     try:
-        scene = fdem.compression_scene(scaled(contour, size * 1e-3), mesh_size=MESH_SIZE,
-                                       material=fdem.SANDSTONE,
+        scene = fdem.compression_scene(scaled_to_diameter(contour, size * 1e-3),
+                                       mesh_size=MESH_SIZE, material=fdem.SANDSTONE,
                                        cohesive_penalty=PENALTIES[penalty])
         result = fdem.run(scene)
         energy = fdem.breakage.measures_of(result)["specific_fracture_energy"]

@@ -7,18 +7,18 @@ import pytest
 
 import fdem
 import shapes
-from shapes.polygon import area_centroid
+from shapes.polygon import area_centroid, scaled_to_diameter
 from studies import size_effect as se
 
 
 def test_a_particle_is_scaled_to_its_area_equivalent_diameter_about_its_centroid():
     contour = shapes.disc(0.05, 64) * np.array([1.0, 0.5]) + 0.3
     for d in (0.01, 0.1):
-        area, centroid = area_centroid(se.scaled(contour, d))
+        area, centroid = area_centroid(scaled_to_diameter(contour, d))
         assert area == pytest.approx(math.pi * d**2 / 4, rel=1e-12)
         assert np.allclose(centroid, 0.0, atol=1e-15)
-    assert np.allclose(se.scaled(contour, 0.1), 10.0 * se.scaled(contour, 0.01), rtol=1e-12,
-                       atol=1e-15)
+    assert np.allclose(scaled_to_diameter(contour, 0.1),
+                       10.0 * scaled_to_diameter(contour, 0.01), rtol=1e-12, atol=1e-15)
 
 
 def test_cases_run_cheapest_first_and_bad_input_is_refused():

@@ -40,7 +40,7 @@ import numpy as np
 
 import fdem
 import shapes
-from shapes.polygon import area_centroid
+from shapes.polygon import scaled_to_diameter
 
 from ..cases import COMMIT, ENVIRONMENT
 
@@ -61,8 +61,7 @@ def contours() -> dict:
     disc = shapes.disc(0.015, 512)
     with np.load(REPRODUCTION) as data:
         particle = np.asarray(data["contour"], dtype=float)
-    area, centroid = area_centroid(particle)
-    particle = (particle - centroid) * np.sqrt(np.pi * 0.015**2 / 4 / abs(area))
+    particle = scaled_to_diameter(particle, 0.015)
     return {"fragment_friction": disc, "affine_damping": particle, "effective_law": disc,
             "jaws": disc, "disc50": shapes.disc(0.05, 1024)}
 
