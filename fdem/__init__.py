@@ -38,7 +38,18 @@ from .materials import SANDSTONE, SANDSTONE_MOHR_COULOMB, CohesiveLaw, Elastic, 
 from .measures import Fragments, Peak, first_major_peak
 from .mesh import MeshQuality, TriMesh, mesh_contour
 from .result import Result, load_result
-from .scene import DEFAULTS, Scene, Stop, compression_scene
+from .scene import (
+    DEFAULTS,
+    Damping,
+    FragmentContact,
+    Loading,
+    Numerics,
+    Platens,
+    Recording,
+    Scene,
+    Stop,
+    compression_scene,
+)
 from .solver import crush, run
 from .timestep import TimeStep
 
@@ -57,6 +68,12 @@ __all__ = [
     "Result",
     "Rock",
     "Scene",
+    "Damping",
+    "FragmentContact",
+    "Loading",
+    "Numerics",
+    "Platens",
+    "Recording",
     "Stop",
     "TimeStep",
     "UnstableTimeStepError",

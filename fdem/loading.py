@@ -107,13 +107,14 @@ def peak_search_start(time, speeds, scene) -> int | None:
     speed; for adaptive loading the first sample ``settle`` periods ``2 H / c_p`` after
     the switch to the slow speed, None before that (``time`` and ``speeds`` are the
     history's time and platen speed columns)."""
-    if scene.loading is None:
+    adaptive = scene.loading.adaptive
+    if adaptive is None:
         return 0
     speeds = np.asarray(speeds)
-    slow = np.flatnonzero(speeds == scene.platen_speed)
+    slow = np.flatnonzero(speeds == scene.loading.speed)
     if not slow.size:
         return None
     time = np.asarray(time)
     switch = time[max(int(slow[0]) - 1, 0)]
-    settled = np.flatnonzero(time >= switch + scene.loading.settle * scene.fundamental_period)
+    settled = np.flatnonzero(time >= switch + adaptive.settle * scene.fundamental_period)
     return int(settled[0]) if settled.size else None

@@ -29,7 +29,6 @@ from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import DamagedFileError, InvalidInputError
 from .kernels.columns import ENERGY_COLUMNS
 from .loading import peak_search_start
-from .materials import CohesiveLaw, Elastic
 from .measures import (
     Crack,
     Fragments,
@@ -44,7 +43,10 @@ from .mesh import TriMesh
 __all__ = ["FORMAT", "HISTORY_COLUMNS", "LIMITING_TERMS", "Result", "load_result"]
 
 FORMAT = "fdem-particles.result"
-VERSION = 2
+VERSION = 3
+#: Versions :func:`load_result` reads: 2 (the scene's options flat, before the items) is
+#: upgraded on reading (:func:`_scene_v2`).
+READ_VERSIONS = (2, 3)
 
 #: Columns of the energy account that only the run's guards use.
 INTERNAL_COLUMNS = ("kinetic_shadow", "min_jacobian")
@@ -180,7 +182,7 @@ class Result:
         with adaptive loading searched from the settled slow phase on
         (:func:`fdem.loading.peak_search_start`)."""
         start = peak_search_start(self.history["time"], self.history["platen_speed"],
-                                  self.scene) if self.scene.loading is not None else 0
+                                  self.scene) if self.scene.loading.adaptive is not None else 0
         if start is None:  # never settled at the slow speed: no peak was searched for
             return first_major_peak(self.force)._replace(found=False)
         return first_major_peak(self.force, start=start)
@@ -454,6 +456,27 @@ def _json_scalar(value):
     return value.item() if isinstance(value, np.generic) else value
 
 
+def _scene_v2(flat: dict) -> dict:
+    """A version 2 scene description (every option a flat key) in version 3's form (a
+    table per item, :data:`fdem.scene.RENAMED`), with the values that files written
+    before an option existed ran with."""
+    from .scene import RENAMED
+
+    old = {"platen_width": math.inf,  # finite platens came later
+           "corner_window": flat.get("handover_window", (0.2, 0.5)),  # one window for both
+           "fragment_penalty": 1.0, "corner_penalty": 0.0,  # before the factors and the vertex term
+           "fragment_friction": 0.0, "handover_window": (0.2, 0.5)}
+    scene = {key: flat[key] for key in ("solid", "law", "cohesive", "info")}
+    scene["elastic_zone"] = flat.get("elastic_zone", 0.0)
+    scene["stop"] = flat["stop"]
+    for name, (item, field_name) in RENAMED.items():
+        value = flat[name] if name in flat else old[name] if name in old else None
+        if name == "loading" and name not in flat:
+            continue
+        scene.setdefault(item, {})[field_name] = value
+    return scene
+
+
 def load_result(path) -> Result:
     """Read a result written by :meth:`Result.save`, rebuilding its scene (no remeshing).
 
@@ -467,12 +490,11 @@ def load_result(path) -> Result:
     from shapes.errors import DamagedFileError as _Damaged
     from shapes.library import read_archive
 
-    from .loading import AdaptiveLoading
-    from .scene import Scene, Stop
+    from .scene import Scene
 
     path = Path(path)
     try:
-        metadata, arrays = read_archive(path, "result", FORMAT, VERSION,
+        metadata, arrays = read_archive(path, "result", FORMAT, READ_VERSIONS,
                                         ("damage", "failed", "mesh/points", "mesh/triangles"))
     except _Damaged as error:
         raise DamagedFileError(str(error)) from None
@@ -480,40 +502,17 @@ def load_result(path) -> Result:
         history = {name.split("/", 1)[1]: arrays[name] for name in arrays
                    if name.startswith("history/")}
         p = metadata["scene"]
+        if metadata["version"] == 2:
+            p = _scene_v2(p)
         intact = TriMesh(arrays["mesh/points"], arrays["mesh/triangles"])
         mesh = insert_cohesive(intact) if p["cohesive"] else intact
-        scene = Scene(
-            mesh=mesh, solid=Elastic(**p["solid"]),
-            law=None if p["law"] is None else CohesiveLaw(**p["law"]),
-            platen_speed=p["platen_speed"], platen_penalty=p["platen_penalty"],
-            stop=Stop(**p["stop"]), damping=p["damping"], friction=p["friction"],
-            fragment_friction=p.get("fragment_friction", 0.0),
-            safety=p["safety"], dt=p["dt"], force_dt=p["force_dt"],
-            energy_tolerance=p["energy_tolerance"], outputs=tuple(p["outputs"]),
-            fixed=arrays.get("scene/fixed"), history_points=p["history_points"],
-            history_strain=p["history_strain"], platens=p["platens"],
-            # files written before finite platens had infinite ones
-            platen_width=p.get("platen_width", math.inf),
-            snapshot_strain=p["snapshot_strain"],
-            initial_velocity=p["initial_velocity"],
-            damping_reference=p["damping_reference"],
-            fragment_contact=p["fragment_contact"],
-            elastic_zone=p.get("elastic_zone", 0.0),
-            handover_window=tuple(p.get("handover_window", (0.2, 0.5))),
-            # files written before the corner window used the edge window for both
-            corner_window=tuple(p.get("corner_window",
-                                      p.get("handover_window", (0.2, 0.5)))),
-            fragment_penalty=p.get("fragment_penalty", 1.0),
-            # files written before the vertex term had none
-            corner_penalty=p.get("corner_penalty", 0.0),
-            loading=None if p.get("loading") is None else AdaptiveLoading(**p["loading"]),
-            info=p["info"])
+        scene = Scene.from_description(p, mesh, fixed=arrays.get("scene/fixed"))
         state = {name.split("/", 1)[1]: arrays[name] for name in arrays
                  if name.startswith("state/")}
         scalars = {name: metadata[name] for name in _SCALARS}
     except KeyError as error:
         raise DamagedFileError(f"{path} lacks the entry {error}") from None
-    except (TypeError, ValueError, AttributeError) as error:
+    except (TypeError, ValueError, AttributeError, InvalidInputError) as error:
         # a metadata value of the wrong type or out of its domain: the file was altered
         raise DamagedFileError(f"{path}: its metadata does not describe a valid scene "
                                f"({type(error).__name__}: {error})") from None

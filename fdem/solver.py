@@ -26,7 +26,8 @@ Examples
 >>> import fdem
 >>> theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
 >>> disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
->>> result = fdem.crush(disc, mesh_size=5e-4, platen_speed=0.1, stop=fdem.Stop(strain=5e-4))
+>>> result = fdem.crush(disc, mesh_size=5e-4, loading=fdem.Loading(speed=0.1),
+...                     stop=fdem.Stop(strain=5e-4))
 >>> result.stop_reason, result.energy_balance_error < 0.01
 ('displacement', True)
 """
@@ -94,7 +95,7 @@ from .kernels.step import FAILURE_EVENT, NOT_FINITE, REBUILD, advance, energies
 from .loading import APPROACH, PEAK, POST_PEAK, peak_search_start
 from .measures import PEAK_WINDOW, first_major_peak, scene_fragments
 from .result import HISTORY_COLUMNS, INTERNAL_COLUMNS, LIMITING_TERMS, Result
-from .scene import Scene, compression_scene
+from .scene import Scene, compression_scene, renamed_hint
 from .timestep import platen_rows, row_sums, time_step_of
 
 __all__ = ["crush", "run"]
@@ -120,15 +121,15 @@ class _State:
         self.dt = 0.0
         self.v = np.zeros_like(self.x)
         self.a = np.zeros_like(self.x)
-        speed = scene.platen_speed if scene.loading is None else scene.loading.fast
+        speed = scene.loading.start_speed
         affine = -speed * (self.x[:, 1] - scene.y_bottom) / scene.height
         self.damping_force = np.zeros((scene.n_nodes, 2))
-        if scene.initial_velocity == "affine" and scene.damping_reference == "affine":
+        if scene.loading.initial_velocity == "affine" and scene.damping.reference == "affine":
             # no impact wave at t = 0, no damping force, the bottom node at rest
             self.v[:, 1] = affine * scene.free[:, 1]
-        elif scene.initial_velocity == "affine":
+        elif scene.loading.initial_velocity == "affine":
             self.v[:, 1] = affine * scene.free[:, 1]
-        elif scene.damping_coefficient > 0 and scene.damping_reference == "affine":
+        elif scene.damping_coefficient > 0 and scene.damping.reference == "affine":
             # at rest in the moving affine field the damping acts from t = 0
             self.damping_force[:, 1] = scene.damping_coefficient * scene.masses * affine
             self.a[:, 1] = scene.free[:, 1] * self.damping_force[:, 1] / scene.masses
@@ -139,7 +140,7 @@ class _State:
             self.side_b = np.ascontiguousarray(mesh.cohesive_side_b, dtype=np.int32)
             self.weights = 0.5 * np.asarray(mesh.cohesive_lengths)
             self.law = law_array(scene.law, scene.handover if scene.has_fragment_contact
-                                 else (math.inf,) * 4, scene.fragment_friction)
+                                 else (math.inf,) * 4, scene.contact.friction)
         else:
             self.side_a = np.zeros((0, 2), dtype=np.int32)
             self.side_b = np.zeros((0, 2), dtype=np.int32)
@@ -159,8 +160,8 @@ class _State:
         self.y_top_start = surface_top
         self.speed_change_work = 0.0
         platen.update(y_bottom=surface_bottom, y_top0=surface_top, speed=speed,
-                      kp=scene.platen_penalty, mu=scene.friction,
-                      kt=scene.platen_penalty if scene.friction > 0 else 0.0,
+                      kp=scene.platens.stiffness, mu=scene.platens.friction,
+                      kt=scene.platens.stiffness if scene.platens.friction > 0 else 0.0,
                       jaw_radius=scene.jaw_radius, x_centre=scene.x_centre,
                       half_width=scene.platen_half_width)
         self.platen = np.array([platen[c] for c in PLATEN_COLUMNS])
@@ -303,7 +304,7 @@ class _State:
 
     def eject(self, scene: Scene, failed: np.ndarray) -> None:
         """Take the pieces that have left the test out of the run: those wholly beyond the
-        platens' edges (:attr:`fdem.Scene.platen_width`) and in no candidate pair with
+        platens' edges (:attr:`fdem.Platens.width`) and in no candidate pair with
         another piece. Their nodes are held at rest from now on, and the kinetic energy
         they carried (leapfrog, ``m v^2 / 2 - dt^2 / 8 m a^2``) is the history's
         ``ejected``, a term of the balance; their elastic energy stays in theirs. They keep
@@ -511,7 +512,7 @@ class _Snapshots:
 
     def __init__(self, scene: Scene, state: _State) -> None:
         self.scene, self.state = scene, state
-        self.interval = scene.snapshot_strain * scene.height
+        self.interval = scene.recording.snapshot_strain * scene.height
         self.next = 0.0
         self.taken: dict[str, list] = {"time": [], "positions": [], "velocities": [],
                                        "damage": [], "failed": []}
@@ -584,7 +585,7 @@ def run(scene: Scene, progress=None) -> Result:
     ------
     InstabilityError
         If the state becomes non-finite, a triangle inverts, or the relative energy
-        balance error exceeds ``scene.energy_tolerance``.
+        balance error exceeds ``scene.numerics.energy_tolerance``.
     """
     if not isinstance(scene, Scene):
         raise InvalidInputError(f"scene must be an fdem.Scene (fdem.compression_scene builds "
@@ -626,8 +627,8 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
     limit = scene.stop.displacement_limit(scene.height)
     max_steps = scene.stop.max_steps
     history = {name: [] for name in (*HISTORY_COLUMNS, *INTERNAL_COLUMNS)}
-    speeds = (None if scene.loading is None
-              else scene.loading.speeds(scene.platen_speed))
+    adaptive = scene.loading.adaptive
+    speeds = None if adaptive is None else adaptive.speeds(scene.loading.speed)
     phase = PEAK if speeds is None else APPROACH
     # the first sample of the peak search (None while an adaptive run is not yet settled
     # at its slow speed, fdem.loading)
@@ -649,10 +650,10 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
         total = math.ceil(limit / (speed * dt)) if math.isfinite(limit) else target
         if max_steps is not None:
             total = min(total, max_steps)
-        coarse = math.ceil(total / scene.history_points)
+        coarse = math.ceil(total / scene.recording.history_points)
         if peak_found:
             return target, max(1, coarse)
-        fine = scene.history_strain * scene.height / (speed * dt)
+        fine = scene.recording.history_strain * scene.height / (speed * dt)
         return target, max(1, min(coarse, math.ceil(fine)))
 
     scheduled_dt = dt
@@ -685,7 +686,7 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
             history[name].append(value)
         return sample
 
-    snapshots = _Snapshots(scene, state) if "snapshots" in scene.outputs else None
+    snapshots = _Snapshots(scene, state) if "snapshots" in scene.recording.outputs else None
     floor = _energy_floor(scene)
     # leapfrog kinetic energy of the start, m v_{-1/2} . v_{1/2} / 2
     state.dt = dt
@@ -741,9 +742,10 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
             raise InstabilityError("a triangle inverted", step=steps, dt=dt,
                                    dt_limit=state.step.limit,
                                    energy_balance_error=sample["energy_error"])
-        if sample["energy_error"] > scene.energy_tolerance:
+        tolerance = scene.numerics.energy_tolerance
+        if sample["energy_error"] > tolerance:
             raise InstabilityError(
-                f"the energy balance error exceeded {scene.energy_tolerance:g}", step=steps,
+                f"the energy balance error exceeded {tolerance:g}", step=steps,
                 dt=dt, dt_limit=state.step.limit, energy_balance_error=sample["energy_error"])
         if start is None:
             start = peak_search_start(history["time"], history["platen_speed"], scene)
@@ -760,7 +762,7 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
         elif steps >= target:
             reason = ("max_steps" if max_steps is not None and steps >= max_steps
                       and state.displacement < limit * (1.0 - 1e-12) else "displacement")
-        elif phase == APPROACH and state.onset_measure() >= scene.loading.onset:
+        elif phase == APPROACH and state.onset_measure() >= adaptive.onset:
             phase = PEAK
         elif phase == PEAK and speeds is not None and peak_found:
             phase = POST_PEAK
@@ -780,7 +782,7 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
     for name in INTERNAL_COLUMNS:
         arrays.pop(name)
     extra = {"final_positions": state.x.copy(), "failure_time": state.failure_time}
-    if "final_state" in scene.outputs:
+    if "final_state" in scene.recording.outputs:
         extra.update(positions=state.x.copy(), velocities=state.v.copy())
     if snapshots is not None:
         extra.update(snapshots.arrays())
@@ -812,8 +814,8 @@ _SCENE_OPTIONS = frozenset(inspect.signature(compression_scene).parameters) - {"
 def crush(particle, *args, progress=None, **options) -> Result:
     """Build :func:`compression_scene` from ``particle``, ``args`` (material, mesh size) and
     ``options`` and :func:`run` it."""
-    unknown = set(options) - _SCENE_OPTIONS
+    unknown = sorted(set(options) - _SCENE_OPTIONS)
     if unknown:
-        raise InvalidInputError(f"unknown options {sorted(unknown)}; allowed: "
-                                f"{sorted(_SCENE_OPTIONS)}")
+        raise InvalidInputError(f"unknown option {unknown[0]!r}{renamed_hint(unknown[0])}; "
+                                f"allowed: {sorted(_SCENE_OPTIONS)}")
     return run(compression_scene(particle, *args, **options), progress=progress)

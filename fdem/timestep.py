@@ -130,11 +130,7 @@ def _fragment_row_sums(scene) -> np.ndarray:
 def platen_rows(scene, nodes: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """(n, 2) platen-contact row sums of ``nodes`` with tributary lengths ``weights``: the
     penalty ``kp w`` on y and, with friction, the tangential spring ``kp w`` on x."""
-    rows = np.zeros((scene.n_nodes, 2))
-    np.add.at(rows[:, 1], nodes, scene.platen_penalty * weights)
-    if scene.friction > 0:
-        np.add.at(rows[:, 0], nodes, scene.platen_penalty * weights)
-    return rows
+    return scene.platens.time_step_rows(scene.n_nodes, nodes, weights)
 
 
 def stable_time_step(scene, *, contact: bool = True) -> TimeStep:
@@ -163,13 +159,14 @@ def time_step_of(scene, terms: dict[str, np.ndarray]) -> TimeStep:
         limit *= math.sqrt(1.0 + xi * xi) - xi
     contact_limit = _limit(terms["contact"], masses)
     resolution = 0.5 * CONTACT_OMEGA_DT * contact_limit
-    forced = scene.dt is not None
-    dt = scene.dt if forced else min(scene.safety * limit, resolution)
-    return TimeStep(limit=limit, dt=float(dt), safety=scene.safety, limiting=limiting,
+    numerics = scene.numerics
+    forced = numerics.dt is not None
+    dt = numerics.dt if forced else min(numerics.safety * limit, resolution)
+    return TimeStep(limit=limit, dt=float(dt), safety=numerics.safety, limiting=limiting,
                     solid=_limit(terms["solid"], masses),
                     cohesive=_limit(terms["cohesive"], masses),
                     contact=contact_limit, forced=forced,
                     fragment=_limit(terms["fragment"], masses) if "fragment" in terms
                     else math.inf,
                     resolution=resolution,
-                    resolved=not forced and resolution < scene.safety * limit)
+                    resolved=not forced and resolution < numerics.safety * limit)

@@ -234,15 +234,17 @@ def load_library(path) -> ParticleLibrary:
     return library
 
 
-def read_archive(path: Path, kind: str, file_format: str, version: int,
+def read_archive(path: Path, kind: str, file_format: str, version: int | tuple[int, ...],
                  required: tuple[str, ...]) -> tuple[dict, dict]:
     """The JSON ``metadata`` and the arrays of an ``.npz`` archive of ``file_format``.
 
     Every array is read in full, so the zip CRC-32 of every entry is checked. Raises
     :class:`DamagedFileError` naming ``path`` for a missing, empty, truncated or corrupted
     file, one of another format (saying which, if it is one of this package's) or of
-    another version, and one that lacks an entry of ``required``.
+    another version (``version``: the one version read, or the versions a chain of
+    readers reads), and one that lacks an entry of ``required``.
     """
+    versions = (version,) if isinstance(version, int) else tuple(version)
     path = Path(path)
     if not path.is_file():
         what = "is a folder" if path.is_dir() else "does not exist"
@@ -283,12 +285,13 @@ def read_archive(path: Path, kind: str, file_format: str, version: int,
         what = other or f"format {found!r}"
         raise DamagedFileError(f"{path} is {what}, not a {kind} file ({file_format})")
     found = meta.get("version")
-    if found != version:
-        newer = isinstance(found, int) and found > version
+    if found not in versions or isinstance(found, bool):
+        newer = isinstance(found, int) and found > max(versions)
         hint = (": it was written by a newer version of this package; upgrade to read it"
                 if newer else "")
+        read = " and ".join(map(str, versions))
         raise DamagedFileError(f"{path}: {kind} format version {found!r}; this package "
-                               f"reads version {version}{hint}")
+                               f"reads version {read}{hint}")
     missing = sorted(set(required) - set(arrays))
     if missing:
         raise DamagedFileError(f"{path}: the {kind} lacks the entries {missing}")

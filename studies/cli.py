@@ -114,14 +114,14 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--index", type=int, default=0, help="particle of the library (default 0)")
     c.add_argument("--mesh-size", type=float, default=MESH_SIZE,
                    help=f"mesh size, m (default {MESH_SIZE:g})")
-    c.add_argument("--friction", type=float, default=DEFAULTS["friction"],
-                   help=f"Coulomb coefficient of the platens (default {DEFAULTS['friction']:g}, "
-                        "fdem's)")
+    friction = DEFAULTS["platens.friction"]
+    c.add_argument("--friction", type=float, default=friction,
+                   help=f"Coulomb coefficient of the platens (default {friction:g}, fdem's)")
     c.add_argument("--speed", type=float,
-                   help=f"top platen speed, m/s (default {DEFAULTS['platen_speed']:g}, "
+                   help=f"top platen speed, m/s (default {DEFAULTS['loading.speed']:g}, "
                         "fdem's)")
     c.add_argument("--damping", type=float,
-                   help=f"fraction of critical damping (default {DEFAULTS['damping']:g}, "
+                   help=f"fraction of critical damping (default {DEFAULTS['damping.ratio']:g}, "
                         "fdem's)")
     c.add_argument("--strain", type=float,
                    help="stop at this platen strain (default: fdem's stop, 5 %% strain or "
@@ -484,11 +484,11 @@ def _crush(args, progress: bool) -> int:
         contour = library.contours[args.index]
     else:
         contour = _load_contour(args.contour)
-    options = {"mesh_size": args.mesh_size, "friction": args.friction}
+    options = {"mesh_size": args.mesh_size, "platens": fdem.Platens(friction=args.friction)}
     if args.speed is not None:
-        options["platen_speed"] = args.speed
+        options["loading"] = fdem.Loading(speed=args.speed)
     if args.damping is not None:
-        options["damping"] = args.damping
+        options["damping"] = fdem.Damping(ratio=args.damping)
     if args.strain is not None:
         options["stop"] = fdem.Stop(strain=args.strain)
     result = fdem.crush(contour, progress=progress, **options)

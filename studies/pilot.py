@@ -41,7 +41,7 @@ from shapes.table2 import TargetGroup, table2_groups
 from . import fidelity
 from .cases import perturbed_mesh, read_cases, run_cases
 from .report import PAPER, bootstrap_interval, group_summaries
-from .sweep import SOLVER_DEFAULTS, crush_options, measures, read_table, run_sweep, table2_sweep
+from .sweep import crush_settings, measures, read_table, run_sweep, table2_sweep
 
 log = logging.getLogger(__name__)
 
@@ -76,8 +76,7 @@ def pilot_sweep(design: str, reading: str, n: int = fidelity.PILOT_PARTICLES):
 
 
 def _disc_options() -> dict:
-    settings = {**SOLVER_DEFAULTS, **table2_sweep().settings()[0]}
-    return crush_options({f"solver.{key}": value for key, value in settings.items()})
+    return crush_settings(table2_sweep().settings()[0])
 
 
 def run_disc(seed: int) -> dict:

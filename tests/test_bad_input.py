@@ -93,8 +93,8 @@ def files(tmp_path_factory):
     """Good files of each format, and damaged copies of each kind."""
     folder = tmp_path_factory.mktemp("bad_input")
     contour = shapes.disc(0.01, 64)
-    result = fdem.crush(contour, mesh_size=2.5e-3, platen_speed=0.3,
-                        stop=fdem.Stop(strain=0.002))
+    result = fdem.crush(contour, mesh_size=2.5e-3, stop=fdem.Stop(strain=0.002),
+                        loading=fdem.Loading(speed=0.3))
     library = shapes.generate_library(0.75, 0.9, 1e-4, 1, seed=3, n_points=512)
     good = {"result": result.save(folder / "result.npz"),
             "library": library.save(folder / "library.npz")}
@@ -275,30 +275,76 @@ def rows(f) -> dict[str, list]:
             ("particle None", lambda: fdem.compression_scene(None)),
             ("mesh_size negative", lambda: fdem.compression_scene(C, mesh_size=-1e-3)),
             ("mesh_size of another mesh", lambda: fdem.compression_scene(M, mesh_size=1e-2)),
-            ("friction negative", lambda: fdem.compression_scene(M, friction=-0.5)),
-            ("speed nan", lambda: fdem.compression_scene(M, platen_speed=NAN)),
-            ("speed 0", lambda: fdem.compression_scene(M, platen_speed=0.0)),
-            ("damping inf", lambda: fdem.compression_scene(M, damping=INF)),
-            ("safety 2", lambda: fdem.compression_scene(M, safety=2.0)),
-            ("dt above the limit", lambda: fdem.compression_scene(M, dt=1.0).time_step),
-            ("outputs unknown", lambda: fdem.compression_scene(M, outputs=("everything",))),
+            ("friction negative", lambda: fdem.compression_scene(M,
+                                                                 platens=fdem.Platens(friction=-0.5))),
+            ("speed nan", lambda: fdem.compression_scene(M, loading=fdem.Loading(speed=NAN))),
+            ("speed 0", lambda: fdem.compression_scene(M, loading=fdem.Loading(speed=0.0))),
+            ("damping inf", lambda: fdem.compression_scene(M, damping=fdem.Damping(ratio=INF))),
+            ("safety 2", lambda: fdem.compression_scene(M, numerics=fdem.Numerics(safety=2.0))),
+            ("dt above the limit",
+             lambda: fdem.compression_scene(M, numerics=fdem.Numerics(dt=1.0)).time_step),
+            ("outputs unknown",
+             lambda: fdem.compression_scene(M, recording=fdem.Recording(outputs=("everything",)))),
             ("history_points 10**9", lambda: fdem.compression_scene(M,
-                                                                   history_points=10**9)),
-            ("platens", lambda: fdem.compression_scene(M, platens="round")),
+                                                                    recording=fdem.Recording(history_points=10**9))),
+            ("platens", lambda: fdem.compression_scene(M, platens=fdem.Platens(kind="round"))),
             ("material", lambda: fdem.compression_scene(M, material="SANDSTONE")),
             ("mesh_options on a mesh", lambda: fdem.compression_scene(
                 M, mesh_options={"algorithm": "delaunay"})),
         ],
         "fdem.Scene": [
-            ("mesh a contour", lambda: fdem.Scene(mesh=C, solid=e, law=law, platen_speed=0.1,
-                                                  platen_penalty=1e12)),
-            ("penalty negative", lambda: fdem.Scene(mesh=CM, solid=e, law=law,
-                                                    platen_speed=0.1, platen_penalty=-1.0)),
-            ("law missing", lambda: fdem.Scene(mesh=CM, solid=e, law=None, platen_speed=0.1,
-                                               platen_penalty=1e12)),
+            ("mesh a contour", lambda: fdem.Scene(mesh=C, solid=e, law=law,
+                                                  platens=fdem.Platens(stiffness=1e12))),
+            ("platen stiffness unset", lambda: fdem.Scene(mesh=CM, solid=e, law=law,
+                                                          platens=fdem.Platens())),
+            ("platens a string", lambda: fdem.Scene(mesh=CM, solid=e, law=law, platens="flat")),
+            ("law missing", lambda: fdem.Scene(mesh=CM, solid=e, law=None,
+                                               platens=fdem.Platens(stiffness=1e12))),
+            ("adaptive with an elastic zone", lambda: fdem.Scene(
+                mesh=CM, solid=e, law=law, platens=fdem.Platens(stiffness=1e12),
+                loading=fdem.Loading(adaptive=fdem.AdaptiveLoading()), elastic_zone=1e-3)),
+        ],
+        "fdem.Platens": [
+            ("kind round", lambda: fdem.Platens(kind="round")),
+            ("stiffness negative", lambda: fdem.Platens(stiffness=-1.0)),
+            ("friction nan", lambda: fdem.Platens(friction=NAN)),
+            ("width 0", lambda: fdem.Platens(width=0.0)),
+            ("friction a string", lambda: fdem.Platens(friction="high")),
+        ],
+        "fdem.Loading": [
+            ("speed 0", lambda: fdem.Loading(speed=0.0)),
+            ("adaptive a dict", lambda: fdem.Loading(adaptive={"fast": 1.0})),
+            ("initial velocity", lambda: fdem.Loading(initial_velocity="still")),
+            ("adaptive from rest", lambda: fdem.Loading(adaptive=fdem.AdaptiveLoading(),
+                                                        initial_velocity="rest")),
+        ],
+        "fdem.FragmentContact": [
+            ("on 1", lambda: fdem.FragmentContact(on=1)),
+            ("friction negative", lambda: fdem.FragmentContact(friction=-0.1)),
+            ("face factor 0", lambda: fdem.FragmentContact(face_factor=0.0)),
+            ("corner factor inf", lambda: fdem.FragmentContact(corner_factor=INF)),
+            ("edge window reversed", lambda: fdem.FragmentContact(edge_window=(0.5, 0.2))),
+            ("corner window of three", lambda: fdem.FragmentContact(corner_window=(0, 1, 2))),
+        ],
+        "fdem.Damping": [
+            ("ratio negative", lambda: fdem.Damping(ratio=-0.1)),
+            ("reference", lambda: fdem.Damping(reference="zero")),
+        ],
+        "fdem.Numerics": [
+            ("safety 0", lambda: fdem.Numerics(safety=0.0)),
+            ("dt negative", lambda: fdem.Numerics(dt=-1e-8)),
+            ("force_dt a string", lambda: fdem.Numerics(force_dt="yes")),
+            ("energy tolerance nan", lambda: fdem.Numerics(energy_tolerance=NAN)),
+        ],
+        "fdem.Recording": [
+            ("history points 1", lambda: fdem.Recording(history_points=1)),
+            ("history strain 0", lambda: fdem.Recording(history_strain=0.0)),
+            ("outputs a string", lambda: fdem.Recording(outputs="snapshots")),
+            ("outputs unknown", lambda: fdem.Recording(outputs=("movie",))),
         ],
         "fdem.crush": [
             ("unknown option", lambda: fdem.crush(C, frixion=0.5)),
+            ("a flat option of before the items", lambda: fdem.crush(C, friction=0.5)),
             ("millimetres", lambda: fdem.crush(mm)),
             ("progress a number", lambda: fdem.crush(M, mesh_size=2.5e-3, progress=3,
                                                      stop=fdem.Stop(max_steps=1))),
@@ -600,9 +646,9 @@ def rows(f) -> dict[str, list]:
             ("n 0", lambda: sweep.Sweep(n=0)),
             ("reading unknown", lambda: sweep.Sweep(reading="smooth")),
             ("design unknown", lambda: sweep.Sweep(design="lowpass")),
-            ("empty grid", lambda: sweep.Sweep(solver={"friction": []})),
+            ("empty grid", lambda: sweep.Sweep(solver={"platens.friction": []})),
             ("friction negative (validate)", lambda: sweep.Sweep(
-                groups=["Rd=0.5"], n=1, solver={"friction": -0.2}).validate()),
+                groups=["Rd=0.5"], n=1, solver={"platens.friction": -0.2}).validate()),
             ("mesh_size negative (validate)", lambda: sweep.Sweep(
                 groups=["Rd=0.5"], n=1, solver={"mesh_size": -5e-3}).validate()),
         ],
@@ -619,7 +665,7 @@ def rows(f) -> dict[str, list]:
             ("workers negative", lambda: sweep.run_sweep(sweep.Sweep(n=1), f["folder"] / "s",
                                                          workers=-1)),
             ("bad range", lambda: sweep.run_sweep(sweep.Sweep(
-                groups=["Rd=0.5"], n=1, solver={"friction": -1.0}), f["folder"] / "s")),
+                groups=["Rd=0.5"], n=1, solver={"platens.friction": -1.0}), f["folder"] / "s")),
         ],
         "studies.sweep.crush_options": [
             ("unknown material", lambda: sweep.crush_options({"solver.material": "CHALK"})),

@@ -50,9 +50,9 @@ def _deepest_overlaps(result):
 def broken_small_disc():
     """A 10 mm disc broken to 3 % strain between platens of friction 0.5: its fragments
     fly and touch (fragment contact and friction both at work)."""
-    return fdem.crush(_disc(5e-3, 400), mesh_size=H, platen_speed=0.1, friction=0.5,
-                      stop=fdem.Stop(strain=0.03), outputs=("snapshots",),
-                      snapshot_strain=1e-3)
+    return fdem.crush(_disc(5e-3, 400), mesh_size=H, stop=fdem.Stop(strain=0.03),
+                      platens=fdem.Platens(friction=0.5), loading=fdem.Loading(speed=0.1),
+                      recording=fdem.Recording(outputs=("snapshots",), snapshot_strain=1e-3))
 
 
 def test_fragments_at_any_sample_follow_from_the_failure_times(broken_small_disc):
@@ -138,8 +138,9 @@ def test_friction_between_fragments_dissipates_within_the_energy_balance():
     """The broken disc again with friction 0.5 between its fragments: the faces of its
     failed elements slide under compression, and that dissipation is a positive,
     growing term of an energy balance still closed within 2 %."""
-    result = fdem.crush(_disc(5e-3, 400), mesh_size=H, platen_speed=0.1, friction=0.5,
-                        fragment_friction=0.5, stop=fdem.Stop(strain=0.03))
+    result = fdem.crush(_disc(5e-3, 400), mesh_size=H, stop=fdem.Stop(strain=0.03),
+                        platens=fdem.Platens(friction=0.5), loading=fdem.Loading(speed=0.1),
+                        contact=fdem.FragmentContact(friction=0.5))
     h = result.history
     assert result.energy_balance_error < 0.02
     assert np.all(np.diff(h["fragment_friction"]) >= 0)
@@ -154,10 +155,12 @@ def jaws():
     default stop (half the peak) comes about 10 um of platen travel before the two halves
     part."""
     disc = _disc(RADIUS)
-    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws", friction=0.0,
-                       stop=fdem.Stop(strain=0.02, first_failure=True))
-    return first, fdem.crush(disc, mesh_size=H, platen_speed=0.1, platens="jaws",
-                             friction=0.0, stop=fdem.Stop(strain=0.05, post_peak=0.25))
+    first = fdem.crush(disc, mesh_size=H, stop=fdem.Stop(strain=0.02, first_failure=True),
+                       platens=fdem.Platens(kind="jaws", friction=0.0),
+                       loading=fdem.Loading(speed=0.1))
+    return first, fdem.crush(disc, mesh_size=H, stop=fdem.Stop(strain=0.05, post_peak=0.25),
+                             platens=fdem.Platens(kind="jaws", friction=0.0),
+                             loading=fdem.Loading(speed=0.1))
 
 
 def _failed_positions(result):
@@ -209,8 +212,9 @@ def test_brazilian_disc_with_jaw_friction_breaks_within_the_energy_balance():
     """A 10 mm disc between jaws of friction 0.3, broken to 3 % strain: the friction on the
     arcs dissipates, the platen forces carry its vertical part, and the energy balance
     (the top jaw's work against everything stored and dissipated) closes within 2 %."""
-    result = fdem.crush(_disc(5e-3, 400), mesh_size=5e-4, platen_speed=0.1, platens="jaws",
-                        friction=0.3, stop=fdem.Stop(strain=0.03))
+    result = fdem.crush(_disc(5e-3, 400), mesh_size=5e-4, stop=fdem.Stop(strain=0.03),
+                        platens=fdem.Platens(kind="jaws", friction=0.3),
+                        loading=fdem.Loading(speed=0.1))
     h = result.history
     assert result.failed.sum() > 0 and result.peak.found
     assert h["friction"][-1] > 1e-3 * h["external_work"][-1]
@@ -230,7 +234,8 @@ def test_brazilian_disc_with_mohr_coulomb_shear_strength_splits_from_the_centre_
     disc = _disc(RADIUS)
     law = fdem.SANDSTONE_MOHR_COULOMB.cohesive
     assert law == dataclasses.replace(fdem.SANDSTONE.cohesive, shear_friction=0.6)
-    options = dict(mesh_size=H, platen_speed=0.1, platens="jaws", friction=0.0,
+    options = dict(mesh_size=H, loading=fdem.Loading(speed=0.1),
+                   platens=fdem.Platens(kind="jaws", friction=0.0),
                    material=fdem.SANDSTONE_MOHR_COULOMB)
     first = fdem.crush(disc, stop=fdem.Stop(strain=0.03, first_failure=True), **options)
     result = fdem.crush(disc, stop=fdem.Stop(strain=0.03, post_peak=0.25), **options)
@@ -260,15 +265,16 @@ def test_brazilian_disc_with_mohr_coulomb_shear_strength_splits_from_the_centre_
 @pytest.fixture(scope="module")
 def flat():
     """The 50 mm disc between frictionless flat platens at 0.1 m/s, to the default stop."""
-    return fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, friction=0.0)
+    return fdem.crush(_disc(RADIUS), mesh_size=H, platens=fdem.Platens(friction=0.0),
+                      loading=fdem.Loading(speed=0.1))
 
 
 def test_disc_between_flat_platens_fails_locally_then_splits(flat):
     """The seed 003 arrangement: the first face fails under a platen (the contact is
     narrower than an element) while the disc is whole; at the stop it is in two parts."""
     disc = _disc(RADIUS)
-    first = fdem.crush(disc, mesh_size=H, platen_speed=0.1, friction=0.0,
-                       stop=fdem.Stop(strain=0.02, first_failure=True))
+    first = fdem.crush(disc, mesh_size=H, stop=fdem.Stop(strain=0.02, first_failure=True),
+                       platens=fdem.Platens(friction=0.0), loading=fdem.Loading(speed=0.1))
     y = _failed_positions(first)[:, 1]
     assert np.all(np.abs(y) > 0.8 * RADIUS)
     assert first.n_fragments == 1
@@ -286,10 +292,11 @@ def test_disc_between_flat_platens_overlaps_less_than_5_percent_at_the_default_c
     term) lets them sink past 5 % of h, the defaults (2 and 2, chosen over the crushing
     pilot, ``docs/stability/crushing``) hold the deepest overlap of any kind below it,
     at the same peak, and the disc still splits in two."""
-    assert (flat.scene.fragment_penalty, flat.scene.corner_penalty) == (
+    assert (flat.scene.contact.face_factor, flat.scene.contact.corner_factor) == (
         fdem.scene.FRAGMENT_PENALTY, fdem.scene.CORNER_PENALTY) == (2.0, 2.0)
-    soft = fdem.crush(_disc(RADIUS), mesh_size=H, platen_speed=0.1, friction=0.0,
-                      fragment_penalty=1.0, corner_penalty=0.0)
+    soft = fdem.crush(_disc(RADIUS), mesh_size=H, platens=fdem.Platens(friction=0.0),
+                      loading=fdem.Loading(speed=0.1),
+                      contact=fdem.FragmentContact(face_factor=1.0, corner_factor=0.0))
     assert _deepest_overlaps(flat) < 0.05 * H
     assert _deepest_overlaps(flat) < 0.75 * _deepest_overlaps(soft)
     assert flat.peak_force == pytest.approx(soft.peak_force, rel=1e-3)
@@ -306,7 +313,7 @@ def test_disc_between_flat_platens_at_the_default_settings_overlaps_less_than_5_
     At that stop, the force 20 % below its first major peak, it is one main piece (0.99 of
     its area) with chips under the platens; at 0.1 m/s it has split in two by then."""
     result = fdem.crush(_disc(RADIUS), mesh_size=H)
-    assert result.scene.platen_speed == 0.03
+    assert result.scene.loading.speed == 0.03
     assert result.stop_reason == "post_peak"
     assert result.failed.any()
     assert _deepest_overlaps(result) < 0.05 * H

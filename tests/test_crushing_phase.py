@@ -31,8 +31,8 @@ def reproduction():
     data = np.load(DATA / "crushing_reproduction.npz")
     mesh = fdem.TriMesh(data["points"], data["triangles"])
     loading = fdem.AdaptiveLoading(fast=0.3, onset=0.5, post_peak=1.0, settle=1)
-    return fdem.crush(mesh, mesh_size=1e-3, friction=0.5, loading=loading,
-                      stop=fdem.Stop(strain=0.03))
+    return fdem.crush(mesh, mesh_size=1e-3, stop=fdem.Stop(strain=0.03),
+                      platens=fdem.Platens(friction=0.5), loading=fdem.Loading(adaptive=loading))
 
 
 def test_the_particle_that_blew_up_crushes_with_no_node_through_a_platen(reproduction):

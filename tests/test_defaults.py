@@ -12,28 +12,33 @@ from studies import sweep
 from studies.cli import _parser
 from studies.verification import accuracy, crushing_phase
 
-#: The keys of a crushing default that the builder and the scene declare as keywords.
-KEYWORDS = ("platen_speed", "friction", "damping", "safety", "fragment_penalty",
-            "corner_penalty", "stop")
+#: The keys of a crushing default that an item declares as a field (``<item>.<field>``).
+FIELDS = ("loading.speed", "platens.friction", "damping.ratio", "numerics.safety",
+          "contact.face_factor", "contact.corner_factor")
 
 
 def test_the_declaration_holds_every_default_once():
-    assert set(fdem.DEFAULTS) == {"mesh_size", *KEYWORDS}
+    assert set(fdem.DEFAULTS) == {"mesh_size", "stop", *FIELDS}
     with pytest.raises(TypeError):
-        fdem.DEFAULTS["friction"] = 0.0  # read-only: a default changes in one place
+        fdem.DEFAULTS["platens.friction"] = 0.0  # read-only: a default changes in one place
 
 
 def test_the_builder_and_the_scene_read_the_declaration():
     builder = inspect.signature(fdem.compression_scene).parameters
     fields = {f.name: f.default for f in dataclasses.fields(fdem.Scene)}
-    for key in KEYWORDS:
-        assert builder[key].default == fdem.DEFAULTS[key], key
-        if key != "platen_speed":  # a Scene is given its speed
-            assert fields[key] == fdem.DEFAULTS[key], key
+    built = fdem.compression_scene(shapes.disc(0.01))
+    for key in FIELDS:
+        item, name = key.split(".")
+        # the builder's item keywords default to None: the item with its own defaults
+        assert builder[item].default is None, key
+        assert getattr(getattr(built, item), name) == fdem.DEFAULTS[key], key
+        # a Scene is given its platens (their stiffness): the item's own defaults
+        default = fdem.Platens() if item == "platens" else fields[item]
+        assert getattr(default, name) == fdem.DEFAULTS[key], key
+    assert builder["stop"].default == fields["stop"] == built.stop == fdem.DEFAULTS["stop"]
     # the mesh size: None meshes a contour at the declared size
     assert builder["mesh_size"].default is None
-    scene = fdem.compression_scene(shapes.disc(0.01))
-    assert scene.info["mesh_size"] == fdem.DEFAULTS["mesh_size"]
+    assert built.info["mesh_size"] == fdem.DEFAULTS["mesh_size"]
     # fdem.crush has no defaults of its own: it passes everything to the builder
     assert [p for p in inspect.signature(fdem.crush).parameters.values()
             if p.default is not inspect.Parameter.empty] == [
@@ -42,21 +47,23 @@ def test_the_builder_and_the_scene_read_the_declaration():
 
 def test_the_command_line_and_the_studies_read_the_declaration():
     args = _parser().parse_args(["crush", "--contour", "particle.npy"])
-    assert args.friction == fdem.DEFAULTS["friction"]
+    assert args.friction == fdem.DEFAULTS["platens.friction"]
     assert args.mesh_size == fdem.DEFAULTS["mesh_size"]
     # unset: fdem's own defaults apply
     assert args.speed is None and args.damping is None
-    for key in KEYWORDS:
-        assert sweep.SOLVER_DEFAULTS[key] == sweep._canonical(key, fdem.DEFAULTS[key], key), key
+    for key in FIELDS:
+        assert sweep.SOLVER_DEFAULTS[key] == fdem.DEFAULTS[key], key
+    for name, value in fdem.DEFAULTS["stop"].describe().items():
+        assert sweep.SOLVER_DEFAULTS[f"stop.{name}"] == value, name
     assert sweep.SOLVER_DEFAULTS["mesh_size"] == fdem.DEFAULTS["mesh_size"]
     # Table 2 sets only the material and the mesh size; the rest is the declaration's
     assert {key for key, _ in sweep.table2_sweep().solver} == {"material", "mesh_size"}
     setting = accuracy.Setting("", "", 0.0)
     assert (accuracy.FRICTION, setting.mesh_size, setting.damping, setting.safety) == (
-        fdem.DEFAULTS["friction"], fdem.DEFAULTS["mesh_size"], fdem.DEFAULTS["damping"],
-        fdem.DEFAULTS["safety"])
+        fdem.DEFAULTS["platens.friction"], fdem.DEFAULTS["mesh_size"],
+        fdem.DEFAULTS["damping.ratio"], fdem.DEFAULTS["numerics.safety"])
     assert (crushing_phase.FRICTION, crushing_phase.MESH_SIZE) == (
-        fdem.DEFAULTS["friction"], fdem.DEFAULTS["mesh_size"])
+        fdem.DEFAULTS["platens.friction"], fdem.DEFAULTS["mesh_size"])
 
 
 def test_the_default_speed_is_within_2_percent_of_a_run_three_times_slower():
@@ -67,12 +74,12 @@ def test_the_default_speed_is_within_2_percent_of_a_run_three_times_slower():
     which face fails first decides that peak (``docs/accuracy/defaults/defaults.md``)."""
     disc = shapes.disc(0.02)
     default = fdem.crush(disc)
-    slower = fdem.crush(disc, platen_speed=fdem.DEFAULTS["platen_speed"] / 3.0)
-    assert default.scene.platen_speed == fdem.DEFAULTS["platen_speed"]
-    assert default.scene.friction == fdem.DEFAULTS["friction"]
+    slower = fdem.crush(disc, loading=fdem.Loading(speed=fdem.DEFAULTS["loading.speed"] / 3.0))
+    assert default.scene.loading.speed == fdem.DEFAULTS["loading.speed"]
+    assert default.scene.platens.friction == fdem.DEFAULTS["platens.friction"]
     assert default.peak_is_fracture and slower.peak_is_fracture
     error = abs(default.peak_force - slower.peak_force) / slower.peak_force
-    print(f"peak {default.peak_force / 1e3:.2f} kN/m at {default.scene.platen_speed:g} m/s, "
+    print(f"peak {default.peak_force / 1e3:.2f} kN/m at {default.scene.loading.speed:g} m/s, "
           f"{slower.peak_force / 1e3:.2f} at a third of it: {100 * error:.2f} %")
     assert error < 0.02
     assert max(default.energy_balance_error, slower.energy_balance_error) < 0.02

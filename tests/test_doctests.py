@@ -5,7 +5,8 @@ import importlib
 
 import pytest
 
-MODULES = ["fdem.materials", "fdem.scene", "fdem.solver", "fdem.cohesive", "fdem.mesh"]
+MODULES = ["fdem.materials", "fdem.scene.scene", "fdem.scene.items", "fdem.solver",
+           "fdem.cohesive", "fdem.mesh"]
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -306,7 +306,7 @@ def test_candidates_equal_a_brute_force_search():
     rng = np.random.default_rng(5)
     theta = np.linspace(0, 2 * np.pi, 120, endpoint=False)
     scene = fdem.compression_scene(2e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
-                                   mesh_size=0.5e-3, platen_speed=0.1)
+                                   mesh_size=0.5e-3, loading=fdem.Loading(speed=0.1))
     x = scene.points + rng.normal(0.0, 2e-5, scene.points.shape)
     # the upper half slides over the lower one
     x[scene.points[:, 1] > 0] += [0.4e-3, -0.6e-3]
@@ -353,7 +353,7 @@ def test_a_piece_beyond_the_platens_edges_leaves_the_test_with_its_kinetic_energ
         np.vstack([kept.triangles, away.triangles + len(kept.points)])))
     speed = 0.5
     result = fdem.crush(mesh, mesh_size=size, stop=fdem.Stop(strain=2e-3),
-                        platen_speed=speed, platen_width=6.4e-3)
+                        platens=fdem.Platens(width=6.4e-3), loading=fdem.Loading(speed=speed))
     scene = result.scene
     assert scene.x_centre == pytest.approx(3.1e-3, rel=1e-9)
     leaving = mesh.points[:, 0] > 6e-3
@@ -374,8 +374,8 @@ def test_two_bodies_in_contact_carry_the_platen_load():
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
-    result = fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
-                        fragment_contact=True)
+    result = fdem.crush(mesh, mesh_size=size, stop=stop, loading=fdem.Loading(speed=0.5),
+                        contact=fdem.FragmentContact(on=True))
     assert result.scene.n_parts == 2
     h = result.history
     top, bottom = h["force_top"][-1], h["force_bottom"][-1]
@@ -384,8 +384,8 @@ def test_two_bodies_in_contact_carry_the_platen_load():
     assert h["fragment_contact"][-1] > 0
     assert h["fragment_penetration"].max() < 0.05 * size
     assert result.energy_balance_error < 1e-3
-    loose = fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
-                       fragment_contact=False)
+    loose = fdem.crush(mesh, mesh_size=size, stop=stop, loading=fdem.Loading(speed=0.5),
+                       contact=fdem.FragmentContact(on=False))
     assert loose.history["force_bottom"][-1] < 0.05 * bottom
 
 
@@ -433,7 +433,8 @@ def test_fragment_penalty_scales_the_contact_and_its_time_step():
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
-    runs = [fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5, fragment_penalty=f)
+    runs = [fdem.crush(mesh, mesh_size=size, stop=stop, loading=fdem.Loading(speed=0.5),
+                       contact=fdem.FragmentContact(face_factor=f))
             for f in (1.0, 4.0)]
     soft, stiff = runs
     ratio = stiff.scene.fragment_contact_stiffness / soft.scene.fragment_contact_stiffness
@@ -448,8 +449,8 @@ def test_fragment_penalty_scales_the_contact_and_its_time_step():
     assert stiff.history["force_bottom"][-1] == pytest.approx(
         soft.history["force_bottom"][-1], rel=0.1)
     assert stiff.energy_balance_error < 1e-3
-    with pytest.raises(fdem.InvalidInputError, match="fragment_penalty"):
-        fdem.compression_scene(mesh, mesh_size=size, fragment_penalty=0.0)
+    with pytest.raises(fdem.InvalidInputError, match="face_factor"):
+        fdem.compression_scene(mesh, mesh_size=size, contact=fdem.FragmentContact(face_factor=0.0))
 
 
 def test_corner_penalty_enters_the_time_step_and_keeps_the_balance():
@@ -459,8 +460,9 @@ def test_corner_penalty_enters_the_time_step_and_keeps_the_balance():
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
-    plain, corner = (fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
-                                corner_penalty=gamma) for gamma in (0.0, 2.0))
+    plain, corner = (fdem.crush(mesh, mesh_size=size, stop=stop, loading=fdem.Loading(speed=0.5),
+                                contact=fdem.FragmentContact(corner_factor=gamma))
+                     for gamma in (0.0, 2.0))
     np.testing.assert_array_equal(corner.scene.fragment_vertex_stiffness,
                                   2.0 * corner.scene.fragment_contact_stiffness)
     assert not plain.scene.fragment_vertex_stiffness.any()
@@ -478,8 +480,9 @@ def test_corner_penalty_enters_the_time_step_and_keeps_the_balance():
     assert corner.energy_balance_error < 1e-3
     assert corner.history["force_bottom"][-1] == pytest.approx(
         plain.history["force_bottom"][-1], rel=0.1)
-    with pytest.raises(fdem.InvalidInputError, match="corner_penalty"):
-        fdem.compression_scene(mesh, mesh_size=size, corner_penalty=-1.0)
+    with pytest.raises(fdem.InvalidInputError, match="corner_factor"):
+        fdem.compression_scene(mesh, mesh_size=size,
+                               contact=fdem.FragmentContact(corner_factor=-1.0))
 
 
 def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
@@ -494,8 +497,9 @@ def test_two_bodies_sliding_on_each_other_dissipate_by_friction():
     size = 0.5e-3
     mesh = _two_blocks(size)
     stop = fdem.Stop(strain=2e-3)
-    runs = [fdem.crush(mesh, mesh_size=size, stop=stop, platen_speed=0.5,
-                       fragment_friction=mu, fragment_penalty=1.0, corner_penalty=0.0)
+    runs = [fdem.crush(mesh, mesh_size=size, stop=stop, loading=fdem.Loading(speed=0.5),
+                       contact=fdem.FragmentContact(friction=mu, face_factor=1.0,
+                                                    corner_factor=0.0))
             for mu in (0.0, 0.5)]
     free, held = (run.history for run in runs)
     assert free["fragment_friction"][-1] == 0.0

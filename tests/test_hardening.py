@@ -58,7 +58,7 @@ def test_a_prebuilt_mesh_has_its_own_mesh_size(mesh):
     median = float(np.median(bare.edge_lengths))
     scene = fdem.compression_scene(bare)
     assert scene.info["mesh_size"] == median
-    assert scene.platen_penalty == pytest.approx(
+    assert scene.platens.stiffness == pytest.approx(
         fdem.SANDSTONE.solid.plane_strain_modulus / median)
     # a given size close to it is kept (the perturbed-mesh studies give theirs)
     low, high = MESH_SIZE_RANGE
@@ -90,8 +90,8 @@ def test_a_mesh_made_by_mesh_contour_keeps_its_size():
 
 
 def test_an_extreme_damping_ratio_warns(mesh):
-    with pytest.warns(UserWarning, match="damping 5 is above 1 of critical"):
-        fdem.compression_scene(mesh, damping=5.0)
+    with pytest.warns(UserWarning, match="Damping.ratio 5 is above 1 of critical"):
+        fdem.compression_scene(mesh, damping=fdem.Damping(ratio=5.0))
 
 
 def test_compile_time_is_counted_apart():
@@ -113,8 +113,8 @@ def test_compile_time_is_counted_apart():
 @pytest.fixture(scope="module")
 def crushed():
     seen = []
-    result = fdem.crush(DISC, mesh_size=2.5e-3, platen_speed=0.3,
-                        stop=fdem.Stop(strain=0.004), progress=seen.append)
+    result = fdem.crush(DISC, mesh_size=2.5e-3, stop=fdem.Stop(strain=0.004), progress=seen.append,
+                        loading=fdem.Loading(speed=0.3))
     return result, seen
 
 
@@ -124,8 +124,8 @@ def test_progress_reaches_the_end_and_compile_time_is_recorded(crushed, tmp_path
     assert math.isfinite(result.compile_time) and result.compile_time >= 0.0
     assert fdem.load_result(result.save(tmp_path / "r.npz")).compile_time == result.compile_time
     # progress=True draws a bar only on a terminal: under pytest it is silent and runs
-    quiet = fdem.crush(DISC, mesh_size=2.5e-3, platen_speed=0.3,
-                       stop=fdem.Stop(strain=0.001), progress=True)
+    quiet = fdem.crush(DISC, mesh_size=2.5e-3, stop=fdem.Stop(strain=0.001), progress=True,
+                       loading=fdem.Loading(speed=0.3))
     assert quiet.steps > 0
 
 
@@ -160,8 +160,8 @@ def test_progress_true_draws_a_bar_on_a_terminal_only(monkeypatch):
     shapes.generate_library(0.75, 0.9, 1e-4, 2, seed=2, n_points=512, progress=True)
     # tqdm draws at most every 0.1 s and clears the bar at the end: its start is there
     assert "library:" in terminal.getvalue() and "/2 [" in terminal.getvalue()
-    fdem.crush(DISC, mesh_size=2.5e-3, platen_speed=0.3, stop=fdem.Stop(strain=0.001),
-               progress=True)
+    fdem.crush(DISC, mesh_size=2.5e-3, stop=fdem.Stop(strain=0.001), progress=True,
+               loading=fdem.Loading(speed=0.3))
     assert "crush:" in terminal.getvalue() and "% of travel" in terminal.getvalue()
     pipe = io.StringIO()  # not a terminal: nothing
     monkeypatch.setattr("sys.stderr", pipe)

@@ -891,8 +891,10 @@ def system(square):
     element about to fail by energy, one softened, one failed.
     """
     rng = np.random.default_rng(71)
-    scene = fdem.compression_scene(square, mesh_size=SIZE, platen_speed=0.1, damping=0.05,
-                                   friction=0.3, fragment_friction=0.4)
+    scene = fdem.compression_scene(square, mesh_size=SIZE, platens=fdem.Platens(friction=0.3),
+                                   loading=fdem.Loading(speed=0.1),
+                                   contact=fdem.FragmentContact(friction=0.4),
+                                   damping=fdem.Damping(ratio=0.05))
     s = _State(scene)
     n = scene.n_nodes
     centre = s.x.mean(axis=0)
@@ -1074,7 +1076,8 @@ def test_advance_does_not_depend_on_the_node_numbering(square):
     order = 3 * triangle + corner
     states = []
     for mesh in (square, renumbered(square, order)):
-        scene = fdem.compression_scene(mesh, mesh_size=SIZE, platen_speed=0.1, friction=0.3)
+        scene = fdem.compression_scene(mesh, mesh_size=SIZE, platens=fdem.Platens(friction=0.3),
+                                       loading=fdem.Loading(speed=0.1))
         state = _State(scene)
         status, done = state.advance(scene, 50_000, scene.time_step.dt, True)
         assert status == 1  # ran to its first failed element

@@ -33,8 +33,8 @@ def test_speed_change_is_an_affine_kick_whose_work_is_the_kinetic_change(disc_me
     """set_speed adds ``-(s' - s) (y - y_b) / H`` to every free node's vertical velocity,
     leaves the platen where it is, and adds exactly the change of the leapfrog kinetic
     energy to the external work, so the balance error does not move."""
-    scene = fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.3,
-                                   stop=fdem.Stop(strain=1e-3))
+    scene = fdem.compression_scene(disc_mesh, mesh_size=1e-3, stop=fdem.Stop(strain=1e-3),
+                                   loading=fdem.Loading(speed=0.3))
     state = solver._State(scene)
     dt = scene.time_step.dt
     state.dt = dt
@@ -81,10 +81,10 @@ def test_adaptive_run_matches_the_slow_constant_speed_in_fewer_steps(disc_mesh):
     """Fast (1 m/s) to the first onset, 0.03 m/s through the peak, fast after: the peak
     and its displacement equal those of a constant 0.03 m/s run within 1 %, in under a
     third of the steps, with the energy balance closed; the speeds follow the phases."""
-    options = dict(mesh_size=1e-3, friction=0.5)
-    constant = fdem.crush(disc_mesh, platen_speed=0.03, **options)
-    adaptive = fdem.crush(disc_mesh, platen_speed=0.03,
-                          loading=fdem.AdaptiveLoading(fast=1.0, onset=1.0), **options)
+    options = dict(mesh_size=1e-3, platens=fdem.Platens(friction=0.5))
+    constant = fdem.crush(disc_mesh, loading=fdem.Loading(speed=0.03), **options)
+    adaptive = fdem.crush(disc_mesh, loading=fdem.Loading(
+        speed=0.03, adaptive=fdem.AdaptiveLoading(fast=1.0, onset=1.0)), **options)
     assert adaptive.peak_is_fracture and constant.peak_is_fracture
     assert adaptive.peak_force == pytest.approx(constant.peak_force, rel=0.01)
     assert adaptive.displacement_at_peak == pytest.approx(constant.displacement_at_peak,
@@ -110,10 +110,10 @@ def test_adaptive_run_matches_the_slow_constant_speed_in_fewer_steps(disc_mesh):
 
 def test_adaptive_loading_survives_the_result_file(tmp_path, disc_mesh):
     loading = fdem.AdaptiveLoading(fast=2.0, onset=0.5, post_peak=0.5)
-    result = fdem.crush(disc_mesh, mesh_size=1e-3, platen_speed=0.1, loading=loading,
-                        stop=fdem.Stop(strain=2e-3))
+    result = fdem.crush(disc_mesh, mesh_size=1e-3, stop=fdem.Stop(strain=2e-3),
+                        loading=fdem.Loading(speed=0.1, adaptive=loading))
     back = fdem.load_result(result.save(tmp_path / "r.npz"))
-    assert back.scene.loading == loading
+    assert back.scene.loading.adaptive == loading
     np.testing.assert_array_equal(back.history["platen_speed"],
                                   result.history["platen_speed"])
 
@@ -134,9 +134,9 @@ def test_bad_adaptive_loading_is_refused(options, message):
 
 def test_adaptive_loading_needs_the_affine_start(disc_mesh):
     with pytest.raises(fdem.errors.InvalidInputError, match="affine"):
-        fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.1,
-                               loading=fdem.AdaptiveLoading(),
-                               initial_velocity="rest")
+        fdem.compression_scene(disc_mesh, mesh_size=1e-3,
+                               loading=fdem.Loading(speed=0.1, adaptive=fdem.AdaptiveLoading(),
+                                                    initial_velocity="rest"))
 
 
 def test_peak_search_skips_the_approach_and_the_settling(disc_mesh):
@@ -146,8 +146,8 @@ def test_peak_search_skips_the_approach_and_the_settling(disc_mesh):
     from fdem.loading import peak_search_start
 
     loading = fdem.AdaptiveLoading(fast=1.0, onset=0.5, settle=2.0)
-    scene = fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.1,
-                                   loading=loading)
+    scene = fdem.compression_scene(disc_mesh, mesh_size=1e-3,
+                                   loading=fdem.Loading(speed=0.1, adaptive=loading))
     period = 2.0 * scene.height / scene.solid.p_wave_speed
     time = np.arange(40) * 0.5 * period
     speeds = np.where(np.arange(40) < 10, 1.0, 0.1)
@@ -155,7 +155,7 @@ def test_peak_search_skips_the_approach_and_the_settling(disc_mesh):
     assert peak_search_start(time, speeds, scene) == 13
     assert peak_search_start(time[:12], speeds[:12], scene) is None
     assert peak_search_start(time[:9], speeds[:9], scene) is None
-    constant = fdem.compression_scene(disc_mesh, mesh_size=1e-3, platen_speed=0.1)
+    constant = fdem.compression_scene(disc_mesh, mesh_size=1e-3, loading=fdem.Loading(speed=0.1))
     assert peak_search_start(time, speeds, constant) == 0
     force = np.concatenate([np.linspace(0, 10, 8), np.ones(6), np.linspace(1, 20, 12),
                             np.linspace(20, 2, 14)])
@@ -169,12 +169,14 @@ def test_peak_imbalance_flags_a_dynamic_peak(disc_mesh, caplog):
     30 m/s the top platen carries more and the run warns that the peak is dynamic."""
     import logging
 
-    slow = fdem.crush(disc_mesh, mesh_size=1e-3, platen_speed=0.1, friction=0.5)
+    slow = fdem.crush(disc_mesh, mesh_size=1e-3, platens=fdem.Platens(friction=0.5),
+                      loading=fdem.Loading(speed=0.1))
     i = slow.peak.index
     top, bottom = slow.history["force_top"][i], slow.history["force_bottom"][i]
     assert slow.peak_imbalance == pytest.approx(abs(top - bottom) / (top + bottom))
     assert slow.peak_imbalance < 0.02
     with caplog.at_level(logging.WARNING, logger="fdem.solver"):
-        fast = fdem.crush(disc_mesh, mesh_size=1e-3, platen_speed=30.0, friction=0.5)
+        fast = fdem.crush(disc_mesh, mesh_size=1e-3, platens=fdem.Platens(friction=0.5),
+                          loading=fdem.Loading(speed=30.0))
     assert fast.peak_imbalance > 0.05
     assert "the peak is dynamic or a contact spike" in caplog.text

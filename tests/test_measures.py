@@ -93,7 +93,8 @@ def test_a_straight_cut_gives_two_fragments():
 def test_a_run_stopped_before_any_failure_has_one_fragment():
     theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
     disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-    result = fdem.crush(disc, mesh_size=0.25e-3, platen_speed=0.1, stop=fdem.Stop(strain=5e-4))
+    result = fdem.crush(disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=5e-4),
+                        loading=fdem.Loading(speed=0.1))
     assert not result.failed.any()
     assert result.n_fragments == 1 and result.fragments.n_pieces == 1
     assert not result.peak.found and np.isnan(result.peak_force)
@@ -103,7 +104,7 @@ def test_small_disc_to_the_post_peak_stop():
     """A 2 mm disc crushed to the default stop: a major peak, strengths from it."""
     theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
     disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-    result = fdem.crush(disc, mesh_size=0.25e-3, platen_speed=0.1)
+    result = fdem.crush(disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1))
     assert result.stop_reason == "post_peak"
     assert result.peak.found
     d = result.scene.diameter
@@ -124,13 +125,13 @@ def test_a_peak_without_a_crack_is_not_a_fracture_peak():
     angle = 0.6
     rotation = np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
     leaning = ellipse @ rotation.T
-    tipped = fdem.crush(leaning, mesh_size=0.3e-3, platen_speed=0.1, friction=0.0,
-                        stop=fdem.Stop(strain=0.2, post_peak=0.5))
+    tipped = fdem.crush(leaning, mesh_size=0.3e-3, stop=fdem.Stop(strain=0.2, post_peak=0.5),
+                        platens=fdem.Platens(friction=0.0), loading=fdem.Loading(speed=0.1))
     assert tipped.stop_reason == "post_peak" and tipped.peak.found
     assert not tipped.failed.any()
     assert not tipped.peak_is_fracture
     disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-    broken = fdem.crush(disc, mesh_size=0.25e-3, platen_speed=0.1)
+    broken = fdem.crush(disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1))
     assert broken.peak.found and broken.peak_is_fracture
 
 

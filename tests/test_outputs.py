@@ -11,8 +11,8 @@ import fdem
 def crushed():
     theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
     disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-    return fdem.crush(disc, mesh_size=0.25e-3, platen_speed=0.1, outputs=("snapshots",),
-                      snapshot_strain=1e-3)
+    return fdem.crush(disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1),
+                      recording=fdem.Recording(outputs=("snapshots",), snapshot_strain=1e-3))
 
 
 def test_snapshots_read_back_with_meshio(tmp_path, crushed):
@@ -38,7 +38,8 @@ def test_snapshots_read_back_with_meshio(tmp_path, crushed):
 
 def test_stress_of_a_uniform_stretch_is_hookes_law():
     square = np.array([[0.0, 0.0], [1e-3, 0.0], [1e-3, 1e-3], [0.0, 1e-3]])
-    scene = fdem.compression_scene(square, mesh_size=0.5e-3, platen_speed=0.1, cohesive=False)
+    scene = fdem.compression_scene(square, mesh_size=0.5e-3, cohesive=False,
+                                   loading=fdem.Loading(speed=0.1))
     strain = 1e-4
     positions = scene.points * np.array([1.0, 1.0 + strain])
     stress = fdem.fields.cauchy_stress(positions, scene)
@@ -68,6 +69,7 @@ def test_figures_are_written(tmp_path, crushed):
 def test_no_snapshots_is_a_clear_error(tmp_path):
     theta = np.linspace(0.0, 2.0 * np.pi, 400, endpoint=False)
     disc = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-    result = fdem.crush(disc, mesh_size=0.25e-3, platen_speed=0.1, stop=fdem.Stop(strain=1e-4))
+    result = fdem.crush(disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=1e-4),
+                        loading=fdem.Loading(speed=0.1))
     with pytest.raises(fdem.InvalidInputError, match="outputs=\\('snapshots',\\)"):
         result.write_snapshots(tmp_path / "x")

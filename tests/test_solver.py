@@ -39,10 +39,11 @@ def test_wave_speed_in_a_strip(sides):
     solid = ROCK.solid
     c = solid.p_wave_speed if sides == "rollers" else solid.bar_wave_speed
     transit = height / c
-    scene = fdem.compression_scene(
-        _strip(width, height), mesh_size=size, cohesive=False, platen_speed=speed,
-        stop=fdem.Stop(displacement=1.5 * transit * speed), history_points=3000,
-        initial_velocity="rest", damping=0.0)
+    scene = fdem.compression_scene(_strip(width, height), mesh_size=size, cohesive=False,
+                                   stop=fdem.Stop(displacement=1.5 * transit * speed),
+                                   loading=fdem.Loading(speed=speed, initial_velocity="rest"),
+                                   damping=fdem.Damping(ratio=0.0),
+                                   recording=fdem.Recording(history_points=3000))
     if sides == "rollers":
         x = scene.points[:, 0]
         fixed = np.zeros((scene.n_nodes, 2), dtype=bool)
@@ -70,9 +71,11 @@ def small_disc():
 
 @pytest.mark.parametrize("start, damping", [("affine", 0.0), ("affine", 0.5), ("rest", 0.5)])
 def test_elastic_disc_compression_conserves_energy(small_disc, start, damping):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, cohesive=False,
-                                   stop=fdem.Stop(strain=0.005), damping=damping,
-                                   initial_velocity=start, history_points=3000)
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,
+                                   stop=fdem.Stop(strain=0.005),
+                                   loading=fdem.Loading(speed=0.1, initial_velocity=start),
+                                   damping=fdem.Damping(ratio=damping),
+                                   recording=fdem.Recording(history_points=3000))
     result = fdem.run(scene)
     assert result.stop_reason == "displacement"
     assert result.energy_balance_error < 0.01
@@ -94,8 +97,9 @@ def test_elastic_disc_compression_conserves_energy(small_disc, start, damping):
 
 
 def test_energy_balance_up_to_the_first_failed_element(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.1,
-                                   stop=fdem.Stop(strain=0.05, first_failure=True))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3,
+                                   stop=fdem.Stop(strain=0.05, first_failure=True),
+                                   loading=fdem.Loading(speed=0.1), damping=fdem.Damping(ratio=0.1))
     result = fdem.run(scene)
     assert result.stop_reason == "first_failure"
     assert result.failed.sum() >= 1
@@ -110,8 +114,8 @@ def test_platen_forces_are_interval_means_that_close_the_work(small_disc):
     """Each sample's platen force is the mean over the interval that ends there (impulse
     over time, the trapezoid of the work): at constant speed the top force times the
     speed and the interval is that interval's external work, through fracture."""
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                   stop=fdem.Stop(strain=0.04))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.04),
+                                   loading=fdem.Loading(speed=0.1))
     result = fdem.run(scene)
     h = result.history
     assert result.failed.sum() > 0
@@ -126,9 +130,9 @@ def test_platen_forces_are_interval_means_that_close_the_work(small_disc):
 
 
 def test_friction_work_is_accounted(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, friction=0.5,
-                                   damping=0.1,
-                                   stop=fdem.Stop(strain=0.01))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.01),
+                                   platens=fdem.Platens(friction=0.5),
+                                   loading=fdem.Loading(speed=0.1), damping=fdem.Damping(ratio=0.1))
     result = fdem.run(scene)
     assert result.energy_balance_error < 0.01
     assert result.history["friction"][-1] >= 0.0
@@ -137,15 +141,16 @@ def test_friction_work_is_accounted(small_disc):
 def test_max_steps_stop_and_no_platen_force_at_the_start(small_disc):
     """The platens touch the particle without force at t = 0; max_steps ends a run."""
     scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,
-                                   platen_speed=1e-3, stop=fdem.Stop(max_steps=50))
+                                   stop=fdem.Stop(max_steps=50), loading=fdem.Loading(speed=1e-3))
     result = fdem.run(scene)
     assert result.stop_reason == "max_steps"
     assert result.history["force_bottom"][0] == 0.0
 
 
 def test_result_round_trip(tmp_path, small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.1,
-                                   stop=fdem.Stop(strain=0.004), outputs=("final_state",))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.004),
+                                   loading=fdem.Loading(speed=0.1), damping=fdem.Damping(ratio=0.1),
+                                   recording=fdem.Recording(outputs=("final_state",)))
     result = fdem.run(scene)
     path = result.save(tmp_path / "run")
     assert path.suffix == ".npz"
@@ -180,37 +185,41 @@ def test_malformed_result_files_are_refused(tmp_path):
 
 
 def test_user_time_step_above_the_limit_is_refused(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1)
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1))
     limit = scene.time_step.limit
-    too_large = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                       dt=1.01 * limit)
+    too_large = fdem.compression_scene(small_disc, mesh_size=0.25e-3,
+                                       loading=fdem.Loading(speed=0.1),
+                                       numerics=fdem.Numerics(dt=1.01 * limit))
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit"):
         _ = too_large.time_step
-    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                    dt=1.01 * limit, force_dt=True)
+    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1),
+                                    numerics=fdem.Numerics(dt=1.01 * limit, force_dt=True))
     assert forced.time_step.dt == pytest.approx(1.01 * limit)
-    ok = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, dt=0.5 * limit)
+    ok = fdem.compression_scene(small_disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1),
+                                numerics=fdem.Numerics(dt=0.5 * limit))
     assert ok.time_step.dt == 0.5 * limit
 
 
 def test_time_step_reports_its_terms(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1)
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1))
     step = scene.time_step
     assert step.limit <= min(step.solid, step.cohesive, step.contact)
     stiff_rock = ROCK.with_cohesive(ROCK.cohesive.with_penalty(100 * ROCK.cohesive.kn))
-    stiff = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                   material=stiff_rock)
+    stiff = fdem.compression_scene(small_disc, mesh_size=0.25e-3, material=stiff_rock,
+                                   loading=fdem.Loading(speed=0.1))
     # the cohesive term goes as kn^-1/2; the fragment contact's k_t = f kn hbar / 2 too,
     # and at the default factors (2, corner term 2) its rows are the larger
     assert stiff.time_step.cohesive == pytest.approx(0.1 * step.cohesive, rel=1e-9)
     assert stiff.time_step.fragment == pytest.approx(0.1 * step.fragment, rel=1e-9)
     assert stiff.time_step.limiting == "fragment"
     assert stiff.time_step.limit < 0.5 * step.limit
-    face_only = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                       material=stiff_rock, fragment_penalty=1.0,
-                                       corner_penalty=0.0)
+    face_only = fdem.compression_scene(small_disc, mesh_size=0.25e-3, material=stiff_rock,
+                                       loading=fdem.Loading(speed=0.1),
+                                       contact=fdem.FragmentContact(face_factor=1.0,
+                                                                    corner_factor=0.0))
     assert face_only.time_step.limiting == "cohesive"
-    damped = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.5)
+    damped = fdem.compression_scene(small_disc, mesh_size=0.25e-3, loading=fdem.Loading(speed=0.1),
+                                    damping=fdem.Damping(ratio=0.5))
     assert damped.time_step.limit < step.limit
 
 
@@ -221,33 +230,38 @@ def test_stiffness_loss_of_table1_penalty_is_reported():
     disc = _disc(5e-3, 800)
     ratios = []
     for size in (2e-3, 1e-3, 0.5e-3):
-        scene = fdem.compression_scene(disc, mesh_size=size, platen_speed=0.1)
+        scene = fdem.compression_scene(disc, mesh_size=size, loading=fdem.Loading(speed=0.1))
         ratios.append(scene.stiffness_ratio)
     assert ratios[0] > ratios[1] > ratios[2]
     one_d = [1.0 / (1.0 + ROCK.solid.E / (ROCK.cohesive.kn * h)) for h in (2e-3, 1e-3, 0.5e-3)]
     for ratio, estimate in zip(ratios, one_d, strict=True):
         assert 0.3 * estimate < ratio < estimate
-    objective = fdem.compression_scene(disc, mesh_size=1e-3, platen_speed=0.1,
-                                       cohesive_penalty=50.0)
+    objective = fdem.compression_scene(disc, mesh_size=1e-3, cohesive_penalty=50.0,
+                                       loading=fdem.Loading(speed=0.1))
     assert objective.stiffness_ratio > 0.9
     assert objective.time_step.limit < fdem.compression_scene(disc, mesh_size=1e-3,
-                                                              platen_speed=0.1).time_step.limit
+                                                              loading=fdem.Loading(speed=0.1)).time_step.limit
 
 
 @pytest.mark.parametrize("options, message", [
-    ({"platen_speed": 0.0}, "platen_speed must be a positive"),
-    ({"damping": -1.0}, "damping must be a non-negative"),
-    ({"friction": float("nan")}, "friction must be a non-negative"),
-    ({"safety": 1.5}, "safety must lie in"),
-    ({"outputs": ("movie",)}, "unknown outputs"),
-    ({"energy_tolerance": 0.0}, "energy_tolerance must be a positive"),
-    ({"fragment_friction": -0.1}, "fragment_friction must be a non-negative"),
-    ({"elastic_zone": -1e-3}, "elastic_zone must be a non-negative"),
-    ({"elastic_zone": 1e-3, "loading": fdem.AdaptiveLoading()}, "use elastic_zone=0"),
+    (lambda: {"loading": fdem.Loading(speed=0.0)}, "Loading.speed must be a positive"),
+    (lambda: {"damping": fdem.Damping(ratio=-1.0)}, "Damping.ratio must be a non-negative"),
+    (lambda: {"platens": fdem.Platens(friction=float("nan"))},
+     "Platens.friction must be a non-negative"),
+    (lambda: {"numerics": fdem.Numerics(safety=1.5)}, "Numerics.safety must lie in"),
+    (lambda: {"recording": fdem.Recording(outputs=("movie",))}, "unknown outputs"),
+    (lambda: {"numerics": fdem.Numerics(energy_tolerance=0.0)},
+     "Numerics.energy_tolerance must be a positive"),
+    (lambda: {"contact": fdem.FragmentContact(friction=-0.1)},
+     "FragmentContact.friction must be a non-negative"),
+    (lambda: {"elastic_zone": -1e-3}, "elastic_zone must be a non-negative"),
+    (lambda: {"elastic_zone": 1e-3, "loading": fdem.Loading(adaptive=fdem.AdaptiveLoading())},
+     "use elastic_zone=0"),
+    (lambda: {"damping": 0.1}, r"damping must be an fdem.Damping, got 0.1 \(fdem.Damping\("),
 ])
 def test_bad_scene_options_are_refused(small_disc, options, message):
     with pytest.raises(fdem.InvalidInputError, match=message):
-        fdem.compression_scene(small_disc, mesh_size=0.25e-3, **options)
+        fdem.compression_scene(small_disc, mesh_size=0.25e-3, **options())
 
 
 def test_bad_stops_and_materials_are_refused(small_disc):
@@ -257,16 +271,17 @@ def test_bad_stops_and_materials_are_refused(small_disc):
         fdem.Stop(strain=1.5)
     with pytest.raises(fdem.InvalidInputError, match="nu must lie"):
         fdem.Elastic(E=1e9, nu=0.5, density=1000.0)
-    with pytest.raises(fdem.InvalidInputError, match="unknown options"):
-        fdem.crush(small_disc, mesh_size=0.25e-3, platen_speed=0.1, speed=1.0)
+    with pytest.raises(fdem.InvalidInputError, match="unknown option 'speed'"):
+        fdem.crush(small_disc, mesh_size=0.25e-3, speed=1.0, loading=fdem.Loading(speed=0.1))
 
 
 def test_instability_error_says_what_to_change(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1,
-                                   stop=fdem.Stop(strain=0.002))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.002),
+                                   loading=fdem.Loading(speed=0.1))
     limit = scene.time_step.limit
-    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, dt=3.0 * limit,
-                                    force_dt=True, stop=fdem.Stop(strain=0.002))
+    forced = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.002),
+                                    loading=fdem.Loading(speed=0.1),
+                                    numerics=fdem.Numerics(dt=3.0 * limit, force_dt=True))
     with pytest.raises(fdem.InstabilityError) as info:
         fdem.run(forced)
     error = info.value
@@ -279,8 +294,8 @@ def test_instability_error_says_what_to_change(small_disc):
 
 
 def test_runs_are_reproducible(small_disc):
-    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, platen_speed=0.1, damping=0.1,
-                                   stop=fdem.Stop(strain=0.004))
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.004),
+                                   loading=fdem.Loading(speed=0.1), damping=fdem.Damping(ratio=0.1))
     first, second = fdem.run(scene), fdem.run(scene)
     np.testing.assert_array_equal(first.history["force_top"], second.history["force_top"])
     assert math.isfinite(first.wall_time)
@@ -290,7 +305,8 @@ def test_elastic_zone_keeps_its_elements_undamaged(small_disc):
     """The cohesive elements within the elastic zone of the contact points never damage,
     while the disc around them cracks; they still carry the law's elastic springs (the
     force up to the first damage equals that of the plain run)."""
-    options = dict(mesh_size=0.25e-3, platen_speed=0.5, stop=fdem.Stop(strain=0.02))
+    options = dict(mesh_size=0.25e-3, loading=fdem.Loading(speed=0.5),
+                   stop=fdem.Stop(strain=0.02))
     plain = fdem.crush(small_disc, **options)
     zoned = fdem.crush(small_disc, elastic_zone=0.3e-3, **options)
     locked = zoned.scene.unbreakable

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import fdem
+from fdem.scene import from_flat_options
 from studies.verification import stability
 
 REDUCED = stability.REDUCED
@@ -50,7 +51,8 @@ def test_time_step_shrinks_as_the_square_root_of_the_cohesive_penalty(suite):
     and, row by row, ``L(1) / sqrt(k) <= L(k) <= L(1)``: once the cohesive term limits,
     the step falls as ``1 / sqrt(k)``."""
     reference = stability.CASES[0].build(REDUCED)
-    scene = fdem.compression_scene(reference.particle, **reference.options)
+    scene = fdem.compression_scene(reference.particle,
+                                   **from_flat_options(reference.options))
     terms = scene.time_step
     alpha = scene.damping_coefficient
     limits = {k: _undamped(suite[name]["dt_limit"], alpha) for k, name in
@@ -142,16 +144,19 @@ def test_inadmissible_law_is_refused_at_construction():
 
 def test_time_step_above_the_limit_is_refused_unless_forced(suite):
     call = stability._disc_call(REDUCED)
-    limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
+    options = from_flat_options(call.options)
+    limit = fdem.compression_scene(call.particle, **options).time_step.limit
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit.*force_dt"):
-        fdem.crush(call.particle, **call.options, dt=1.1 * limit)
+        fdem.crush(call.particle, numerics=fdem.Numerics(dt=1.1 * limit), **options)
     # forced, above the limit of the terms acting before a face fails (the fragment
     # term, which may set the computed limit, acts only after)
     active = stability.active_limit(call)
     assert active >= limit
     with pytest.raises(fdem.InstabilityError) as info:
-        fdem.crush(call.particle, **call.options, dt=stability.UNSTABLE_DT_FACTOR * active,
-                   force_dt=True, stop=stability.SHORT_STOP)
+        fdem.crush(call.particle, stop=stability.SHORT_STOP,
+                   numerics=fdem.Numerics(dt=stability.UNSTABLE_DT_FACTOR * active,
+                                          force_dt=True),
+                   **options)
     error = info.value
     # the limit in force when it blew up: the start's, lowered as failures freed faces
     # that gained platen contacts (their rows enter the step)

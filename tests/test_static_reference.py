@@ -41,7 +41,7 @@ class StaticReference:
         self.stiffness = stiffness.tocsr()
         self.y = np.asarray(scene.points[:, 1])
         self.nodes = scene.contact_nodes
-        self.springs = scene.platen_penalty * scene.contact_weights
+        self.springs = scene.platens.stiffness * scene.contact_weights
         self.ndof = 2 * scene.n_nodes
         ends = {"bottom": int(np.argmin(self.y)), "top": int(np.argmax(self.y))}
         self.fixed = np.array([2 * ends[end] for end in fixed_x])  # x of these nodes
@@ -165,8 +165,8 @@ def damping_load(scene, u: np.ndarray, d: float) -> np.ndarray:
     """
     points = np.asarray(scene.points)
     mass = np.repeat(scene.masses, 2)
-    velocity = scene.platen_speed * u / d
-    velocity[1::2] += scene.platen_speed * (points[:, 1] - scene.y_bottom) / scene.height
+    velocity = scene.loading.speed * u / d
+    velocity[1::2] += scene.loading.speed * (points[:, 1] - scene.y_bottom) / scene.height
     centre = scene.masses @ points / scene.masses.sum()
     rotation = np.column_stack([-(points[:, 1] - centre[1]), points[:, 0] - centre[0]]).ravel()
     modes = np.column_stack([np.tile([1.0, 0.0], scene.n_nodes), rotation])
@@ -179,10 +179,11 @@ def _dynamic(damping_reference):
     theta = np.linspace(0.0, 2.0 * np.pi, 4000, endpoint=False)
     disc = RADIUS * np.column_stack([np.cos(theta), np.sin(theta)])
     # frictionless, as the static reference is (the package default is friction 0.5)
-    scene = fdem.compression_scene(disc, fdem.SANDSTONE, mesh_size=SIZE, platen_speed=0.1,
-                                   friction=0.0, damping=DAMPING,
-                                   damping_reference=damping_reference,
-                                   stop=fdem.Stop(strain=0.005, first_failure=True))
+    scene = fdem.compression_scene(disc, fdem.SANDSTONE, mesh_size=SIZE,
+                                   stop=fdem.Stop(strain=0.005, first_failure=True),
+                                   platens=fdem.Platens(friction=0.0),
+                                   loading=fdem.Loading(speed=0.1),
+                                   damping=fdem.Damping(ratio=DAMPING, reference=damping_reference))
     start = time.perf_counter()
     result = fdem.run(scene)
     wall = time.perf_counter() - start

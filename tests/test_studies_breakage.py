@@ -133,7 +133,7 @@ def test_export_of_a_small_sweep_writes_the_three_files(tmp_path):
     from studies.sweep import Sweep, run_sweep
 
     sweep = Sweep(groups=["Rd=0.5", "Rd=0.9"], n=3,
-                  solver={"mesh_size": 5e-3, "friction": 0.0, "platen_speed": 0.3,
+                  solver={"mesh_size": 5e-3, "platens.friction": 0.0, "loading.speed": 0.3,
                           "stop": fdem.Stop(strain=0.03)})
     run_sweep(sweep, tmp_path / "sweep", workers=0, progress=False)
     paths = sb.export(tmp_path / "sweep", tmp_path / "out")

@@ -8,7 +8,6 @@ or so on 2 cores.
 from __future__ import annotations
 
 import dataclasses
-import inspect
 import json
 import os
 import signal
@@ -23,6 +22,7 @@ import pytest
 import fdem
 import shapes
 import studies
+import studies.sweep as sweep_module
 from studies.cli import main
 from studies.sweep import (
     TIMING_COLUMNS,
@@ -61,34 +61,39 @@ def test_tiny_sweep_file_parses_into_its_cases():
     assert [c.case_id for c in cases] == ["Rd=0.5/s0/000", "Rd=0.5/s0/001",
                                           "Rd=0.9/s0/000", "Rd=0.9/s0/001"]
     options = cases[0].options
-    assert options == {"mesh_size": 5e-3, "friction": 0.0, "stop": fdem.Stop(strain=0.01)}
-    # the row records every keyword of compression_scene, defaults included
-    default = inspect.signature(fdem.compression_scene).parameters["platen_speed"].default
-    assert cases[0].solver["platen_speed"] == default
+    assert options == {"mesh_size": 5e-3, "platens": fdem.Platens(friction=0.0),
+                       "stop": fdem.Stop(strain=0.01)}
+    # the row records every solver key, defaults included: the builder's keywords and the
+    # fields of every item
+    assert cases[0].solver["loading.speed"] == fdem.Loading().speed
     assert cases[0].solver["material"] == "SANDSTONE"
+    assert cases[0].solver["stop.post_peak"] is None  # a [stop] table is the whole stop
+    assert set(cases[0].solver) == set(sweep_module.SOLVER_OPTIONS)
 
 
 def test_lists_expand_as_a_grid_in_the_order_written(tmp_path):
     path = tmp_path / "grid.toml"
     path.write_text('n = 3\ngroups = ["Rd=0.7", {name = "mine", EI = 0.8, Rd = 0.6, '
-                    'Rg = 0.002}]\n[solver]\nfriction = [0.0, 0.5]\nmesh_size = [4e-3, 5e-3]\n'
-                    'stop = [{strain = 0.01}, {strain = 0.02, post_peak = 0.5}]\n'
-                    'outputs = ["final_state"]\n')
+                    'Rg = 0.002}]\n[platens]\nfriction = [0.0, 0.5]\n'
+                    '[solver]\nmesh_size = [4e-3, 5e-3]\n'
+                    '[[stop]]\nstrain = 0.01\n[[stop]]\nstrain = 0.02\npost_peak = 0.5\n'
+                    '[recording]\noutputs = ["final_state"]\n')
     sweep = load_sweep(path)
     settings = sweep.settings()
     assert len(settings) == 8 and sweep.n_cases == 2 * 8 * 3
-    assert [(s["friction"], s["mesh_size"], s["stop"]["strain"]) for s in settings[:3]] == [
-        (0.0, 4e-3, 0.01), (0.0, 4e-3, 0.02), (0.0, 5e-3, 0.01)]
-    assert all(s["outputs"] == ["final_state"] for s in settings)  # a list, not a grid
+    assert [(s["platens.friction"], s["mesh_size"], s["stop.strain"])
+            for s in settings[:3]] == [(0.0, 4e-3, 0.01), (0.0, 4e-3, 0.02), (0.0, 5e-3, 0.01)]
+    # a list, not a grid
+    assert all(s["recording.outputs"] == ["final_state"] for s in settings)
     ids = [c.case_id for c in sweep.cases()]
     assert ids[:4] == ["Rd=0.7/s0/000", "Rd=0.7/s0/001", "Rd=0.7/s0/002", "Rd=0.7/s1/000"]
     assert ids[-1] == "mine/s7/002"
     assert sweep.groups[1].seed == shapes.seed_from_name("mine")
     # the same sweep built in Python
     same = Sweep(groups=["Rd=0.7", sweep.groups[1]], n=3,
-                 solver={"friction": [0.0, 0.5], "mesh_size": [4e-3, 5e-3],
+                 solver={"platens.friction": [0.0, 0.5], "mesh_size": [4e-3, 5e-3],
                          "stop": [fdem.Stop(strain=0.01), fdem.Stop(strain=0.02, post_peak=0.5)],
-                         "outputs": ("final_state",)})
+                         "recording": {"outputs": ("final_state",)}})
     assert same == sweep
 
 
@@ -107,14 +112,21 @@ def test_table2_file_is_the_table2_command():
     ("n = '2'\n", r"n must be an integer >= 1.*'2'"),
     ("n = 0\n", r"n must be an integer >= 1"),
     ("tolerance = 2\n", r"tolerance must be a number in \(0, 1\)"),
-    ("[solver]\nfrction = 0.5\n", r"unknown solver option 'frction' \(did you mean 'friction'"
-                                  r"\?\).*allowed.*mesh_size"),
-    ("[solver]\nfriction = 'high'\n", r"solver.friction must be a number, got 'high' \(string\)"),
-    ("[solver]\nfriction = [0.0, true]\n", r"solver.friction\[1\] must be a number, got True"),
+    ("[platens]\nfrction = 0.5\n", r"unknown solver option 'platens.frction' \(did you mean "
+                                   r"'platens.friction'\?\).*allowed.*mesh_size.*\[platens\]"),
+    ("[solver]\nfriction = 0.5\n", r"solver.friction: 'friction' is now 'friction' of the "
+                                   r"\[platens\] table \(platens.friction\)"),
+    ("[solver]\nplaten_speed = 0.1\n", r"'platen_speed' is now 'speed' of the \[loading\]"),
+    ("[platens]\nfriction = 'high'\n", r"platens.friction must be a number, got 'high' "
+                                       r"\(string\)"),
+    ("[platens]\nfriction = [0.0, true]\n", r"platens.friction\[1\] must be a number, got True"),
     ("[solver]\nmesh_size = []\n", r"solver.mesh_size is an empty list"),
-    ("[solver]\nstop = {strian = 0.01}\n", r"solver.stop: unknown key 'strian'; allowed: "
-                                           r"displacement, strain"),
-    ("[solver]\nstop = {strain = 2.0}\n", r"solver.stop: Stop.strain must be below 1"),
+    ("[stop]\nstrian = 0.01\n", r"unknown solver option 'stop.strian' \(did you mean "
+                                r"'stop.strain'"),
+    ("[[stop]]\nstrian = 0.01\n", r"stop: Stop: unknown field 'strian'; allowed: "
+                                  r"displacement, strain"),
+    ("[stop]\nstrain = 2.0\n", r"solver setting 0 .*Stop.strain must be below 1"),
+    ("[solver]\nstop = {strain = 2.0}\n", r"Stop.strain must be below 1"),
     ("[solver]\nmaterial = 'GRANITE'\n", r"unknown material; allowed: SANDSTONE"),
     ("[solver]\ncohesive = 1\n", r"solver.cohesive must be true or false"),
     ("groups = ['Rd=0.6']\n", r"'Rd=0.6' is not a Table 2 group; allowed names: EI=0.6"),
@@ -278,7 +290,7 @@ def test_failed_cases_are_recorded_and_the_others_complete(tmp_path, caplog):
     # not forced, the scene refuses it
     sweep = Sweep(groups=["Rd=0.9"], n=1,
                   solver={"mesh_size": 5e-3, "stop": {"strain": 0.005},
-                          "dt": [1e-7, 1e-6], "force_dt": [True, False]})
+                          "numerics.dt": [1e-7, 1e-6], "numerics.force_dt": [True, False]})
     out = tmp_path / "failing"
     seen = []
     summary = run_sweep(sweep, out, workers=0, progress=lambda *a: seen.append(a[:2]))
@@ -296,7 +308,7 @@ def test_failed_cases_are_recorded_and_the_others_complete(tmp_path, caplog):
         assert row["error"] == "" and row["dt"] == 1e-7 and row["stop_reason"] == "displacement"
         # everything needed to rerun the row is in it
         options = crush_options(row)
-        assert options["dt"] == 1e-7 and options["stop"] == fdem.Stop(strain=0.005)
+        assert options["numerics"].dt == 1e-7 and options["stop"] == fdem.Stop(strain=0.005)
         assert options["material"] is fdem.SANDSTONE
         library = shapes.load_library(out / "libraries" / "Rd_0.9.npz")
         assert library.phase_seeds[row["particle"]] == row["phase_seed"]
@@ -307,7 +319,7 @@ def test_failed_cases_are_recorded_and_the_others_complete(tmp_path, caplog):
     # the same sweep from the command line: some cases failed, so the exit code is 1
     toml = tmp_path / "failing.toml"
     toml.write_text('n = 1\ngroups = ["Rd=0.9"]\n[solver]\nmesh_size = 5e-3\n'
-                    'stop = { strain = 0.005 }\ndt = [1e-7, 1e-6]\n'
+                    '[stop]\nstrain = 0.005\n[numerics]\ndt = [1e-7, 1e-6]\n'
                     'force_dt = [true, false]\n')
     assert main(["sweep", str(toml), "--out", str(out), "--no-progress"]) == 1
     # a result file deleted, another with one byte flipped: both cases run again, their
@@ -348,7 +360,7 @@ def test_a_sweep_generates_and_records_its_roughness_reading(tmp_path):
     """``reading`` of a sweep file: the libraries are generated and accepted under it,
     every row records it, and a folder of another reading is not resumed."""
     text = ('n = 1\ngroups = ["Rd=0.9"]\nreading = "lowpass"\n[solver]\nmesh_size = 5e-3\n'
-            'friction = 0.0\nstop = { strain = 0.002 }\n')
+            '[platens]\nfriction = 0.0\n[stop]\nstrain = 0.002\n')
     path = tmp_path / "lowpass.toml"
     path.write_text(text)
     sweep = load_sweep(path)
@@ -372,7 +384,7 @@ def test_a_sweep_with_a_design_runs_and_records_it(tmp_path):
     design's Rg for Rd=0.9), every row records the design, and so does the description;
     a default sweep's description stays as it was, so its folders resume."""
     text = ('n = 1\ngroups = ["Rd=0.9"]\ndesign = "smooth"\n[solver]\nmesh_size = 5e-3\n'
-            'friction = 0.0\nstop = { strain = 0.002 }\n')
+            '[platens]\nfriction = 0.0\n[stop]\nstrain = 0.002\n')
     path = tmp_path / "smooth.toml"
     path.write_text(text)
     sweep = load_sweep(path)
@@ -404,12 +416,12 @@ def test_a_sweep_with_a_design_runs_and_records_it(tmp_path):
 def test_a_bad_range_is_refused_before_any_library_is_made(tmp_path, capsys):
     toml = tmp_path / "bad.toml"
     toml.write_text('n = 1\ngroups = ["Rd=0.5"]\n[solver]\nmesh_size = 5e-3\n'
-                    'friction = [0.5, -0.2]\n')
+                    '[platens]\nfriction = [0.5, -0.2]\n')
     out = tmp_path / "out"
     assert main(["sweep", str(toml), "--out", str(out)]) == 2
     assert capsys.readouterr().err.strip() == (
-        "error: solver setting 1 ({'mesh_size': 0.005, 'friction': -0.2}): friction must be "
-        "a non-negative finite number, got -0.2")
+        f"error: {toml}: solver setting 1 ({{'mesh_size': 0.005, 'platens.friction': -0.2}}): "
+        "Platens.friction must be a non-negative finite number, got -0.2")
     assert not out.exists()  # no folder, no library, no sweep.json to tie it to the bad file
     toml.write_text(toml.read_text().replace("-0.2", "0.2"))
     sweep = load_sweep(toml)
@@ -436,9 +448,9 @@ def test_command_line_reports_a_bad_sweep_file(tmp_path, capsys):
 def test_docstring_examples():
     import doctest
 
-    import studies.sweep
+    import studies.sweep.definition
 
-    failures, tried = doctest.testmod(studies.sweep)
+    failures, tried = doctest.testmod(studies.sweep.definition)
     assert tried > 0 and failures == 0
 
 

@@ -29,7 +29,8 @@ def disc(radius: float, n: int = 4000) -> np.ndarray:
 
 def scene_of(size, **options) -> fdem.Scene:
     radius, h = size
-    options.setdefault("damping", 0.0)  # the undamped limit is the one compared
+    # the undamped limit is the one compared
+    options.setdefault("damping", fdem.Damping(ratio=0.0))
     return fdem.compression_scene(disc(radius), mesh_size=h, **options)
 
 
@@ -61,23 +62,23 @@ def test_estimate_is_a_safe_fraction_of_the_exact_limit(size, cohesive, skfem_sy
 
 def test_step_above_the_limit_is_refused_unless_forced():
     limit = scene_of(SMALL).time_step.limit
-    refused = scene_of(SMALL, dt=1.5 * limit, stop=fdem.Stop(strain=1e-3))
+    refused = scene_of(SMALL, numerics=fdem.Numerics(dt=1.5 * limit), stop=fdem.Stop(strain=1e-3))
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit"):
         refused.time_step  # noqa: B018
     with pytest.raises(fdem.UnstableTimeStepError):
         fdem.run(refused)
-    forced = scene_of(SMALL, dt=1.5 * limit, force_dt=True)
+    forced = scene_of(SMALL, numerics=fdem.Numerics(dt=1.5 * limit, force_dt=True))
     assert forced.time_step.dt == 1.5 * limit
     assert forced.time_step.forced and forced.time_step.limit == limit
-    at_limit = scene_of(SMALL, dt=limit)
+    at_limit = scene_of(SMALL, numerics=fdem.Numerics(dt=limit))
     assert at_limit.time_step.dt == limit
 
 
 @pytest.mark.parametrize("factor", [1.5, 1.15])
 def test_forced_step_above_the_exact_limit_is_stopped(factor, small_limit):
-    scene = scene_of(SMALL, dt=factor * small_limit, force_dt=True,
+    scene = scene_of(SMALL, numerics=fdem.Numerics(dt=factor * small_limit, force_dt=True),
                      stop=fdem.Stop(strain=1e-3))
-    assert scene.energy_tolerance == 0.05
+    assert scene.numerics.energy_tolerance == 0.05
     with pytest.raises(fdem.InstabilityError) as caught:
         fdem.run(scene)
     print(f"\nforced dt = {factor} x exact limit: {caught.value.reason} at step "
@@ -87,8 +88,9 @@ def test_forced_step_above_the_exact_limit_is_stopped(factor, small_limit):
 @pytest.mark.parametrize("factor", [1.5, 1.15])
 def test_forced_step_above_the_exact_limit_is_really_unstable(factor, small_limit):
     """Control: with the energy guard out of the way the run still breaks down."""
-    scene = scene_of(SMALL, dt=factor * small_limit, force_dt=True,
-                     stop=fdem.Stop(strain=1e-3), energy_tolerance=1e9)
+    scene = scene_of(SMALL, numerics=fdem.Numerics(dt=factor * small_limit, force_dt=True,
+                                                   energy_tolerance=1e9),
+                     stop=fdem.Stop(strain=1e-3))
     with pytest.raises(fdem.InstabilityError, match="non-finite|inverted") as caught:
         fdem.run(scene)
     print(f"\nforced dt = {factor} x exact limit, no energy guard: {caught.value.reason} "
@@ -97,7 +99,8 @@ def test_forced_step_above_the_exact_limit_is_really_unstable(factor, small_limi
 
 def test_forced_step_just_below_the_exact_limit_runs(small_limit):
     """Control: the guard does not stop a stable run whose step the estimate refuses."""
-    scene = scene_of(SMALL, dt=0.95 * small_limit, force_dt=True, stop=fdem.Stop(strain=1e-3))
+    scene = scene_of(SMALL, numerics=fdem.Numerics(dt=0.95 * small_limit, force_dt=True),
+                     stop=fdem.Stop(strain=1e-3))
     assert scene.time_step.dt > scene.time_step.limit
     result = fdem.run(scene)
     print(f"\nforced dt = 0.95 x exact limit ({scene.time_step.dt / scene.time_step.limit:.3f} x "
@@ -144,13 +147,13 @@ def platen_omega_dt(scene) -> float:
     """Largest ``omega_c dt`` of a node's platen spring, ``sqrt(kp w / m) dt``."""
     step = scene.time_step
     nodes = scene.contact_nodes
-    omega = np.sqrt(scene.platen_penalty * scene.contact_weights / scene.masses[nodes])
+    omega = np.sqrt(scene.platens.stiffness * scene.contact_weights / scene.masses[nodes])
     return float(omega.max() * step.dt)
 
 
 def test_a_stiff_platen_gets_a_step_that_resolves_its_springs():
     kp = 1000.0 * fdem.SANDSTONE.solid.plane_strain_modulus / SMALL[1]
-    stiff = scene_of(SMALL, platen_penalty=kp)
+    stiff = scene_of(SMALL, platens=fdem.Platens(stiffness=kp))
     step = stiff.time_step
     print(f"\nkp x 1000: limit {step.limit:.4g} s, resolution {step.resolution:.4g} s, "
           f"dt {step.dt:.4g} s, omega_c dt {platen_omega_dt(stiff):.4f}")
@@ -170,9 +173,10 @@ def test_a_stiff_platen_run_keeps_its_energy_balance(monkeypatch):
     made a balance error of 12 % by then."""
     h = 2.5e-4
     mesh = fdem.mesh_contour(disc(2e-3), h)
-    options = dict(mesh_size=h, platen_speed=0.3, stop=fdem.Stop(strain=0.0156),
-                   platen_penalty=1000.0 * fdem.SANDSTONE.solid.plane_strain_modulus / h,
-                   energy_tolerance=1.0)
+    options = dict(mesh_size=h, loading=fdem.Loading(speed=0.3), stop=fdem.Stop(strain=0.0156),
+                   platens=fdem.Platens(
+                       stiffness=1000.0 * fdem.SANDSTONE.solid.plane_strain_modulus / h),
+                   numerics=fdem.Numerics(energy_tolerance=1.0))
     resolved = fdem.crush(mesh, **options)
     monkeypatch.setattr(fdem.timestep, "CONTACT_OMEGA_DT", 100.0)
     unresolved = fdem.crush(mesh, **options)

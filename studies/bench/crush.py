@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
             for penalty in args.penalties:
                 choice = "table" if penalty == "table" else float(penalty)
                 scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=choice,
-                                               platens=platens, **options)
+                                               platens=fdem.Platens(kind=platens), **options)
                 intact, numpy_cost = baseline(scene, h, args.baseline_steps)
                 result = fdem.run(scene)
                 spent = {"driver": result.timings["steps"],

@@ -1,8 +1,8 @@
 """Benchmark of the explicit solver: numba step cost, threads, numpy baseline, compile, runs.
 
 On the 50 mm disc (4000-vertex contour) built with
-``fdem.compression_scene(disc, mesh_size=h, damping=0.1, platen_speed=0.1,
-stop=Stop(strain=0.01))``,
+``fdem.compression_scene(disc, mesh_size=h, damping=Damping(ratio=0.1),
+loading=Loading(speed=0.1), stop=Stop(strain=0.01))``,
 for each mesh size ``h`` this prints
 
 - the node, triangle and cohesive counts and the time step;
@@ -55,6 +55,7 @@ import numpy as np
 import fdem
 import shapes
 from fdem.kernels.step import advance
+from fdem.scene import from_flat_options
 from fdem.solver import _State
 
 from ..verification.numpy_step import GATHERS, numpy_advance
@@ -78,8 +79,9 @@ def disc(radius: float = DISC_RADIUS, n: int = DISC_VERTICES) -> np.ndarray:
 
 def table_scene(size: float, contour: np.ndarray | None = None) -> fdem.Scene:
     contour = disc() if contour is None else contour
-    return fdem.compression_scene(contour, mesh_size=size, damping=0.1, platen_speed=0.1,
-                                  stop=fdem.Stop(strain=0.01, first_failure=False))
+    return fdem.compression_scene(contour, mesh_size=size,
+                                  stop=fdem.Stop(strain=0.01, first_failure=False),
+                                  loading=fdem.Loading(speed=0.1), damping=fdem.Damping(ratio=0.1))
 
 
 def scaled_steps(steps_at_reference: int, size: float, minimum: int = 10) -> int:
@@ -169,7 +171,8 @@ def check_agreement(steps: int = 50, past_failure: int | None = 2000,
                     variants: list[tuple[str, dict]] | None = None) -> None:
     """numpy vs numba on a 2 mm cohesive disc at 0.25 mm (damping 0.1, friction 0.5)."""
     mesh = fdem.mesh_contour(disc(1e-3, 400), 0.25e-3)
-    scene = fdem.compression_scene(mesh, mesh_size=0.25e-3, damping=0.1, friction=0.5)
+    scene = fdem.compression_scene(mesh, mesh_size=0.25e-3, platens=fdem.Platens(friction=0.5),
+                                   damping=fdem.Damping(ratio=0.1))
     dt = scene.time_step.dt
     print(f"numpy step vs numba advance: 2 mm cohesive disc at 0.25 mm, damping 0.1, "
           f"friction 0.5 ({scene.n_triangles} triangles, {scene.n_cohesive} cohesive, "
@@ -187,7 +190,8 @@ def check_agreement(steps: int = 50, past_failure: int | None = 2000,
     if past_failure is None:
         return
     for label, options in variants or agreement_variants(False):
-        scene = fdem.compression_scene(mesh, mesh_size=0.25e-3, **{"damping": 0.1, **options})
+        scene = fdem.compression_scene(
+            mesh, mesh_size=0.25e-3, **from_flat_options({"damping": 0.1, **options}))
         dt = scene.time_step.dt
         status, first = _State(scene).advance(scene, 200_000, dt, True)
         if status != 1:
@@ -288,7 +292,7 @@ from fdem.solver import _State
 imported = time.perf_counter()
 theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
 contour = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
-scene = fdem.compression_scene(contour, mesh_size=5e-4, damping=0.1)
+scene = fdem.compression_scene(contour, mesh_size=5e-4, damping=fdem.Damping(ratio=0.1))
 state = _State(scene)
 dt = scene.time_step.dt
 built = time.perf_counter()
@@ -367,7 +371,7 @@ print(json.dumps({
     "triangles": scene.n_triangles, "cohesive": scene.n_cohesive, "steps": result.steps,
     "dt": result.dt, "wall": result.wall_time, "build": built - start, "total": total,
     "reason": result.stop_reason, "strain": h["displacement"][-1] / scene.height,
-    "speed": scene.platen_speed, "to_peak": to_peak,
+    "speed": scene.loading.speed, "to_peak": to_peak,
     "force": float(result.peak_force), "failed": int(result.failed.sum()),
     "energy_error": result.energy_balance_error, "build_peak": build_peak,
     "rss_before": rss_before,

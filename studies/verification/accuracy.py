@@ -61,7 +61,7 @@ PARTICLES = ("disc", "EI=0.6/0", "Rd=0.5/0", "Rg=0.003/2")
 SPEEDS = (10.0, 3.0, 1.0, 0.3, 0.1, 0.03)
 REFERENCE_SPEED = 0.01
 #: Platen friction of every run: the package default (that of the Table 2 study).
-FRICTION = fdem.DEFAULTS["friction"]
+FRICTION = fdem.DEFAULTS["platens.friction"]
 #: Adaptive loadings tried: (slow, fast, onset) of fdem.AdaptiveLoading, which settles
 #: 5 periods before it searches the peak ...
 ADAPTIVE = ((0.03, 0.1, 0.5), (0.03, 0.3, 0.5), (0.03, 1.0, 0.5), (0.03, 0.3, 0.8),
@@ -92,8 +92,8 @@ class Setting:
     platen_speed: float
     mesh_size: float = fdem.DEFAULTS["mesh_size"]
     penalty: str = "table"
-    damping: float = fdem.DEFAULTS["damping"]
-    safety: float = fdem.DEFAULTS["safety"]
+    damping: float = fdem.DEFAULTS["damping.ratio"]
+    safety: float = fdem.DEFAULTS["numerics.safety"]
     loading: tuple | None = None
     perturbation: float = 0.0
     seed: int = 0
@@ -162,9 +162,11 @@ def run_setting(setting: Setting, contour: np.ndarray) -> dict:
     loading = None if setting.loading is None else fdem.AdaptiveLoading(
         *setting.loading[:2], **({} if settle is None else {"settle": settle}))
     penalty = setting.penalty if setting.penalty == "table" else float(setting.penalty)
-    result = fdem.crush(mesh, material, setting.mesh_size, platen_speed=setting.platen_speed,
-                        damping=setting.damping, safety=setting.safety, loading=loading,
-                        cohesive_penalty=penalty, friction=FRICTION)
+    result = fdem.crush(mesh, material, setting.mesh_size, cohesive_penalty=penalty,
+                        platens=fdem.Platens(friction=FRICTION),
+                        loading=fdem.Loading(speed=setting.platen_speed, adaptive=loading),
+                        damping=fdem.Damping(ratio=setting.damping),
+                        numerics=fdem.Numerics(safety=setting.safety))
     crack = result.separating_crack
     return {
         **dataclasses.asdict(setting), "case_id": setting.case_id,

@@ -68,8 +68,9 @@ def measure(radius: float, mesh_size: float, zone: float, speed: float,
     law = dataclasses.replace(fdem.SANDSTONE.cohesive, shear_friction=shear_friction)
     # frictionless jaws: the contact-arc correction of the splitting stress (Hondros) is
     # that of a radial, frictionless load
-    options = dict(mesh_size=mesh_size, platen_speed=speed, platens="jaws", elastic_zone=zone,
-                   material=fdem.SANDSTONE.with_cohesive(law), friction=0.0)
+    options = dict(mesh_size=mesh_size, loading=fdem.Loading(speed=speed),
+                   platens=fdem.Platens(kind="jaws", friction=0.0), elastic_zone=zone,
+                   material=fdem.SANDSTONE.with_cohesive(law))
     contour = disc(radius, sides)
     start = time.perf_counter()
     first = fdem.crush(contour, stop=fdem.Stop(strain=0.03, first_failure=True), **options)

@@ -45,6 +45,7 @@ import numpy as np
 
 import fdem
 import shapes
+from fdem.scene import from_flat_options
 from shapes.table2 import TABLE2_GROUPS
 
 from ..cases import COMMIT, ENVIRONMENT, perturbed_mesh, run_cases
@@ -79,7 +80,7 @@ PERTURBATION = 0.01
 ENERGY_LIMIT = 0.02
 OVERLAP_LIMIT = 0.05
 MESH_SIZE = fdem.DEFAULTS["mesh_size"]
-FRICTION = fdem.DEFAULTS["friction"]
+FRICTION = fdem.DEFAULTS["platens.friction"]
 
 
 def loading(post_peak: float) -> fdem.AdaptiveLoading:
@@ -277,7 +278,7 @@ def run_case(case: Case, diameter: float = 0.05, **options) -> dict:
         settings = dict(mesh_size=MESH_SIZE, friction=FRICTION, loading=loading(case.speed),
                         stop=fdem.Stop(strain=STRAIN))
         settings.update(options)
-        scene = fdem.compression_scene(particle, **settings)
+        scene = fdem.compression_scene(particle, **from_flat_options(settings))
         result = fdem.run(scene, progress=progress)
         wall_at["end"] = time.perf_counter()
         row.update(measure(result, wall_at))

@@ -92,7 +92,7 @@ class Case:
 def plan(frictions=FRICTIONS, speed_frictions=None) -> list[Case]:
     """The cases, most needed first: the friction question, then the speed question at
     each of ``speed_frictions`` (default: 0.5 and 0)."""
-    v = fdem.DEFAULTS["platen_speed"]
+    v = fdem.DEFAULTS["loading.speed"]
     out = [Case("friction", f"demo:{g}/{i}", mu, v)
            for mu in frictions for g in DEMO_GROUPS for i in range(DEMO_PARTICLES)]
     for mu in speed_frictions or (0.5, 0.0):
@@ -123,8 +123,8 @@ def run_case(case: Case, contour: np.ndarray) -> dict:
     mesh = fdem.mesh_contour(contour, h)
     if case.seed:
         mesh = perturbed_mesh(mesh, PERTURBATION, case.seed, h)
-    result = fdem.crush(mesh, mesh_size=h, platen_speed=case.platen_speed,
-                        friction=case.friction)
+    result = fdem.crush(mesh, mesh_size=h, platens=fdem.Platens(friction=case.friction),
+                        loading=fdem.Loading(speed=case.platen_speed))
     return {
         **asdict(case), "case_id": case.case_id,
         "peak_force": result.peak_force, "peak_is_fracture": bool(result.peak_is_fracture),
@@ -135,9 +135,9 @@ def run_case(case: Case, contour: np.ndarray) -> dict:
         "energy_balance_error": result.energy_balance_error, "steps": result.steps,
         "wall_time": result.wall_time, "dt": result.dt,
         "n_triangles": result.scene.n_triangles, "stop_reason": result.stop_reason,
-        "damping": result.scene.damping, "safety": result.scene.safety,
-        "fragment_penalty": result.scene.fragment_penalty,
-        "corner_penalty": result.scene.corner_penalty,
+        "damping": result.scene.damping.ratio, "safety": result.scene.numerics.safety,
+        "fragment_penalty": result.scene.contact.face_factor,
+        "corner_penalty": result.scene.contact.corner_factor,
     }
 
 
@@ -220,7 +220,7 @@ def chosen_friction(rows) -> float:
 def speed_rows(records) -> list[dict]:
     """Per particle and friction: the peak at each speed, the perturbed spread, the
     reference the criterion picks and the default speed's error against it."""
-    v0 = fdem.DEFAULTS["platen_speed"]
+    v0 = fdem.DEFAULTS["loading.speed"]
     rows = []
     keys = sorted({(r["particle"], r["friction"]) for r in records if r["question"] == "speed"},
                   key=lambda k: (-k[1], PARTICLES.index(k[0]) if k[0] in PARTICLES else 99))

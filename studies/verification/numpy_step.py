@@ -33,7 +33,7 @@ Example
 >>> from studies.verification.numpy_step import numpy_advance
 >>> theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
 >>> scene = fdem.compression_scene(1e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
-...                                mesh_size=5e-4, damping=0.1)
+...                                mesh_size=5e-4, damping=fdem.Damping(ratio=0.1))
 >>> state = _State(scene)
 >>> numpy_advance(state, scene, 10, scene.time_step.dt)
 (0, 10)

@@ -28,10 +28,11 @@ def main(argv: list[str] | None = None) -> int:
           f"{'dt limit (s)':>12} {'vs intact':>9} {'limited by':>10} {'solve (s)':>9}")
     for h in args.sizes:
         mesh = fdem.mesh_contour(shapes.disc(2.0 * args.radius), h)
-        intact = fdem.compression_scene(mesh, mesh_size=h, cohesive=False, damping=0.0)
+        intact = fdem.compression_scene(mesh, mesh_size=h, cohesive=False,
+                                        damping=fdem.Damping(ratio=0.0))
         for penalty in ["table", *args.alpha]:
             scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=penalty,
-                                           damping=0.0)
+                                           damping=fdem.Damping(ratio=0.0))
             kn = scene.law.kn
             start = time.perf_counter()
             kept = scene.stiffness_ratio

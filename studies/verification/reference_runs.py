@@ -90,12 +90,13 @@ def options(name: str) -> dict:
     effective = dataclasses.replace(
         law, cohesive=dataclasses.replace(law.cohesive, mixed_mode="effective"))
     return {
-        "fragment_friction": dict(fragment_friction=0.5, loading=_loading(),
+        "fragment_friction": dict(contact=fdem.FragmentContact(friction=0.5),
+                                  loading=fdem.Loading(adaptive=_loading()),
                                   stop=fdem.Stop(strain=0.06)),
-        "affine_damping": dict(damping_reference="affine"),
+        "affine_damping": dict(damping=fdem.Damping(reference="affine")),
         "effective_law": dict(material=effective),
-        "jaws": dict(platens="jaws"),
-        "disc50": dict(loading=_loading(), stop=fdem.Stop(strain=0.03)),
+        "jaws": dict(platens=fdem.Platens(kind="jaws")),
+        "disc50": dict(loading=fdem.Loading(adaptive=_loading()), stop=fdem.Stop(strain=0.03)),
     }[name]
 
 

@@ -44,6 +44,7 @@ import numpy as np
 import fdem
 import shapes
 from fdem import errors
+from fdem.scene import from_flat_options
 
 #: Platen speed of every case but the fast one (m/s), passed explicitly so that the suite
 #: holds whatever the package default: the issue's reference speed.
@@ -348,7 +349,7 @@ def active_limit(call: Call) -> float:
     """Stable limit (s) of the terms that act before a face fails: the scene's without
     the fragment-contact term, which can set the computed limit but acts only later."""
     options = {**call.options, "fragment_contact": False}
-    return fdem.compression_scene(call.particle, **options).time_step.limit
+    return fdem.compression_scene(call.particle, **from_flat_options(options)).time_step.limit
 
 
 def _forced_dt_call(factor: float, force: bool) -> Callable[[Size], Call]:
@@ -357,7 +358,8 @@ def _forced_dt_call(factor: float, force: bool) -> Callable[[Size], Call]:
     run does go unstable whichever term sets the computed limit."""
     def build(size: Size) -> Call:
         call = _disc_call(size)
-        limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
+        limit = fdem.compression_scene(call.particle,
+                                       **from_flat_options(call.options)).time_step.limit
         if not force:
             return Call(call.particle, {**call.options, "dt": factor * limit},
                         f"dt = {factor:g} x the computed limit {limit:.4g} s")
@@ -564,7 +566,8 @@ def run_case(case: Case, size: Size) -> tuple[dict, fdem.Result | None]:
     try:
         call = case.build(size)
         facts = call.facts
-        result = fdem.crush(call.particle, progress=_guard(size.budget), **call.options)
+        result = fdem.crush(call.particle, progress=_guard(size.budget),
+                            **from_flat_options(call.options))
     except Exception as caught:  # a case must not stop the suite: the error is its outcome
         error = caught
     return _row(case, result, error, time.perf_counter() - start, facts), result
@@ -668,7 +671,8 @@ def time_step_scan(size: str | Size = "full", factors=(1.0, 1.1, 1.2, 1.3, 1.5, 
     error."""
     size = SIZES[size] if isinstance(size, str) else size
     call = {c.name: c for c in CASES}[case].build(size)
-    limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
+    limit = fdem.compression_scene(call.particle,
+                                   **from_flat_options(call.options)).time_step.limit
     rows = []
     for factor in (0.8, *factors):
         options = dict(call.options)
@@ -678,7 +682,8 @@ def time_step_scan(size: str | Size = "full", factors=(1.0, 1.1, 1.2, 1.3, 1.5, 
                "steps": "", "peak_force": math.nan, "failed_faces": "", "damage": math.nan,
                "energy_error": math.nan}
         try:
-            result = fdem.crush(call.particle, progress=_guard(size.budget), **options)
+            result = fdem.crush(call.particle, progress=_guard(size.budget),
+                                **from_flat_options(options))
             row.update(steps=result.steps, peak_force=result.peak_force,
                        failed_faces=int(result.failed.sum()), damage=float(result.damage.sum()),
                        energy_error=result.energy_balance_error)
