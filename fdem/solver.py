@@ -161,7 +161,8 @@ class _State:
         self.speed_change_work = 0.0
         platen.update(y_bottom=surface_bottom, y_top0=surface_top, speed=speed,
                       kp=scene.platens.stiffness, mu=scene.platens.friction,
-                      kt=scene.platens.stiffness if scene.platens.friction > 0 else 0.0,
+                      kt=scene.platens.tangential_stiffness if scene.platens.friction > 0
+                      else 0.0,
                       jaw_radius=scene.jaw_radius, x_centre=scene.x_centre,
                       half_width=scene.platen_half_width)
         self.platen = np.array([platen[c] for c in PLATEN_COLUMNS])

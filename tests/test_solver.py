@@ -138,6 +138,36 @@ def test_friction_work_is_accounted(small_disc):
     assert result.history["friction"][-1] >= 0.0
 
 
+def test_the_tangential_factor_reaches_the_kernel_the_step_the_sweep_and_the_file(
+        small_disc, tmp_path):
+    """``Platens.tangential_factor`` (an option added to its item alone): the kernel's
+    stick spring is ``factor kp``, the stable step's x rows carry it, the energy balance
+    closes with it, and a sweep file and a result file carry it through."""
+    from fdem.kernels.columns import KP, KT
+    from fdem.solver import _State
+    from studies import sweep
+
+    soft = fdem.Platens(friction=0.5, tangential_factor=0.25)
+    scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.01),
+                                   platens=soft, loading=fdem.Loading(speed=0.1))
+    platen = _State(scene).platen
+    assert platen[KT] == 0.25 * platen[KP] == 0.25 * scene.platens.stiffness
+    rows = fdem.timestep.platen_rows(scene, scene.contact_nodes, scene.contact_weights)
+    nodes = scene.contact_nodes
+    np.testing.assert_allclose(rows[nodes, 0], 0.25 * rows[nodes, 1], rtol=1e-15)
+    result = fdem.run(scene)
+    assert result.energy_balance_error < 0.01 and result.history["friction"][-1] >= 0.0
+    assert fdem.load_result(result.save(tmp_path / "soft.npz")).scene.platens == scene.platens
+    toml = tmp_path / "soft.toml"
+    toml.write_text('n = 1\ngroups = ["Rd=0.9"]\n[platens]\ntangential_factor = [0.25, 1.0]\n')
+    options = [case.options for case in sweep.load_sweep(toml).cases()]
+    assert [o["platens"].tangential_factor for o in options] == [0.25, 1.0]
+    assert "platens.tangential_factor" in sweep.table_columns()
+    with pytest.raises(fdem.InvalidInputError, match="Platens.tangential_factor must be a "
+                                                     "positive"):
+        fdem.Platens(tangential_factor=0.0)
+
+
 def test_max_steps_stop_and_no_platen_force_at_the_start(small_disc):
     """The platens touch the particle without force at t = 0; max_steps ends a run."""
     scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, cohesive=False,

@@ -140,6 +140,10 @@ class Platens(Item):
         endless). A node beyond their edges touches neither, and a fragment wholly beyond
         them and clear of the others has left the test (it is ejected, :mod:`fdem.solver`).
         None: :data:`PLATEN_WIDTH` times the particle's width.
+    tangential_factor : float
+        Stiffness of that tangential (stick) spring over the normal one, ``kt = factor
+        kp``: the elastic slip before Coulomb sliding is ``mu f_n / (kt w)``. 1 (the
+        default) gives the tangential spring the normal stiffness.
     """
 
     key: ClassVar[str] = "platens"
@@ -147,6 +151,7 @@ class Platens(Item):
     stiffness: float | None = option(None, "float", "None")
     friction: float = option(PLATEN_FRICTION, "float")
     width: float | None = option(None, "float", "None")
+    tangential_factor: float = option(1.0, "float")
 
     def __post_init__(self) -> None:
         _choice("Platens.kind", self.kind, ("flat", "jaws"))
@@ -159,17 +164,24 @@ class Platens(Item):
                 raise InvalidInputError(f"Platens.width must be a positive width in m (inf "
                                         f"for endless platens), got {self.width!r}")
             self._set("width", width)
+        self._set("tangential_factor", _finite("Platens.tangential_factor",
+                                               self.tangential_factor, positive=True))
 
     def time_step_rows(self, n_nodes: int, nodes: np.ndarray,
                        weights: np.ndarray) -> np.ndarray:
         """(n, 2) platen-contact row sums of ``nodes`` with tributary lengths ``weights``
         (:mod:`fdem.timestep`): the penalty ``kp w`` on y and, with friction, the
-        tangential spring ``kp w`` on x."""
+        tangential spring ``kt w`` on x."""
         rows = np.zeros((n_nodes, 2))
         np.add.at(rows[:, 1], nodes, self.stiffness * weights)
         if self.friction > 0:
-            np.add.at(rows[:, 0], nodes, self.stiffness * weights)
+            np.add.at(rows[:, 0], nodes, self.tangential_stiffness * weights)
         return rows
+
+    @property
+    def tangential_stiffness(self) -> float:
+        """``kt = tangential_factor kp`` (Pa/m) of the stick spring."""
+        return self.tangential_factor * self.stiffness
 
 
 @dataclass(frozen=True)
