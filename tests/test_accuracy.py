@@ -138,7 +138,7 @@ def test_adaptive_ceiling_of_a_known_history():
 
 def test_resumed_study_runs_nothing_again(reduced, monkeypatch):
     out, records = reduced
-    monkeypatch.setattr(accuracy, "run_setting", lambda *a: pytest.fail("ran again"))
+    monkeypatch.setattr(accuracy.runs, "run_setting", lambda *a: pytest.fail("ran again"))
     again = accuracy.run_study(out, "reduced", workers=0)
     assert [r["case_id"] for r in again] == [r["case_id"] for r in records]
 
