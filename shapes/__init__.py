@@ -4,6 +4,7 @@ Fourier synthesis (seed 003, eqs 16-24), shape indices (eqs 12-14), box-counting
 fractal dimension (eq 15) and inverse Monte Carlo libraries (section 2.4).
 """
 
+from .closed_form import ellipse, rippled_disc, rounded_triangle, sharp_triangle
 from .errors import DamagedFileError, InvalidContourError, InvalidInputError, ShapesError
 from .fourier import (
     DEFAULT_AREA,
@@ -38,6 +39,10 @@ __all__ = [
     "box_counting_dimension",
     "control_amplitudes",
     "disc",
+    "ellipse",
+    "rippled_disc",
+    "rounded_triangle",
+    "sharp_triangle",
     "fractal_dimension",
     "generate_library",
     "load_library",

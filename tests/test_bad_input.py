@@ -552,6 +552,25 @@ def rows(f) -> dict[str, list]:
             ("vertices float", lambda: shapes.disc(0.01, 6.5)),
             ("10**12 vertices", lambda: shapes.disc(0.01, 10**12)),
         ],
+        "shapes.ellipse": [
+            ("diameter 0", lambda: shapes.ellipse(0.0, 0.5)),
+            ("elongation 2", lambda: shapes.ellipse(0.05, 2.0)),
+            ("n float", lambda: shapes.ellipse(0.05, 0.5, 100.5)),
+        ],
+        "shapes.rounded_triangle": [
+            ("diameter nan", lambda: shapes.rounded_triangle(NAN, 0.5)),
+            ("corner 0", lambda: shapes.rounded_triangle(0.05, 0.0)),
+            ("n 3", lambda: shapes.rounded_triangle(0.05, 0.5, 3)),
+        ],
+        "shapes.sharp_triangle": [
+            ("diameter negative", lambda: shapes.sharp_triangle(-0.05)),
+            ("apex 180", lambda: shapes.sharp_triangle(0.05, 180.0)),
+        ],
+        "shapes.rippled_disc": [
+            ("roughness 0", lambda: shapes.rippled_disc(0.05, 0.0, 196)),
+            ("harmonic 1", lambda: shapes.rippled_disc(0.05, 0.01, 1)),
+            ("harmonic beyond n / 4", lambda: shapes.rippled_disc(0.05, 0.01, 5000)),
+        ],
         "shapes.measure": [
             ("nan", lambda: shapes.measure(np.full((64, 2), NAN))),
             ("self-intersecting", lambda: shapes.measure(bowtie)),

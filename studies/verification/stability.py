@@ -151,84 +151,6 @@ class Case:
 
 
 # --- particles --------------------------------------------------------------------------
-def _scaled_to_diameter(contour: np.ndarray, diameter: float) -> np.ndarray:
-    """``contour`` centred on its area centroid and scaled to the area-equivalent
-    ``diameter``."""
-    x, y = contour[:, 0], contour[:, 1]
-    cross = x * np.roll(y, -1) - np.roll(x, -1) * y
-    area = 0.5 * cross.sum()
-    centre = np.array([((x + np.roll(x, -1)) * cross).sum(),
-                       ((y + np.roll(y, -1)) * cross).sum()]) / (6.0 * area)
-    return (contour - centre) * math.sqrt(math.pi * diameter**2 / (4.0 * area))
-
-
-def ellipse(diameter: float, elongation: float, n: int = 2048) -> np.ndarray:
-    """Ellipse of axis ratio ``elongation`` (its EI, min over max Feret diameter), major
-    axis along x (lying between the platens), area-equivalent ``diameter``."""
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-    return _scaled_to_diameter(np.column_stack([np.cos(theta), elongation * np.sin(theta)]),
-                               diameter)
-
-
-def rounded_triangle(diameter: float, corner: float, n: int = 2048) -> np.ndarray:
-    """Equilateral triangle, one side on the bottom platen, corners rounded to
-    ``corner`` x its inscribed radius (a true Wadell roundness of ``corner``)."""
-    inradius = 1.0
-    radius = corner * inradius
-    # corner arcs are centred on the lines to the vertices, ``inradius - radius`` in from
-    # the sides; each spans the 120 degrees of the exterior angle
-    centres = (2.0 * (inradius - radius)) * np.array(
-        [[math.cos(a), math.sin(a)] for a in np.radians([90.0, 210.0, 330.0])])
-    # the three straight sides and arcs are sampled in proportion to their lengths
-    side = 2.0 * math.sqrt(3.0) * (inradius - radius)
-    arc = radius * 2.0 * math.pi / 3.0
-    per_arc = max(2, round(n * arc / (3 * (arc + side))))
-    per_side = max(1, round(n * side / (3 * (arc + side))))
-    points = []
-    for k, centre in enumerate(centres):
-        middle = math.radians(90.0 + 120.0 * k)
-        angles = np.linspace(middle - math.pi / 3.0, middle + math.pi / 3.0, per_arc)
-        points.append(centre + radius * np.column_stack([np.cos(angles), np.sin(angles)]))
-        start = points[-1][-1]
-        end_centre = centres[(k + 1) % 3]
-        end_angle = middle + math.pi / 3.0
-        end = end_centre + radius * np.array([math.cos(end_angle), math.sin(end_angle)])
-        t = np.linspace(0.0, 1.0, per_side + 2)[1:-1, None]
-        points.append(start + t * (end - start))
-    return _scaled_to_diameter(np.concatenate(points), diameter)
-
-
-def sharp_triangle(diameter: float, apex_degrees: float = 30.0) -> np.ndarray:
-    """Isosceles triangle standing on its base with a sharp apex of ``apex_degrees``
-    that touches the top platen at a single node."""
-    half = math.tan(math.radians(0.5 * apex_degrees))
-    corners = np.array([[-half, 0.0], [half, 0.0], [0.0, 1.0]])
-    return _scaled_to_diameter(corners, diameter)
-
-
-def rippled_disc(diameter: float, roughness: float, harmonic: int,
-                 n: int = 8192) -> np.ndarray:
-    """Disc with the ripple ``a sin(harmonic theta)`` whose Rg (eq 14) is ``roughness``.
-
-    On a circle the 5-point moving average of Rg passes ``H_n`` of harmonic n, so
-    ``Rg = a (1 - H_n) / sqrt(2)`` (docs/model.md); the amplitude is taken from that and
-    corrected once by the measured Rg (the ripple is not small on a polar grid).
-    """
-    m = shapes.indices.N_SAMPLES
-    angle = 2.0 * math.pi * harmonic / m
-    transfer = (1.0 + 2.0 * math.cos(angle) + 2.0 * math.cos(2.0 * angle)) / 5.0
-    amplitude = roughness * math.sqrt(2.0) / (1.0 - transfer)
-    theta = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
-
-    def contour(a: float) -> np.ndarray:
-        r = 1.0 + a * np.sin(harmonic * theta)
-        return _scaled_to_diameter(np.column_stack([r * np.cos(theta), r * np.sin(theta)]),
-                                   diameter)
-
-    amplitude *= roughness / shapes.measure(contour(amplitude)).Rg
-    return contour(amplitude)
-
-
 @lru_cache(maxsize=32)
 def _mesh(kind: str, diameter: float, mesh_size: float) -> fdem.TriMesh:
     """The particle's mesh, built once per suite (several cases crush the same disc)."""
@@ -247,17 +169,17 @@ def _built_contour(kind: str, diameter: float) -> np.ndarray:
     if kind == "disc":
         return shapes.disc(diameter, 1024)
     if kind == "ellipse":
-        return ellipse(diameter, 0.3)
+        return shapes.ellipse(diameter, 0.3)
     if kind == "rounded":
         # true (Wadell) roundness 0.3: corners below what the low-pass of shapes.measure
         # resolves, read from the cut area on the raw outline (0.300 here)
-        return rounded_triangle(diameter, 0.3)
+        return shapes.rounded_triangle(diameter, 0.3)
     if kind == "corner":
-        return sharp_triangle(diameter)
+        return shapes.sharp_triangle(diameter)
     if kind == "rough":
         # a ripple of wavelength 0.8 mm on the 50 mm disc: below the 1 mm mesh; the same
         # harmonic on the reduced disc is finer still
-        return rippled_disc(diameter, 0.01, harmonic=196)
+        return shapes.rippled_disc(diameter, 0.01, harmonic=196)
     raise ValueError(f"unknown particle kind {kind!r}")
 
 
