@@ -866,7 +866,7 @@ def test_a_mm_contour_is_refused_before_gmsh(monkeypatch):
     def entered(*args, **kwargs):
         raise AssertionError("gmsh was entered")
 
-    monkeypatch.setattr(fdem.mesh, "_meshed", entered)
+    monkeypatch.setattr(fdem.mesh.meshing, "_meshed", entered)
     with pytest.raises(fdem.InvalidInputError, match="millimetres, divide it by 1000"):
         fdem.mesh_contour(shapes.disc(0.01, 64) * 1000, 1e-3)
 

@@ -485,7 +485,7 @@ def test_an_unrefined_frontal_mesh_is_meshed_again_with_delaunay(caplog):
 
 
 def test_a_mesh_no_algorithm_refines_is_refused(monkeypatch):
-    from fdem import mesh as meshing
+    from fdem.mesh import meshing
 
     coarse = fdem.mesh_contour(_rippled_disc(0.0, n=64), 10e-3)
     monkeypatch.setattr(meshing, "_meshed", lambda *args: coarse)

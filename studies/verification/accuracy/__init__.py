@@ -54,6 +54,7 @@ from .analysis import (
     with_errors,
 )
 from .report import CSV_COLUMNS, main, plot_error_time, summary_markdown, write_csv, write_report
+from .report import _parser as _parser  # the command line's parser, for its help texts
 from .runs import (
     ADAPTIVE,
     DEFAULT,
