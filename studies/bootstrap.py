@@ -1,5 +1,5 @@
 """Percentile-bootstrap pieces shared by the report (:mod:`studies.report`) and the
-F_D-strength line (:mod:`studies.fractal`): the checks of their inputs and the interval
+F_D-strength line (:mod:`studies.strength_fractal`): the checks of their inputs and the interval
 read off the resampled statistic (Efron & Tibshirani 1993, ch. 13)."""
 
 from __future__ import annotations

@@ -45,8 +45,8 @@ from fdem.errors import InvalidInputError
 from shapes.indices import radial_signal
 from shapes.polygon import normalized_contour
 
-from .fractal import fractal_strength_relation
 from .report import GroupSummary, bootstrap_interval, difference_interval
+from .strength_fractal import fractal_strength_relation
 
 __all__ = ["CANDIDATES", "STATEMENTS", "choose", "held_count", "spectrum_deviation",
            "statements"]

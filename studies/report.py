@@ -7,7 +7,7 @@ and writes ``report.md`` and figures (PNG and PDF) into ``out``:
   bootstrap 90 % interval, Weibull m and sigma0 of eqs 27-29 and the unbiased
   maximum-likelihood m with its 90 % bounds (:mod:`studies.weibull`), fragment number and
   elastic energy at peak (mean and standard deviation), F_D intact and broken;
-- the F_D-strength lines (:mod:`studies.fractal`) for the intact and the broken F_D;
+- the F_D-strength lines (:mod:`studies.strength_fractal`) for the intact and the broken F_D;
 - the paper's qualitative findings, each marked held only where the bootstrap 90 %
   interval of the difference (extreme groups of an index) or of the slope excludes zero
   with the paper's sign ("EI negligible": held where the interval includes zero);
@@ -28,7 +28,7 @@ import numpy as np
 from fdem.errors import InvalidInputError
 
 from .bootstrap import as_numbers, check_bootstrap, percentile_interval
-from .fractal import fractal_strength_relation
+from .strength_fractal import fractal_strength_relation
 from .weibull import fit_mle, fit_rank_regression, survival_probabilities
 
 __all__ = ["GroupSummary", "PAPER", "bootstrap_interval", "difference_interval", "findings",

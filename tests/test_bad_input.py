@@ -29,7 +29,8 @@ import fdem
 import shapes
 from fdem import breakage
 from studies import breakage as sbk
-from studies import cli, fidelity, fractal, report, sweep, weibull
+from studies import cli, fidelity, report, sweep, weibull
+from studies import strength_fractal as fractal
 
 OURS = (fdem.FdemError, shapes.ShapesError)
 
@@ -37,7 +38,8 @@ OURS = (fdem.FdemError, shapes.ShapesError)
 MODULES = {"fdem": fdem, "shapes": shapes, "fdem.io": fdem.io, "fdem.plot": fdem.plot,
            "fdem.fields": fdem.fields, "fdem.breakage": breakage, "studies.sweep": sweep,
            "studies.weibull": weibull, "studies.breakage": sbk,
-           "studies.report": report, "studies.fractal": fractal, "studies.fidelity": fidelity}
+           "studies.report": report, "studies.strength_fractal": fractal,
+           "studies.fidelity": fidelity}
 
 #: Public classes that are records a function returns, not built from user input; their
 #: producers have rows.
@@ -61,7 +63,7 @@ RECORDS = {
     "studies.weibull.MaximumLikelihoodFit": "returned by fit_mle",
     "studies.sweep.TextProgress": "a progress printer; its stream is the caller's",
     "studies.report.GroupSummary": "returned by group_summaries",
-    "studies.fractal.FractalRelation": "returned by fractal_strength_relation",
+    "studies.strength_fractal.FractalRelation": "returned by fractal_strength_relation",
 }
 
 NAN, INF = math.nan, math.inf
@@ -723,7 +725,7 @@ def rows(f) -> dict[str, list]:
             ("iterations 0", lambda: weibull.mle_parameters([[1.0, 2.0, 3.0]],
                                                             iterations=0)),
         ],
-        # studies.report, studies.fractal
+        # studies.report, studies.strength_fractal
         "studies.report.bootstrap_interval": [
             ("confidence 0", lambda: report.bootstrap_interval([1.0, 2.0], confidence=0.0)),
             ("resamples 0", lambda: report.bootstrap_interval([1.0, 2.0], resamples=0)),
@@ -764,7 +766,7 @@ def rows(f) -> dict[str, list]:
             ("a library", lambda: report.write_report(f["good"]["library"],
                                                       f["folder"] / "report")),
         ],
-        "studies.fractal.fractal_strength_relation": [
+        "studies.strength_fractal.fractal_strength_relation": [
             ("lengths differ", lambda: fractal.fractal_strength_relation([1, 2, 3], [1, 2])),
             ("two pairs", lambda: fractal.fractal_strength_relation([1, 2], [1.1, 1.2])),
             ("equal strengths", lambda: fractal.fractal_strength_relation([2, 2, 2],

@@ -1,5 +1,5 @@
-"""studies.fractal (the F_D-strength line), studies.report (group statistics, the paper's
-findings by bootstrap, the written report) and the weibull / report commands."""
+"""studies.strength_fractal (the F_D-strength line), studies.report (group statistics, the
+paper's findings by bootstrap, the written report) and the weibull / report commands."""
 
 from pathlib import Path
 
@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from studies.cli import main
-from studies.fractal import fractal_strength_relation
 from studies.report import bootstrap_interval, findings, group_summaries, write_report
+from studies.strength_fractal import fractal_strength_relation
 from studies.sweep import Sweep, run_sweep
 
 
