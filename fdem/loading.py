@@ -11,14 +11,14 @@ controller tried beat the best constant speed at 2 % error on the Table 2 partic
 runs' histories).
 :class:`AdaptiveLoading` drives the platen at ``fast`` until the largest
 QUADS measure of the intact cohesive elements (eq 3, 1 at onset) reaches ``onset``, at
-the scene's ``platen_speed`` from there until the first major peak is found (its 20 %
+the loading's ``speed`` from there until the first major peak is found (its 20 %
 drop, :func:`fdem.measures.first_major_peak`), and at ``post_peak`` after it (the stop
 rule then only needs the post-peak drop). The criterion is checked between chunks of
 steps (every history sample).
 
 A change of speed from ``s`` to ``s'`` adds the affine increment of the velocity field
 ``dv = (0, -(s' - s) (y - y_b) / H)`` to every free node (and to the running mean
-velocity the damping refers to), as the start does with ``initial_velocity="affine"``:
+velocity the damping refers to), as the start does with ``Loading.initial_velocity="affine"``:
 a platen that changed speed alone would send a stress wave ``rho c_p (s - s')`` (7 MPa
 for 1 m/s in sandstone) into the particle. The kinetic energy the increment adds or
 removes is work of the platens (an impulse): it is counted in the external work, and
@@ -59,7 +59,7 @@ class AdaptiveLoading:
         Platen speed (m/s) of the elastic approach, until the onset criterion.
     onset : float
         QUADS measure (eq 3) of the most loaded intact cohesive element at which the
-        platen slows to the scene's ``platen_speed``, in (0, 1]: 1 waits for the first
+        platen slows to the loading's ``speed``, in (0, 1]: 1 waits for the first
         onset of damage; 0.5 slows when the most loaded element carries ``sqrt(0.5)``
         (71 %) of its onset traction (the measure grows as the load squared).
     post_peak : float, optional
@@ -93,7 +93,7 @@ class AdaptiveLoading:
 
     def speeds(self, slow: float) -> tuple[float, float, float]:
         """Platen speed of each phase (APPROACH, PEAK, POST_PEAK) with ``slow`` the
-        scene's ``platen_speed``."""
+        loading's ``speed``."""
         after = self.fast if self.post_peak is None else self.post_peak
         return float(self.fast), float(slow), float(after)
 

@@ -120,7 +120,7 @@ class _State:
         self.friction_state = np.zeros((nc, 2))
         self.friction_work = np.zeros(nc)
         self.damping_work = np.zeros(scene.n_nodes)
-        self.reference = self.v.copy()  # running mean velocity (damping_reference "mean")
+        self.reference = self.v.copy()  # running mean velocity (Damping.reference "mean")
         self.buffer = np.zeros((2, scene.buffer_rows))
         self.clock = np.zeros(len(CLOCK_COLUMNS))
         self.clock[Y_TOP] = surface_top

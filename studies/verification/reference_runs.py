@@ -12,7 +12,7 @@ package defaults (1 mm, friction 0.5, damping 0.1):
 - ``fragment_friction``: a 15 mm disc past its peak to 6 % platen strain with friction
   between fragments (0.5): the fragment contact with its tangential term;
 - ``affine_damping``: the crushing-phase reproduction particle at 15 mm with the damping
-  measured against the platens' affine field (``damping_reference="affine"``);
+  measured against the platens' affine field (``Damping(reference="affine")``);
 - ``effective_law``: a 15 mm disc under the effective-separation mixed-mode law;
 - ``jaws``: a 15 mm disc between the jaws;
 - ``disc50``: the 50 mm disc to 3 % platen strain.
