@@ -146,12 +146,11 @@ def compression_scene(
     platens = Platens() if platens is None else platens
     if isinstance(platens, Platens) and platens.stiffness is None:
         platens = platens.replace(stiffness=material.solid.plane_strain_modulus / h)
+    # an item not given takes the Scene's default, declared there once
+    given = {key: item for key, item in (("loading", loading), ("contact", contact),
+                                         ("damping", damping), ("numerics", numerics),
+                                         ("recording", recording)) if item is not None}
     return Scene(
         mesh=mesh, solid=material.solid, law=law if isinstance(mesh, CohesiveMesh) else None,
-        platens=platens, loading=Loading() if loading is None else loading,
-        contact=FragmentContact() if contact is None else contact,
-        damping=Damping() if damping is None else damping,
-        numerics=Numerics() if numerics is None else numerics,
-        recording=Recording() if recording is None else recording, stop=stop,
-        elastic_zone=elastic_zone,
-        info={"mesh_size": h, "cohesive_penalty": cohesive_penalty})
+        platens=platens, stop=stop, elastic_zone=elastic_zone,
+        info={"mesh_size": h, "cohesive_penalty": cohesive_penalty}, **given)

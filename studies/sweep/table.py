@@ -86,21 +86,24 @@ def _legacy(have: list[str]) -> bool:
                for c in have)
 
 
+def _upgraded_column(column: str) -> str:
+    """This version's column of a column of a table before the items: a flat
+    ``solver.<option>`` is its item's field (:data:`fdem.scene.RENAMED`)."""
+    flat = column.removeprefix("solver.") if column.startswith("solver.") else None
+    return ".".join(RENAMED[flat]) if flat in RENAMED else column
+
+
 def _upgraded_cells(have: list[str], cells: list[str]) -> dict[str, str]:
-    """The cells of a row of a table before the items, by this version's columns: a flat
-    ``solver.<option>`` goes to its item's field (:data:`fdem.scene.RENAMED`) and
-    ``solver.stop`` (a table) to the ``stop.<field>`` columns."""
+    """The cells of a row of a table before the items, by this version's columns
+    (:func:`_upgraded_column`; ``solver.stop``, a table, goes to the ``stop.<field>``
+    columns)."""
     out = {}
     for column, cell in zip(have, cells, strict=True):
-        flat = column.removeprefix("solver.") if column.startswith("solver.") else None
-        if flat in RENAMED:
-            item, name = RENAMED[flat]
-            out[f"{item}.{name}"] = cell
-        elif flat == "stop":
+        if column == "solver.stop":
             stop = json.loads(cell) if cell else {}
             out.update({f"stop.{name}": _cell(value) for name, value in stop.items()})
         else:
-            out[column] = cell
+            out[_upgraded_column(column)] = cell
     return out
 
 
@@ -155,9 +158,7 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
     have = header.split(",")
     legacy = _legacy(have)
     if legacy:
-        named = {".".join(RENAMED[c[len("solver."):]])
-                 if c.startswith("solver.") and c[len("solver."):] in RENAMED else c
-                 for c in have}
+        named = {_upgraded_column(c) for c in have}
         named |= {f"stop.{f.name}" for f in dataclasses.fields(fdem.Stop)}
     else:
         named = set(have)
