@@ -15,11 +15,12 @@ Crushing (explicit FDEM, seed 003 section 2.1):
 - :func:`compression_scene` builds a :class:`Scene` (particle between rigid platens),
   :func:`run` runs it to a :class:`Result`; :func:`crush` does both;
 - :func:`load_result` reads a saved :class:`Result`;
-- :mod:`fdem.breakage` reads a result in the units of breakage models: specific
-  energies, fragment sizes and t_n, new surface, loading stiffness.
+- :mod:`fdem.post` reads a result: the crushing measures, the breakage measures in the
+  units of breakage models (specific energies, fragment sizes and t_n, new surface,
+  loading stiffness), the fields, the figures and the snapshot files.
 """
 
-from . import breakage, fields, io, plot
+from . import io, post
 from .cohesive import CohesiveMesh, insert_cohesive
 from .contour import normalized_contour, polygon_area, resampled_contour
 from .errors import (
@@ -35,8 +36,8 @@ from .errors import (
 )
 from .loading import AdaptiveLoading
 from .materials import SANDSTONE, SANDSTONE_MOHR_COULOMB, CohesiveLaw, Elastic, Rock
-from .measures import Fragments, Peak, first_major_peak
 from .mesh import MeshQuality, TriMesh, mesh_contour
+from .post.measures import Fragments, Peak, first_major_peak
 from .result import Result, load_result
 from .scene import (
     DEFAULTS,
@@ -91,10 +92,8 @@ __all__ = [
     "MeshingError",
     "TriMesh",
     "insert_cohesive",
-    "breakage",
-    "fields",
     "io",
-    "plot",
+    "post",
     "mesh_contour",
     "normalized_contour",
     "polygon_area",

@@ -5,14 +5,14 @@ solution lies from the quasi-static one. The premise of this controller is that 
 distance matters where the particle softens, from the onset of damage through the first
 major peak, and hardly on an elastic approach. It holds for the disc; it does not hold
 for irregular particles, which seat, slide on frictional platens and chip corners on the
-approach, all path-dependent (``python -m studies accuracy``, ``docs/accuracy``: no
+approach, all path-dependent (``python -m studies accuracy``, ``docs/validation/accuracy``: no
 controller tried beat the best constant speed at 2 % error on the Table 2 particles, and
 :func:`studies.verification.accuracy.adaptive_ceiling` bounds what any can save from the constant
 runs' histories).
 :class:`AdaptiveLoading` drives the platen at ``fast`` until the largest
 QUADS measure of the intact cohesive elements (eq 3, 1 at onset) reaches ``onset``, at
 the loading's ``speed`` from there until the first major peak is found (its 20 %
-drop, :func:`fdem.measures.first_major_peak`), and at ``post_peak`` after it (the stop
+drop, :func:`fdem.post.measures.first_major_peak`), and at ``post_peak`` after it (the stop
 rule then only needs the post-peak drop). The criterion is checked between chunks of
 steps (every history sample).
 
@@ -67,7 +67,7 @@ class AdaptiveLoading:
     settle : float
         Periods ``2 H / c_p`` after the switch to the slow speed before the peak search
         starts. A peak within them is not searched: in the accuracy study 1 lost fewer
-        peaks than the default 5 (docs/measurements.md, *Error against run time*).
+        peaks than the default 5 (docs/validation/measurements.md, *Error against run time*).
     """
 
     fast: float = 1.0

@@ -240,6 +240,6 @@ SANDSTONE = Rock(
 #: :data:`SANDSTONE` with a Mohr-Coulomb onset shear strength ``ts0 + 0.6 <-tn>``
 #: (``CohesiveLaw.shear_friction``; tan 31 degrees, a sandstone's internal friction angle,
 #: not a value of seed 003). Its contact zones do not fail in shear under the Brazilian
-#: jaws, so the disc splits from the centre at tn0 (docs/measurements.md,
+#: jaws, so the disc splits from the centre at tn0 (docs/validation/measurements.md,
 #: ``tests/test_crushing.py``).
 SANDSTONE_MOHR_COULOMB = SANDSTONE.with_cohesive(replace(SANDSTONE.cohesive, shear_friction=0.6))

@@ -16,20 +16,21 @@ NumPy ``.npz`` archive (read with ``allow_pickle=False``) holding
 
 from __future__ import annotations
 
-import json
 import math
-import os
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
 
 import numpy as np
 
+from shapes.archive import read_archive, write_archive
+
 from .cohesive import CohesiveMesh, insert_cohesive
 from .errors import DamagedFileError, InvalidInputError
 from .kernels.columns import ENERGY_COLUMNS
 from .loading import peak_search_start
-from .measures import (
+from .mesh import TriMesh
+from .post.measures import (
     Crack,
     Fragments,
     Peak,
@@ -38,7 +39,6 @@ from .measures import (
     scene_fragments,
     separating_crack,
 )
-from .mesh import TriMesh
 
 __all__ = ["FORMAT", "HISTORY_COLUMNS", "LIMITING_TERMS", "Result", "load_result"]
 
@@ -175,10 +175,10 @@ class Result:
     def displacement(self) -> np.ndarray:
         return self.history["displacement"]
 
-    # --- crushing measures (definitions in fdem.measures) ------------------------------------
+    # --- crushing measures (definitions in fdem.post.measures) ------------------------------------
     @cached_property
     def peak(self) -> Peak:
-        """First major peak of the mean platen force (:func:`fdem.measures.first_major_peak`);
+        """First major peak of the mean platen force (:func:`fdem.post.measures.first_major_peak`);
         with adaptive loading searched from the settled slow phase on
         (:func:`fdem.loading.peak_search_start`)."""
         start = peak_search_start(self.history["time"], self.history["platen_speed"],
@@ -194,7 +194,7 @@ class Result:
         One run's peak carries the scatter of its mesh, which no slower speed removes:
         which face fails first decides the peak. Over five meshes whose interior nodes
         are moved by 1 % of h, at the defaults, its range is 0.2-2.1 % of the mean on the
-        disc and three Table 2 particles (``docs/accuracy/defaults/defaults.md``); read
+        disc and three Table 2 particles (``docs/validation/accuracy/defaults/defaults.md``); read
         a speed or setting error below that as below what one run can tell, and compare
         settings over several meshes or particles. The default speed adds its own error:
         within 2 % on the disc and two of those particles, 7 % high on the angular one.
@@ -285,7 +285,7 @@ class Result:
 
     @cached_property
     def fragments(self) -> Fragments:
-        """Fragments at the end of the run (:func:`fdem.measures.fragments`)."""
+        """Fragments at the end of the run (:func:`fdem.post.measures.fragments`)."""
         return scene_fragments(self.scene, self.failed)
 
     def fragments_at(self, sample: int) -> Fragments:
@@ -307,7 +307,7 @@ class Result:
     @property
     def separating_crack(self) -> Crack:
         """The crack between the two largest fragments at the end of the run
-        (:func:`fdem.measures.separating_crack`)."""
+        (:func:`fdem.post.measures.separating_crack`)."""
         if not isinstance(self.scene.mesh, CohesiveMesh):
             return Crack(False, float("nan"), float("nan"), 0.0, 0)
         return separating_crack(self.scene.mesh, self.failed, self.fragments.labels)
@@ -315,7 +315,7 @@ class Result:
     def parting_crack(self, fraction: float = 0.1) -> Crack:
         """The crack that parted the particle: between its two largest fragments at the
         first history sample at which both hold at least ``fraction`` of its area
-        (:func:`fdem.measures.separating_crack` over the elements failed by then, from
+        (:func:`fdem.post.measures.separating_crack` over the elements failed by then, from
         ``state["failure_time"]``). Past that moment the pieces go on breaking, and at the
         end of a long run the two largest need not be the two halves (not found if the
         particle never parted so)."""
@@ -351,76 +351,11 @@ class Result:
         return self.fragments.n_fragments
 
     def write_snapshots(self, path) -> Path:
-        """Write the snapshots as an XDMF time series (``path`` ``.xdmf`` plus its ``.h5``).
+        """Write the snapshots as an XDMF time series for ParaView
+        (:func:`fdem.post.snapshots.write_snapshots`)."""
+        from .post.snapshots import write_snapshots
 
-        Fields: ``displacement`` and ``velocity`` on the (duplicated) nodes; ``stress``
-        (Cauchy ``sigma_xx, sigma_yy, sigma_xy``, Pa) and ``fragment`` on the triangles;
-        ``damage`` and ``failed`` on the cohesive elements, written as zero-area quads.
-        Each field is NaN on the other cell block. Open it in ParaView (Xdmf3 reader).
-        """
-        import meshio
-
-        from .fields import cauchy_stress
-        from .io import require_h5py, to_meshio
-
-        if "snapshot_time" not in self.state:
-            raise InvalidInputError("this result has no snapshots: run the scene with "
-                                    "outputs=('snapshots',)")
-        require_h5py()
-        path = Path(path)
-        if path.suffix not in (".xdmf", ".xmf"):
-            path = path.with_suffix(path.suffix + ".xdmf")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        mesh = self.scene.mesh
-        cohesive = isinstance(mesh, CohesiveMesh)
-        template = to_meshio(mesh, cohesive=cohesive)
-        m = mesh.n_triangles
-        k = mesh.n_cohesive if cohesive else 0
-
-        def blocks(on_triangles, on_cohesive, columns=()):
-            shape = tuple(columns)
-            values = [np.asarray(on_triangles, dtype=np.float64) if on_triangles is not None
-                      else np.full((m, *shape), np.nan)]
-            if cohesive:
-                values.append(np.asarray(on_cohesive, dtype=np.float64)
-                              if on_cohesive is not None else np.full((k, *shape), np.nan))
-            return values
-
-        reference = mesh.points
-
-        def write(name: str) -> None:
-            with meshio.xdmf.TimeSeriesWriter(name) as writer:
-                writer.write_points_cells(template.points, template.cells)
-                for i, time_value in enumerate(self.state["snapshot_time"]):
-                    positions = self.state["snapshot_positions"][i]
-                    failed = self.state["snapshot_failed"][i].astype(bool)
-                    labels = scene_fragments(self.scene, failed).labels
-                    zeros = np.zeros(len(positions))
-                    velocities = self.state["snapshot_velocities"][i]
-                    point_data = {
-                        "displacement": np.column_stack([positions - reference, zeros]),
-                        "velocity": np.column_stack([velocities, zeros]),
-                    }
-                    cell_data = {
-                        "stress": blocks(cauchy_stress(positions, self.scene), None, (3,)),
-                        "fragment": blocks(labels, None),
-                    }
-                    if cohesive:
-                        cell_data["damage"] = blocks(None, self.state["snapshot_damage"][i])
-                        cell_data["failed"] = blocks(None, failed)
-                    writer.write_data(float(time_value), point_data=point_data,
-                                      cell_data=cell_data)
-
-        # meshio 5.3's TimeSeriesWriter puts the .h5 in the working directory, not beside
-        # the .xdmf: write from the target directory (this changes the process's working
-        # directory for the duration of the call)
-        here = os.getcwd()
-        os.chdir(path.parent)
-        try:
-            write(path.name)
-        finally:
-            os.chdir(here)
-        return path
+        return write_snapshots(self, path)
 
     def save(self, path) -> Path:
         """Write the result to ``path`` (``.npz`` appended if missing)."""
@@ -441,11 +376,9 @@ class Result:
         metadata = {"format": FORMAT, "version": VERSION, "scene": self.scene.describe()}
         metadata.update({name: _json_scalar(getattr(self, name)) for name in _SCALARS})
         metadata["compile_time"] = float(self.compile_time)
-        arrays["metadata"] = np.frombuffer(json.dumps(metadata).encode(), dtype=np.uint8)
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
-            with open(path, "wb") as handle:
-                np.savez_compressed(handle, **arrays)
+            write_archive(path, metadata, arrays, compressed=True)
         except OSError as error:
             raise InvalidInputError(f"cannot write the result to {path}: "
                                     f"{error.strerror or error}") from None
@@ -488,7 +421,6 @@ def load_result(path) -> Result:
         version, or arrays that disagree with the mesh or with each other.
     """
     from shapes.errors import DamagedFileError as _Damaged
-    from shapes.library import read_archive
 
     from .scene import Scene
 

@@ -6,7 +6,8 @@ For a lumped mass ``M`` the largest eigenvalue of ``M^-1 K`` is bounded by its l
 absolute row sum (Gershgorin), ``omega_max^2 <= max_i sum_j |K_ij| / m_i``, summed over
 every term that stiffens degree of freedom ``i``: its triangle, its cohesive node pairs,
 (for a node that may touch a platen) the contact penalties, and, with fragment contact,
-the penalty of its faces pressed into other triangles (:func:`_fragment_row_sums`). The
+the penalty of its faces pressed into other triangles
+(:meth:`fdem.FragmentContact.time_step_rows`). The
 central-difference limit ``2 / omega_max`` is therefore bounded below by ``2 / sqrt(max_i ...)``,
 the estimate returned; with damping of coefficient ``alpha`` (mass proportional) it is
 multiplied by ``sqrt(1 + xi^2) - xi``, ``xi = alpha / (2 omega_max)``. Each term alone
@@ -94,37 +95,10 @@ def row_sums(scene) -> dict[str, np.ndarray]:
     contact = platen_rows(scene, scene.contact_nodes, scene.contact_weights)
     terms = {"solid": solid, "cohesive": cohesive, "contact": contact}
     if scene.has_fragment_contact:
-        terms["fragment"] = _fragment_row_sums(scene)
+        terms["fragment"] = scene.contact.time_step_rows(
+            scene.n_nodes, scene.triangles, scene.edge_lengths,
+            scene.fragment_contact_penalty, scene.fragment_vertex_stiffness)
     return terms
-
-
-def _fragment_row_sums(scene) -> np.ndarray:
-    """Fragment contact rows: a face of length ``L`` pressed into a triangle of penalty
-    ``p = k_t / h`` gives its node the row sum ``p L (1/3 + 1/6 + 1/2)`` (its own block,
-    the other face node, the target's nodes), times at most ``(1 + sqrt 2) / 2`` for one
-    Cartesian row of a slanted face. Each node may press both its edges into any
-    triangle (the largest ``p``) and carry the reaction of faces pressed into its own
-    triangle (its ``p``).
-
-    The corner term ``k_v d^2 / 2`` has the Hessian ``k_v (G G^T + d dG/dx)`` with ``G =
-    dd/dx`` over the corner and the target's nodes. Near one edge ``G ~ n (1, -(1 - s),
-    -s)`` and a row sums to ``k_v |n_x| (|n_x| + |n_y|) 2 <= (1 + sqrt 2) k_v``; the
-    curvature of the harmonic depth adds a part that is negative where the depths to two
-    edges are alike (near a corner or the medial axis), and the finite-difference
-    Hessian's rows stay within ``(1 + sqrt 2) k_v`` wherever the corner is
-    (``tests/test_fragment_contact.py``: 2.40 k_v at most over 900 corners in three
-    triangle shapes). A node may sit in any triangle (the largest ``k_v``) and carry the
-    reaction of one node inside its own (its ``k_v``)."""
-    lengths = scene.edge_lengths
-    # node c of a triangle touches edges c (c -> c+1) and c-1
-    tributary = lengths + np.roll(lengths, 1, axis=1)
-    penalty = scene.fragment_contact_penalty
-    per_node = 0.5 * (1.0 + math.sqrt(2.0)) * (penalty.max() + penalty[:, None]) * tributary
-    vertex = scene.fragment_vertex_stiffness
-    per_node += (1.0 + math.sqrt(2.0)) * (vertex.max() + vertex[:, None])
-    rows = np.zeros((scene.n_nodes, 2))
-    np.add.at(rows, scene.triangles, np.repeat(per_node[:, :, None], 2, axis=2))
-    return rows
 
 
 def platen_rows(scene, nodes: np.ndarray, weights: np.ndarray) -> np.ndarray:

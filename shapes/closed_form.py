@@ -92,8 +92,8 @@ def rippled_disc(diameter: float, roughness: float, harmonic: int,
     """Disc with the ripple ``a sin(harmonic theta)`` whose Rg (eq 14) is ``roughness``.
 
     On a circle the 5-point moving average of Rg passes ``H_n`` of harmonic n, so
-    ``Rg = a (1 - H_n) / sqrt(2)`` (docs/model.md); the amplitude is taken from that and
-    corrected once by the measured Rg (the ripple is not small on a polar grid).
+    ``Rg = a (1 - H_n) / sqrt(2)`` (``docs/theory.md``, *Shape indices*); the amplitude is
+    taken from that and corrected once by the measured Rg (the ripple is not small on a polar grid).
     """
     _length("diameter", diameter)
     if not (isinstance(roughness, numbers.Real) and 0.0 < roughness < 0.1):

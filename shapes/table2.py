@@ -9,7 +9,7 @@ is a choice, named and recorded with the results:
 - ``"smooth"``: EI = 0.75 and Rd = 0.7 as in ``"middle"``, and for the groups that do not
   vary Rg the smallest Rg the library generator reaches, under the roughness reading, on
   every one of those groups within eq 25's tolerance 0.05 (``python -m studies designs``,
-  ``docs/table2/designs.md``). The paper places its EI groups at the disc's strength, its
+  ``docs/validation/table2/designs.md``). The paper places its EI groups at the disc's strength, its
   Rd groups above it and every Rg group, 0.001 included, below it, so its EI and Rd groups
   were smoother than Rg = 0.001.
 
@@ -78,7 +78,7 @@ DESIGNS = {
     "smooth": Design("smooth", 0.75, 0.7, {"moving_average": 1e-4, "lowpass": 3e-4},
                      "EI and Rd: the middle values; Rg: the smallest the library generator "
                      "reaches on every EI and Rd group within tolerance 0.05, under each "
-                     "reading (docs/table2/designs.md)"),
+                     "reading (docs/validation/table2/designs.md)"),
 }
 #: The design of :data:`TABLE2_GROUPS` and of a sweep that names none.
 DESIGN = "middle"

@@ -2,9 +2,12 @@
 
 A case is written to ``<folder>/<name>.json`` when it finishes, atomically (a temporary
 file renamed), so an interrupted study loses at most the cases under way and resumes by
-running only those without a file. Also what every study's records name beside their
-results (:data:`COMMIT`, :data:`ENVIRONMENT`) and the perturbed meshes of a band of
-runs (:func:`perturbed_mesh`).
+running only those without a record. A finished study packs its records into one file,
+``<folder>.jsonl`` (:func:`pack_cases`: one line per case, sorted by name), which is what
+is kept under ``docs/validation``; reading and resuming take the pack and the files
+together (a file overrides the pack's line of the same name). Also what every study's
+records name beside their results (:data:`COMMIT`, :data:`ENVIRONMENT`) and the
+perturbed meshes of a band of runs (:func:`perturbed_mesh`).
 """
 
 from __future__ import annotations
@@ -42,18 +45,71 @@ def _jsonable(value):
     raise TypeError(f"not JSON-ready: {value!r}")
 
 
+def packed(folder) -> Path:
+    """The pack of the records of ``folder``: ``<folder>.jsonl``."""
+    folder = Path(folder)
+    return folder.with_name(folder.name + ".jsonl")
+
+
+def case_records(folder) -> dict[str, dict]:
+    """Every record of ``folder``, by name: its pack's (:func:`packed`), then its files'
+    over them."""
+    folder = Path(folder)
+    records = {}
+    pack = packed(folder)
+    if pack.is_file():
+        for number, line in enumerate(pack.read_text().splitlines(), 1):
+            if not line.strip():
+                continue
+            try:
+                entry = json.loads(line)
+                records[entry["name"]] = entry["record"]
+            except (ValueError, KeyError, TypeError) as error:
+                raise fdem.DamagedFileError(f"{pack}: line {number} is not a case record "
+                                            f"({type(error).__name__}: {error})") from None
+    for path in folder.glob("*.json"):
+        records[path.stem] = json.loads(path.read_text())
+    return records
+
+
+def done_cases(folder) -> set[str]:
+    """The names of the cases of ``folder`` that have a record (a file or a pack line)."""
+    return set(case_records(folder))
+
+
 def read_cases(folder, names: Iterable[str] | None = None) -> list[dict]:
-    """The records in ``folder`` (``*.json``, sorted by name); of ``names`` only, if
-    given."""
+    """The records of ``folder`` (its pack and its ``*.json`` files, sorted by file name);
+    of ``names`` only, if given."""
     wanted = None if names is None else set(names)
-    return [json.loads(path.read_text()) for path in sorted(Path(folder).glob("*.json"))
-            if wanted is None or path.stem in wanted]
+    records = case_records(folder)
+    return [records[name] for name in sorted(records, key=lambda name: f"{name}.json")
+            if wanted is None or name in wanted]
+
+
+def pack_cases(folder) -> Path:
+    """Write every record of ``folder`` into its pack (:func:`packed`), atomically, and
+    remove the files it now holds (and the folder, once empty). Idempotent."""
+    folder = Path(folder)
+    records = case_records(folder)
+    pack = packed(folder)
+    temporary = pack.with_suffix(".tmp")
+    lines = [json.dumps({"name": name, "record": records[name]}, default=_jsonable)
+             for name in sorted(records, key=lambda name: f"{name}.json")]
+    temporary.write_text("".join(line + "\n" for line in lines))
+    os.replace(temporary, pack)
+    if folder.is_dir():
+        for path in folder.glob("*.json"):
+            path.unlink()
+        if not any(folder.iterdir()):
+            folder.rmdir()
+    return pack
 
 
 def run_cases(folder, cases: Iterable[tuple[str, object]], task: Callable[[object], dict],
               workers: int = 2, label: str = "cases") -> int:
-    """Run ``task(item)`` for each ``(name, item)`` of ``cases`` that has no
-    ``<folder>/<name>.json`` yet, in order, and write its record there as it finishes.
+    """Run ``task(item)`` for each ``(name, item)`` of ``cases`` that has no record yet
+    (no ``<folder>/<name>.json``, no line in the pack), in order, and write its record
+    there as it finishes.
 
     ``task`` must be a module-level function (it is sent to spawned workers) that
     returns a JSON-ready dict; ``workers=0`` runs in this process. Returns the number of
@@ -62,8 +118,8 @@ def run_cases(folder, cases: Iterable[tuple[str, object]], task: Callable[[objec
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     cases = list(cases)
-    pending = [(name, item) for name, item in cases
-               if not (folder / f"{name}.json").exists()]
+    done = done_cases(folder)
+    pending = [(name, item) for name, item in cases if name not in done]
     log.info("%s: %d cases, %d to run", label, len(cases), len(pending))
     start = time.perf_counter()
     if workers == 0:
@@ -129,7 +185,7 @@ def _environment() -> str:
     """The versions that decide a run's round-off beside the commit (numba and LLVM
     compile the kernels; numpy, scipy and gmsh build the mesh and the scene) and the
     processor: the same commit on another machine gives another sample of the crushing
-    phase (``docs/stability/crushing``)."""
+    phase (``docs/validation/stability/crushing``)."""
     import platform
     from importlib import metadata
 

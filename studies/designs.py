@@ -1,5 +1,5 @@
 """The Table 2 designs: where the smooth baseline comes from, and what each design's
-particles look like: ``python -m studies designs [--out docs/table2]``.
+particles look like: ``python -m studies designs [--out docs/validation/table2]``.
 
 1. **The smallest baseline Rg.** For each roughness reading and each candidate of
    :data:`RG_CANDIDATES`, smallest first: the six groups that do not vary Rg (EI=0.6,
@@ -174,7 +174,7 @@ def report(out: Path, rows: list[dict], found: dict[str, float], figures: list[P
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies designs", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("docs/table2"))
+    p.add_argument("--out", type=Path, default=Path("docs/validation/table2"))
     p.add_argument("--report-only", action="store_true",
                    help="read the search from designs.csv; redraw the figures, rewrite the page")
     p.add_argument("--machine", default="")

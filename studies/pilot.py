@@ -1,7 +1,7 @@
 """The pilot of the Table 2 fidelity criterion (:mod:`studies.fidelity`): every candidate
 (design x roughness reading) crushed on small groups, and the disc beside them.
 
-``python -m studies pilot --out docs/table2/pilot [--workers 2]`` runs, for every
+``python -m studies pilot --out docs/validation/table2/pilot [--workers 2]`` runs, for every
 candidate of :data:`studies.fidelity.CANDIDATES`, the nine Table 2 groups of
 :data:`studies.fidelity.PILOT_PARTICLES` particles each at the Table 2 settings (a sweep
 per candidate, ``OUT/<design>_<reading>/``), and the 50 mm disc on
@@ -18,7 +18,7 @@ that chose it.
 Two stages. The statements read at the first major peak (:data:`FIRST_PEAK`: strength and
 the elastic energy at the peak, eq 26) are final once the first stage ran. Those that
 need the fragments or the broken outline (:data:`END_OF_TEST`: d, e1, e2) are final only
-at the end of test of ``docs/table2/end_of_test.md``; the first stage runs to the default
+at the end of test of ``docs/validation/table2/end_of_test.md``; the first stage runs to the default
 half-peak stop, so it judges them there and the report marks them provisional. The
 second stage runs to the end of test only the candidates whose first-peak count plus
 the number of end-of-test statements can still reach the best first-peak count

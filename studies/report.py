@@ -272,7 +272,7 @@ def _figures(summaries, rows, folder, out) -> list[str]:
 
     # a gallery: the first fracture case of every group
     import fdem
-    from fdem.plot import plot_crack_pattern
+    from fdem.post.plot import plot_crack_pattern
 
     names = _groups(rows)
     cols = 3

@@ -1,5 +1,5 @@
 """What each roughness reading makes of Table 2's targets:
-``python -m studies roughness-readings [--out docs/table2] [-n 5]``.
+``python -m studies roughness-readings [--out docs/validation/table2] [-n 5]``.
 
 For every reading of eq 14's outline r' (:data:`shapes.ROUGHNESS_READINGS`) and every
 Table 2 target, a library of ``n`` particles (the group's seed, 50 mm, eq 25's
@@ -133,7 +133,7 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies roughness-readings",
                                 description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("docs/table2"))
+    p.add_argument("--out", type=Path, default=Path("docs/validation/table2"))
     p.add_argument("-n", type=int, default=5, help="particles per target (default 5)")
     p.add_argument("--machine", default="")
     p.add_argument("--commit", default="")

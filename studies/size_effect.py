@@ -1,7 +1,7 @@
 """The size effect on strength and specific fracture energy: the disc and one Table 2
 group crushed at several sizes on one element size, under both penalties.
 
-``python -m studies size-effect --out docs/size_effect [--group Rd=0.7] [--particles 20]
+``python -m studies size-effect --out docs/validation/size_effect [--group Rd=0.7] [--particles 20]
 [--sizes 10 25 50 100] [--workers 2]`` crushes the disc and the first ``--particles``
 particles of the group's library (its Table 2 seed, the package's default design and
 roughness reading unless ``--design`` / ``--reading`` say otherwise), each scaled to the
@@ -11,9 +11,9 @@ the fixed element size :data:`MESH_SIZE`, under each penalty of :data:`PENALTIES
 
 - ``"table"``: Table 1's kn, part of its calibrated set (the cohesive springs soften the
   particle by an amount that depends on h, not on d);
-- ``"alpha50"``: the mesh-objective ``kn = 50 E / h`` (``cohesive_penalty=50``), which
+- ``"alpha50"``: the mesh-objective ``kn = 50 E / h`` (``cohesive_factor=50``), which
   keeps 97 % of the intact stiffness at a time step 5.7-7 times smaller
-  (``docs/measurements.md``).
+  (``docs/validation/measurements.md``).
 
 One JSON record per case in ``OUT/cases`` (an interrupted study resumes), cheapest cases
 first so that a partial study holds whole small sizes; then ``OUT/size_effect.csv``,
@@ -21,7 +21,7 @@ first so that a partial study holds whole small sizes; then ``OUT/size_effect.cs
 
 Per case: the crushing strength (eq 26 in 2D, ``0.9 F' / d``), the specific fracture
 energy (platen work per unit mass to the first major peak, J/kg, Tavares' definition;
-:func:`fdem.breakage.measures_of`), steps, time step, wall time.
+:func:`fdem.post.breakage.measures_of`), steps, time step, wall time.
 
 The report fits, per particle set and penalty: the log-log exponent of strength on size,
 its apparent 2D Weibull modulus (``-2 / exponent``) and Bazant's size-effect law
@@ -59,8 +59,9 @@ log = logging.getLogger(__name__)
 SIZES = (10.0, 25.0, 50.0, 100.0)
 #: The fixed element size (m).
 MESH_SIZE = 1e-3
-#: The penalties: name -> ``cohesive_penalty`` of :func:`fdem.compression_scene`.
-PENALTIES = {"table": "table", "alpha50": 50.0}
+#: The penalties: name -> ``cohesive_factor`` of :func:`fdem.compression_scene` (None:
+#: Table 1's kn).
+PENALTIES = {"table": None, "alpha50": 50.0}
 #: The group and the number of its particles crushed by default.
 GROUP = "Rd=0.7"
 PARTICLES = 20
@@ -118,9 +119,9 @@ def run_case(item) -> dict:
     try:
         scene = fdem.compression_scene(scaled_to_diameter(contour, size * 1e-3),
                                        mesh_size=MESH_SIZE, material=fdem.SANDSTONE,
-                                       cohesive_penalty=PENALTIES[penalty])
+                                       cohesive_factor=PENALTIES[penalty])
         result = fdem.run(scene)
-        energy = fdem.breakage.measures_of(result)["specific_fracture_energy"]
+        energy = fdem.post.breakage.measures_of(result)["specific_fracture_energy"]
         row.update(crushing_strength=result.crushing_strength,
                    brazilian_strength=result.brazilian_strength,
                    peak_force=result.peak_force, peak_is_fracture=result.peak_is_fracture,

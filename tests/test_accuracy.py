@@ -143,14 +143,15 @@ def test_resumed_study_runs_nothing_again(reduced, monkeypatch):
     assert [r["case_id"] for r in again] == [r["case_id"] for r in records]
 
 
-def test_a_cut_case_file_is_never_read(reduced, tmp_path):
-    """Case files are written to a temporary name and renamed: only complete files carry
-    the case's name."""
+def test_a_finished_study_keeps_its_records_in_one_pack(reduced):
+    """Case files are written to a temporary name and renamed while the study runs; once
+    it has finished they are one pack, a line per case, and no file or temporary is
+    left."""
     out, records = reduced
-    names = sorted(p.name for p in (out / "cases").iterdir())
-    assert all(name.endswith(".json") for name in names)
-    for name in names:
-        json.loads((out / "cases" / name).read_text())
+    assert not (out / "cases").exists()
+    lines = (out / "cases.jsonl").read_text().splitlines()
+    assert [json.loads(line)["name"] for line in lines] == [r["case_id"] for r in records]
+    assert not list(out.glob("*.tmp"))
 
 
 def test_pareto_front_of_known_points():
@@ -204,7 +205,7 @@ def test_group_spread_reports_the_unbiased_modulus():
     """The Weibull spread beside the mesh scatter uses the unbiased ML modulus (ASTM C1239
     practice), as the Table 2 report does: computed here from the committed Table 2 rows
     read with the csv module."""
-    table = Path(__file__).parents[1] / "docs" / "table2" / "results.csv"
+    table = Path(__file__).parents[1] / "docs" / "validation" / "table2" / "results.csv"
     with open(table) as f:
         rows = [r for r in csv.DictReader(f)
                 if r["group"] == "Rd=0.5" and r["peak_is_fracture"] == "True"]

@@ -27,7 +27,7 @@ import pytest
 
 import fdem
 import shapes
-from fdem import breakage
+from fdem.post import breakage
 from studies import breakage as sbk
 from studies import cli, fidelity, report, sweep, weibull
 from studies import strength_fractal as fractal
@@ -35,8 +35,9 @@ from studies import strength_fractal as fractal
 OURS = (fdem.FdemError, shapes.ShapesError)
 
 #: Modules whose ``__all__`` is the public surface tried here.
-MODULES = {"fdem": fdem, "shapes": shapes, "fdem.io": fdem.io, "fdem.plot": fdem.plot,
-           "fdem.fields": fdem.fields, "fdem.breakage": breakage, "studies.sweep": sweep,
+MODULES = {"fdem": fdem, "shapes": shapes, "fdem.io": fdem.io, "fdem.post.plot": fdem.post.plot,
+           "fdem.post.fields": fdem.post.fields, "fdem.post.breakage": breakage,
+           "fdem.post.snapshots": fdem.post.snapshots, "studies.sweep": sweep,
            "studies.weibull": weibull, "studies.breakage": sbk,
            "studies.report": report, "studies.strength_fractal": fractal,
            "studies.fidelity": fidelity}
@@ -49,7 +50,7 @@ RECORDS = {
     "fdem.TimeStep": "returned by Scene.time_step",
     "fdem.MeshQuality": "returned by TriMesh.quality",
     "fdem.Result": "returned by run and load_result (rows for its methods below)",
-    "fdem.breakage.BreakageRow": "returned by breakage_path",
+    "fdem.post.breakage.BreakageRow": "returned by breakage_path",
     "shapes.Indices": "returned by measure",
     "shapes.TargetGroup": "checked where it is used: the Sweep row",
     "shapes.Design": "a record of shapes.DESIGNS; a design is chosen by name (table2_groups)",
@@ -293,6 +294,9 @@ def rows(f) -> dict[str, list]:
             ("material", lambda: fdem.compression_scene(M, material="SANDSTONE")),
             ("mesh_options on a mesh", lambda: fdem.compression_scene(
                 M, mesh_options={"algorithm": "delaunay"})),
+            ("cohesive_factor 'table'", lambda: fdem.compression_scene(
+                M, cohesive_factor="table")),
+            ("cohesive_factor 0", lambda: fdem.compression_scene(M, cohesive_factor=0.0)),
         ],
         "fdem.Scene": [
             ("mesh a contour", lambda: fdem.Scene(mesh=C, solid=e, law=law,
@@ -347,6 +351,8 @@ def rows(f) -> dict[str, list]:
         "fdem.crush": [
             ("unknown option", lambda: fdem.crush(C, frixion=0.5)),
             ("a flat option of before the items", lambda: fdem.crush(C, friction=0.5)),
+            ("cohesive_penalty, now cohesive_factor",
+             lambda: fdem.crush(C, cohesive_penalty="table")),
             ("millimetres", lambda: fdem.crush(mm)),
             ("progress a number", lambda: fdem.crush(M, mesh_size=2.5e-3, progress=3,
                                                      stop=fdem.Stop(max_steps=1))),
@@ -374,7 +380,11 @@ def rows(f) -> dict[str, list]:
         "fdem.Result.save": [
             ("into a missing folder's file", lambda: R.save(f["good"]["result"] / "x.npz")),
         ],
-        # fdem.io, fdem.plot, fdem.fields
+        "fdem.post.snapshots.write_snapshots": [
+            ("a result without snapshots",
+             lambda: fdem.post.snapshots.write_snapshots(R, f["folder"] / "run.xdmf")),
+        ],
+        # fdem.io, fdem.post.plot, fdem.post.fields
         "fdem.io.read_mesh": _damaged_file_rows(f, "mesh", fdem.io.read_mesh),
         "fdem.io.read_mesh_with_data": _damaged_file_rows(f, "mesh",
                                                            fdem.io.read_mesh_with_data),
@@ -392,30 +402,30 @@ def rows(f) -> dict[str, list]:
             ("cell data nan shape", lambda: fdem.io.write_mesh(
                 f["folder"] / "m.vtu", M, cell_data={"s": np.zeros((2, 2, 2))})),
         ],
-        "fdem.plot.plot_crack_pattern": [
-            ("a contour", lambda: fdem.plot.plot_crack_pattern(C)),
-            ("snapshot without snapshots", lambda: fdem.plot.plot_crack_pattern(R,
+        "fdem.post.plot.plot_crack_pattern": [
+            ("a contour", lambda: fdem.post.plot.plot_crack_pattern(C)),
+            ("snapshot without snapshots", lambda: fdem.post.plot.plot_crack_pattern(R,
                                                                                snapshot=3)),
         ],
-        "fdem.plot.plot_force_displacement": [
-            ("a library", lambda: fdem.plot.plot_force_displacement(L)),
+        "fdem.post.plot.plot_force_displacement": [
+            ("a library", lambda: fdem.post.plot.plot_force_displacement(L)),
         ],
-        # fdem.breakage
-        "fdem.breakage.specific_energy": [
+        # fdem.post.breakage
+        "fdem.post.breakage.specific_energy": [
             ("density 0", lambda: breakage.specific_energy(1.0, 0.0, 1.0)),
             ("area nan", lambda: breakage.specific_energy(1.0, 2650.0, NAN)),
             ("density str", lambda: breakage.specific_energy(1.0, "2650", 1.0))],
-        "fdem.breakage.specific_energies": [
+        "fdem.post.breakage.specific_energies": [
             ("not a history", lambda: breakage.specific_energies([1, 2], 2650.0, 1.0)),
             ("sample out", lambda: breakage.specific_energies(R.history, 2650.0, 1.0,
                                                                10**6)),
             ("sample float", lambda: breakage.specific_energies(R.history, 2650.0, 1.0,
                                                                  1.5))],
-        "fdem.breakage.min_feret_width": [
+        "fdem.post.breakage.min_feret_width": [
             ("two points", lambda: breakage.min_feret_width([[0, 0], [1, 1]])),
             ("nan", lambda: breakage.min_feret_width([[0, 0], [1, NAN], [1, 1]])),
             ("3D", lambda: breakage.min_feret_width(np.zeros((4, 3))))],
-        "fdem.breakage.piece_sizes": [
+        "fdem.post.breakage.piece_sizes": [
             ("measure", lambda: breakage.piece_sizes(CM.points, CM.triangles,
                                                      np.zeros(CM.n_triangles, int), [1.0],
                                                      "sieve")),
@@ -425,36 +435,36 @@ def rows(f) -> dict[str, list]:
                 CM.points, CM.triangles, np.full(CM.n_triangles, 3), [1.0], "min_feret")),
             ("negative area", lambda: breakage.piece_sizes(
                 CM.points, CM.triangles, np.zeros(CM.n_triangles, int), [-1.0]))],
-        "fdem.breakage.parent_size": [
+        "fdem.post.breakage.parent_size": [
             ("index beyond", lambda: breakage.parent_size(CM.points, CM.triangles + 10**6)),
             ("float triangles", lambda: breakage.parent_size(CM.points, CM.triangles * 1.0)),
             ("measure", lambda: breakage.parent_size(CM.points, CM.triangles, "sieve"))],
-        "fdem.breakage.passing": [
+        "fdem.post.breakage.passing": [
             ("lengths differ", lambda: breakage.passing([1.0, 2.0], [1.0], 1.5)),
             ("no area", lambda: breakage.passing([1.0], [0.0], 1.5)),
             ("aperture nan", lambda: breakage.passing([1.0], [1.0], NAN)),
             ("size inf", lambda: breakage.passing([INF], [1.0], 1.0)),
             ("text", lambda: breakage.passing(["a"], [1.0], 1.0))],
-        "fdem.breakage.t_n": [
+        "fdem.post.breakage.t_n": [
             ("n 0", lambda: breakage.t_n([1.0], [1.0], 1.0, 0)),
             ("d0 negative", lambda: breakage.t_n([1.0], [1.0], -1.0, 10)),
             ("floor nan", lambda: breakage.t_n([1.0], [1.0], 1.0, 10, floor=NAN))],
-        "fdem.breakage.t_family": [
+        "fdem.post.breakage.t_family": [
             ("family 0", lambda: breakage.t_family([1.0], [1.0], 1.0, family=(10, 0))),
             ("floor -1", lambda: breakage.t_family([1.0], [1.0], 1.0, floor=-1.0))],
-        "fdem.breakage.perimeter": [
+        "fdem.post.breakage.perimeter": [
             ("3 columns", lambda: breakage.perimeter(np.zeros((4, 3)), CM.triangles,
                                                      CM.cohesive_lengths)),
             ("index beyond", lambda: breakage.perimeter(CM.points, CM.triangles + 10**6,
                                                         CM.cohesive_lengths))],
-        "fdem.breakage.new_surface": [
+        "fdem.post.breakage.new_surface": [
             ("short", lambda: breakage.new_surface(CM.cohesive_lengths, [True])),
             ("not boolean", lambda: breakage.new_surface(
                 CM.cohesive_lengths, np.zeros(CM.n_cohesive)))],
-        "fdem.breakage.specific_surface": [
+        "fdem.post.breakage.specific_surface": [
             ("perimeter 0", lambda: breakage.specific_surface(0.0, 0.0, 2650.0, 1.0)),
             ("new negative", lambda: breakage.specific_surface(1.0, -1.0, 2650.0, 1.0))],
-        "fdem.breakage.loading_stiffness": [
+        "fdem.post.breakage.loading_stiffness": [
             ("lengths differ", lambda: breakage.loading_stiffness([0, 1], [0, 1, 2], 1)),
             ("peak beyond", lambda: breakage.loading_stiffness([0, 1], [0, 1], 2)),
             ("peak float", lambda: breakage.loading_stiffness([0, 1], [0, 1], 1.0)),
@@ -462,12 +472,12 @@ def rows(f) -> dict[str, list]:
                                                                   0.5)),
             ("no force", lambda: breakage.loading_stiffness([0, 1], [0, 0], 1)),
             ("nan", lambda: breakage.loading_stiffness([0, NAN], [0, 1], 1))],
-        "fdem.breakage.breakage_path": [
+        "fdem.post.breakage.breakage_path": [
             ("not a result", lambda: breakage.breakage_path("result.npz")),
             ("sample out", lambda: breakage.breakage_path(R, samples=[10**6])),
             ("sample text", lambda: breakage.breakage_path(R, samples="0")),
             ("measure", lambda: breakage.breakage_path(R, measure="sieve"))],
-        "fdem.breakage.measures_of": [
+        "fdem.post.breakage.measures_of": [
             ("not a result", lambda: breakage.measures_of(None)),
             ("measure", lambda: breakage.measures_of(R, measure="sieve"))],
         # studies.breakage
@@ -503,6 +513,9 @@ def rows(f) -> dict[str, list]:
         "studies.breakage.size_effect_fit": [
             ("one size", lambda: sbk.size_effect_fit([0.05, 0.05], [1.0, 2.0])),
             ("strength 0", lambda: sbk.size_effect_fit([0.01, 0.05], [1.0, 0.0]))],
+        "studies.breakage.hazen_positions": [
+            ("n 0", lambda: sbk.hazen_positions(0)),
+            ("n float", lambda: sbk.hazen_positions(2.5))],
         "studies.breakage.size_grid": [
             ("ratio 1", lambda: sbk.size_grid(0.05, 8, ratio=1.0)),
             ("classes 0", lambda: sbk.size_grid(0.05, 0)),
@@ -541,9 +554,9 @@ def rows(f) -> dict[str, list]:
                                              n_classes=0)),
             ("diagonal", lambda: sbk.export(f["good"]["table"].parent, f["folder"] / "b",
                                             diagonal="x"))],
-        "fdem.fields.cauchy_stress": [
-            ("positions of another mesh", lambda: fdem.fields.cauchy_stress(C, scene)),
-            ("positions nan shape", lambda: fdem.fields.cauchy_stress(np.zeros((2, 3)),
+        "fdem.post.fields.cauchy_stress": [
+            ("positions of another mesh", lambda: fdem.post.fields.cauchy_stress(C, scene)),
+            ("positions nan shape", lambda: fdem.post.fields.cauchy_stress(np.zeros((2, 3)),
                                                                       scene)),
         ],
         # shapes

@@ -1,4 +1,4 @@
-"""Breakage measures (fdem.breakage) against closed forms and exact synthetic sets."""
+"""Breakage measures (fdem.post.breakage) against closed forms and exact synthetic sets."""
 
 import math
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem import breakage as bk
+from fdem.post import breakage as bk
 
 
 def test_a_kwh_per_tonne_is_3600_j_per_kg_and_doubling_the_density_halves_it():
@@ -85,7 +85,7 @@ def test_a_disc_split_along_a_diameter_has_specific_surface_ratio_1_plus_2_over_
     spokes = [(0, n - 1), (n // 2 - 1, n // 2)]
     failed = np.array([tuple(p) in spokes for p in pairs.tolist()])
     assert failed.sum() == 2
-    pieces = fdem.measures.fragments(cohesive, failed)
+    pieces = fdem.post.measures.fragments(cohesive, failed)
     assert pieces.n_pieces == 2
     np.testing.assert_allclose(pieces.areas, pieces.areas.sum() / 2, rtol=1e-12)
     p0 = bk.perimeter(cohesive.points, cohesive.triangles, cohesive.cohesive_lengths)

@@ -12,9 +12,10 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem.kernels.cohesive import cohesive_element, cohesive_energy, initial_state
-from fdem.kernels.cohesive import law_array as make_law_array
+from fdem.kernels.cohesive import cohesive_element, cohesive_energy
 from fdem.kernels.columns import DAMAGE, DN0, DS0, FAILED, G_I, G_II, ONSET
+from fdem.kernels.law import initial_state
+from fdem.kernels.law import law_array as make_law_array
 
 LAW = fdem.SANDSTONE.cohesive
 LENGTH = 1e-3

@@ -78,18 +78,18 @@ def test_fragments_at_any_sample_follow_from_the_failure_times(broken_small_disc
                              for i in range(len(h["time"]))])[0]
     crack = result.parting_crack()
     assert crack.found and crack.n_faces >= 2
-    assert crack == fdem.measures.separating_crack(
+    assert crack == fdem.post.measures.separating_crack(
         result.scene.mesh, times <= h["time"][parted], result.fragments_at(parted).labels)
     with pytest.raises(fdem.InvalidInputError, match="fraction"):
         result.parting_crack(0.6)
 
 
 def test_breakage_measures_of_the_broken_disc_follow_its_history(broken_small_disc):
-    """fdem.breakage on a run: the path's fragments are the history's, its energy the
+    """fdem.post.breakage on a run: the path's fragments are the history's, its energy the
     platen work over rho A, its surface only grows; sizes below three elements across
     (a 10 mm disc at 1 mm: t4 and finer) are NaN; the pieces' mass fractions sum to
     one."""
-    from fdem import breakage
+    from fdem.post import breakage
 
     result = broken_small_disc
     h, scene = result.history, result.scene
@@ -175,7 +175,7 @@ def test_brazilian_disc_breaks_from_its_peak_within_the_energy_balance(jaws):
     two parts of at least 0.1 on the machine of 553bd1f, and on another machine the same
     trajectories (bfa7d1a) end in 0.993 and 0.005; there, two round-offs of the contact
     kernel move the Mohr-Coulomb disc's parting crack from 5.2 degrees and 8.1 mm to
-    16.4 degrees and 9.8 mm off the axis (``docs/measurements.md``). What holds: a
+    16.4 degrees and 9.8 mm off the axis (``docs/validation/measurements.md``). What holds: a
     fracture peak, cracks growing past it, the energy balance, the overlap, the contact
     arc."""
     first, result = jaws
@@ -290,10 +290,10 @@ def test_disc_between_flat_platens_overlaps_less_than_5_percent_at_the_default_c
     """With crack faces held by the platens, corners of the crushed zone over a platen are
     squeezed into their neighbours: the former contact (``fragment_penalty`` 1, no corner
     term) lets them sink past 5 % of h, the defaults (2 and 2, chosen over the crushing
-    pilot, ``docs/stability/crushing``) hold the deepest overlap of any kind below it,
+    pilot, ``docs/validation/stability/crushing``) hold the deepest overlap of any kind below it,
     at the same peak, and the disc still splits in two."""
     assert (flat.scene.contact.face_factor, flat.scene.contact.corner_factor) == (
-        fdem.scene.FRAGMENT_PENALTY, fdem.scene.CORNER_PENALTY) == (2.0, 2.0)
+        fdem.scene.FACE_FACTOR, fdem.scene.CORNER_FACTOR) == (2.0, 2.0)
     soft = fdem.crush(_disc(RADIUS), mesh_size=H, platens=fdem.Platens(friction=0.0),
                       loading=fdem.Loading(speed=0.1),
                       contact=fdem.FragmentContact(face_factor=1.0, corner_factor=0.0))

@@ -8,7 +8,7 @@ platen friction 0.5 and ``AdaptiveLoading(fast=0.3, onset=0.5, post_peak=0.3, se
 it stopped with ``InstabilityError`` at step 161,630 on its way to 10 % strain: a chip
 folded over a neighbour it shared one corner with, out of contact because the corner's
 copies stayed together, until they parted with the whole overlap inside
-(``docs/stability``). The full run is in the crushing-phase family (``python -m
+(``docs/validation/stability``). The full run is in the crushing-phase family (``python -m
 studies crushing-phase``); here it runs at 1 m/s after the peak to 3 % strain, where the
 faces that failures free already met the platens (they passed through them before they
 had platen contact).

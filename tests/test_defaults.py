@@ -71,7 +71,7 @@ def test_the_default_speed_is_within_2_percent_of_a_run_three_times_slower():
     20 mm disc on the default 1 mm mesh: the first major peak at the default speed lies
     within 2 % of the one at a third of it. Between frictionless platens, the defaults
     before platen friction 0.5, the same pair differs by 5.8 % (99.9 against 106.1 kN/m):
-    which face fails first decides that peak (``docs/accuracy/defaults/defaults.md``)."""
+    which face fails first decides that peak (``docs/validation/accuracy/defaults/defaults.md``)."""
     disc = shapes.disc(0.02)
     default = fdem.crush(disc)
     slower = fdem.crush(disc, loading=fdem.Loading(speed=fdem.DEFAULTS["loading.speed"] / 3.0))

@@ -3,7 +3,7 @@
 ``tests/data/result_v2.npz``: a 10 mm disc on a 2 mm mesh to 3 % platen strain;
 ``tests/data/library_v1.npz``: ``shapes.generate_library(0.75, 0.7, 0.002, 2,
 tolerance=0.05, seed=3)``; ``tests/data/results_v1.csv``: the header and first three
-rows of ``docs/table2/results.csv``, a sweep table written before the scene's items.
+rows of ``docs/validation/table2/results.csv``, a sweep table written before the scene's items.
 The values below are those they were written with.
 """
 
@@ -51,6 +51,8 @@ def test_a_results_table_of_before_the_items_reads_with_its_columns_moved(tmp_pa
     # solver.friction, solver.platen_speed, solver.fragment_penalty: the items' fields
     assert (row["platens.friction"], row["loading.speed"], row["contact.face_factor"]) == (
         0.5, 0.03, 1.0)
+    # solver.cohesive_penalty "table" (the material's kn) is a cohesive_factor of None
+    assert row["solver.cohesive_factor"] is None
     # solver.stop, a table: the stop's fields
     assert (row["stop.strain"], row["stop.post_peak"], row["stop.max_steps"]) == (
         0.05, 0.5, None)
@@ -59,6 +61,7 @@ def test_a_results_table_of_before_the_items_reads_with_its_columns_moved(tmp_pa
     assert options["stop"] == fdem.Stop(strain=0.05, post_peak=0.5)
     assert options["platens"] == fdem.Platens(friction=0.5)
     assert options["material"] is fdem.SANDSTONE
+    assert options["cohesive_factor"] is None
     # read, not resumed: a sweep does not append rows of another layout to it
     folder = tmp_path / "old"
     folder.mkdir()

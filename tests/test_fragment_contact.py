@@ -9,15 +9,9 @@ import pytest
 
 import fdem
 from fdem.kernels.columns import N_PAIR, OFFSET
-from fdem.kernels.fragment_contact import (
-    candidate_pairs,
-    edge_in_triangle,
-    fragment_contact,
-    overlap_energy,
-    shared_copies,
-    spring_energy,
-    vertex_depth,
-)
+from fdem.kernels.fragment_contact import fragment_contact, spring_energy
+from fdem.kernels.overlap import edge_in_triangle, overlap_energy, vertex_depth
+from fdem.kernels.search import candidate_pairs, shared_copies
 from fdem.scene import CORNER_COMPRESSION
 
 TRIANGLE = np.array([[0.0, 0.0], [1.0e-3, 0.1e-3], [0.3e-3, 0.9e-3]])
@@ -634,7 +628,7 @@ def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
 
 def _failed_element():
     """One failed cohesive element between node pairs (0, 1) and (2, 3), weight 0.5 mm."""
-    from fdem.kernels.cohesive import initial_state
+    from fdem.kernels.law import initial_state
 
     state = initial_state(1)
     state[0, 5] = 1.0   # damage
@@ -672,7 +666,7 @@ def test_failed_pair_forces_are_the_exact_gradient_of_its_faded_penalty(slip):
     pair stores (1 - W(|d|)) w kn dn^2 / 2, and the forces (fade and the rotation of the
     element's frame included) are minus its gradient by central differences; the kernel
     equals the loop-by-loop reference (matrix chain rule) in forces and energy."""
-    from fdem.kernels.cohesive import law_array
+    from fdem.kernels.law import law_array
 
     faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
     x = np.array([[0.0, 0.0], [1e-3, 0.0], [0.0, 0.0], [1e-3, 0.0]])
@@ -690,7 +684,8 @@ def test_failed_pair_of_crossing_faces_fades_out_with_its_midline():
     and the forces, H's own included, are minus the gradient of the stored energy; the
     kernel equals the naive reference. The same element with its faces further crossed
     (the midline below a quarter of the length) stores and exerts nothing."""
-    from fdem.kernels.cohesive import cohesive_energy, law_array, midline_guard
+    from fdem.kernels.cohesive import cohesive_energy, midline_guard
+    from fdem.kernels.law import law_array
 
     faded = law_array(fdem.SANDSTONE.cohesive, WINDOW)
     element = _failed_element()
@@ -831,8 +826,9 @@ def test_a_closed_crack_sliding_under_load_dissipates_mu_n_times_the_slip():
     force rises along ks to mu N and stays there, the work done on it equals the energy it
     stores plus its friction dissipation, and past the elastic part the dissipation grows
     by mu N per unit slip."""
-    from fdem.kernels.cohesive import cohesive_element, cohesive_energy, initial_state, law_array
+    from fdem.kernels.cohesive import cohesive_element, cohesive_energy
     from fdem.kernels.columns import DAMAGE, FAILED, W_F
+    from fdem.kernels.law import initial_state, law_array
 
     mu = 0.5
     law = law_array(fdem.SANDSTONE.cohesive, friction=mu)

@@ -194,7 +194,7 @@ def _options(parser: argparse.ArgumentParser):
 
 
 @pytest.mark.parametrize("module", ["cli", "bench.solver", "verification.accuracy",
-                                    "verification.stability"])
+                                    "verification.stability.run"])
 def test_every_cli_option_has_a_help_text_with_its_default(module):
     import importlib
 

@@ -19,14 +19,8 @@ import pytest
 import fdem
 import shapes
 from fdem import SANDSTONE
-from fdem.kernels.cohesive import (
-    cohesive_element,
-    cohesive_energy,
-    failed_face_gaps,
-    initial_state,
-    law_array,
-    onset_measure,
-)
+from fdem.kernels.account import energies
+from fdem.kernels.cohesive import cohesive_element, cohesive_energy, failed_face_gaps, onset_measure
 from fdem.kernels.columns import (
     CLOCK_COLUMNS,
     ENERGY_COLUMNS,
@@ -37,7 +31,6 @@ from fdem.kernels.columns import (
     PLATEN_COLUMNS,
     STATE_COLUMNS,
 )
-from fdem.kernels.fragment_contact import shared_copies
 from fdem.kernels.groups import (
     Assembly,
     Cohesive,
@@ -47,10 +40,12 @@ from fdem.kernels.groups import (
     Platens,
     Solid,
 )
+from fdem.kernels.law import initial_state, law_array
 from fdem.kernels.platen import platen_contact, platen_energy
-from fdem.kernels.step import advance, energies
+from fdem.kernels.search import shared_copies
+from fdem.kernels.step import advance
 from fdem.kernels.triangle import reference_gradients, triangle_internal_force, triangle_jacobian
-from fdem.solver import _State
+from fdem.solver import State
 
 RTOL = 1e-12
 RADIUS = 1e-3  # a 2 mm particle
@@ -895,7 +890,7 @@ def system(square):
                                    loading=fdem.Loading(speed=0.1),
                                    contact=fdem.FragmentContact(friction=0.4),
                                    damping=fdem.Damping(ratio=0.05))
-    s = _State(scene)
+    s = State(scene)
     n = scene.n_nodes
     centre = s.x.mean(axis=0)
     x = centre + (s.x - centre) @ rotation(0.5 * np.pi + 1e-4).T
@@ -1078,7 +1073,7 @@ def test_advance_does_not_depend_on_the_node_numbering(square):
     for mesh in (square, renumbered(square, order)):
         scene = fdem.compression_scene(mesh, mesh_size=SIZE, platens=fdem.Platens(friction=0.3),
                                        loading=fdem.Loading(speed=0.1))
-        state = _State(scene)
+        state = State(scene)
         status, done = state.advance(scene, 50_000, scene.time_step.dt, True)
         assert status == 1  # ran to its first failed element
         states.append(state)

@@ -35,7 +35,7 @@ def test_speed_change_is_an_affine_kick_whose_work_is_the_kinetic_change(disc_me
     energy to the external work, so the balance error does not move."""
     scene = fdem.compression_scene(disc_mesh, mesh_size=1e-3, stop=fdem.Stop(strain=1e-3),
                                    loading=fdem.Loading(speed=0.3))
-    state = solver._State(scene)
+    state = solver.State(scene)
     dt = scene.time_step.dt
     state.dt = dt
     state.advance(scene, 200, dt, False)
@@ -61,7 +61,7 @@ def test_speed_change_is_an_affine_kick_whose_work_is_the_kinetic_change(disc_me
 def test_onset_measure_is_the_quads_measure_of_the_most_loaded_element():
     """Two triangles joined by one element: opening it by ``dn`` and sliding it by ``ds``
     gives ``(kn dn / tn0)^2 + (ks ds / ts0)^2``; after onset the measure is 1."""
-    from fdem.kernels.cohesive import law_array
+    from fdem.kernels.law import law_array
 
     law = ROCK.cohesive
     side_a = np.array([[0, 1]])

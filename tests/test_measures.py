@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem.measures import first_major_peak, fragments
+from fdem.post.measures import first_major_peak, fragments
 
 
 def _ramp_peak_drop(n=600, peak_at=300, peak=1.0):
@@ -138,7 +138,7 @@ def test_a_peak_without_a_crack_is_not_a_fracture_peak():
 def test_projection_of_the_intact_mesh_has_the_contours_dimension():
     """The union of a disc's triangles rasterises like its contour (same pixel rule)."""
     import shapes
-    from fdem.measures import projection_dimension, rasterize_triangles
+    from fdem.post.measures import projection_dimension, rasterize_triangles
     from shapes.fractal import rasterize
 
     theta = np.linspace(0.0, 2.0 * np.pi, 512, endpoint=False)
@@ -156,7 +156,7 @@ def test_projection_of_the_intact_mesh_has_the_contours_dimension():
 def test_broken_projection_shows_the_gap_between_fragments():
     """The two halves of a square pulled apart (own nodes per triangle): the gap empties
     pixels, and the dimension of the split projection is below that of the closed one."""
-    from fdem.measures import projection_dimension, rasterize_triangles
+    from fdem.post.measures import projection_dimension, rasterize_triangles
 
     square = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=float) * 1e-2
     mesh = fdem.insert_cohesive(fdem.mesh_contour(square, 1e-3))

@@ -42,7 +42,7 @@ def test_stress_of_a_uniform_stretch_is_hookes_law():
                                    loading=fdem.Loading(speed=0.1))
     strain = 1e-4
     positions = scene.points * np.array([1.0, 1.0 + strain])
-    stress = fdem.fields.cauchy_stress(positions, scene)
+    stress = fdem.post.fields.cauchy_stress(positions, scene)
     solid = scene.solid
     np.testing.assert_allclose(stress[:, 1], (solid.lame_lambda + 2 * solid.shear_modulus)
                                * strain, rtol=2e-4)
@@ -56,10 +56,10 @@ def test_figures_are_written(tmp_path, crushed):
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
-    figure = fdem.plot.plot_crack_pattern(crushed)
+    figure = fdem.post.plot.plot_crack_pattern(crushed)
     assert isinstance(figure, Figure)  # every plot_* function returns its Figure
     figure.savefig(tmp_path / "cracks.png")
-    figure = fdem.plot.plot_force_displacement(crushed)
+    figure = fdem.post.plot.plot_force_displacement(crushed)
     assert isinstance(figure, Figure)
     figure.savefig(tmp_path / "force.png")
     assert (tmp_path / "cracks.png").stat().st_size > 1000

@@ -144,13 +144,13 @@ def test_the_tangential_factor_reaches_the_kernel_the_step_the_sweep_and_the_fil
     stick spring is ``factor kp``, the stable step's x rows carry it, the energy balance
     closes with it, and a sweep file and a result file carry it through."""
     from fdem.kernels.columns import KP, KT
-    from fdem.solver import _State
+    from fdem.solver import State
     from studies import sweep
 
     soft = fdem.Platens(friction=0.5, tangential_factor=0.25)
     scene = fdem.compression_scene(small_disc, mesh_size=0.25e-3, stop=fdem.Stop(strain=0.01),
                                    platens=soft, loading=fdem.Loading(speed=0.1))
-    platen = _State(scene).platen
+    platen = State(scene).platen
     assert platen[KT] == 0.25 * platen[KP] == 0.25 * scene.platens.stiffness
     rows = fdem.timestep.platen_rows(scene, scene.contact_nodes, scene.contact_weights)
     nodes = scene.contact_nodes
@@ -266,7 +266,7 @@ def test_stiffness_loss_of_table1_penalty_is_reported():
     one_d = [1.0 / (1.0 + ROCK.solid.E / (ROCK.cohesive.kn * h)) for h in (2e-3, 1e-3, 0.5e-3)]
     for ratio, estimate in zip(ratios, one_d, strict=True):
         assert 0.3 * estimate < ratio < estimate
-    objective = fdem.compression_scene(disc, mesh_size=1e-3, cohesive_penalty=50.0,
+    objective = fdem.compression_scene(disc, mesh_size=1e-3, cohesive_factor=50.0,
                                        loading=fdem.Loading(speed=0.1))
     assert objective.stiffness_ratio > 0.9
     assert objective.time_step.limit < fdem.compression_scene(disc, mesh_size=1e-3,

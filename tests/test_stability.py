@@ -101,8 +101,8 @@ def test_the_remeshed_1_m_particle_is_another_mesh_with_its_ratio_reported(suite
     noise; it is reported, not held to 1 % (it fell either side of 1 % on two gmsh
     builds at this coarse mesh)."""
     small, large = stability.PAIR_DIAMETERS
-    own = stability._mesh("disc", large, large / REDUCED.pair_ratio)
-    scaled = stability._mesh("disc", small, small / REDUCED.pair_ratio)
+    own = stability.case_mesh("disc", large, large / REDUCED.pair_ratio)
+    scaled = stability.case_mesh("disc", small, small / REDUCED.pair_ratio)
     assert not (own.triangles.shape == scaled.triangles.shape
                 and np.allclose(own.points, scaled.points * (large / small)))
     row = suite["size_scaled_1m_remeshed"]
@@ -143,7 +143,7 @@ def test_inadmissible_law_is_refused_at_construction():
 
 
 def test_time_step_above_the_limit_is_refused_unless_forced(suite):
-    call = stability._disc_call(REDUCED)
+    call = stability.disc_call(REDUCED)
     options = from_flat_options(call.options)
     limit = fdem.compression_scene(call.particle, **options).time_step.limit
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit.*force_dt"):

@@ -117,6 +117,8 @@ def test_table2_file_is_the_table2_command():
     ("[solver]\nfriction = 0.5\n", r"solver.friction: 'friction' is now 'friction' of the "
                                    r"\[platens\] table \(platens.friction\)"),
     ("[solver]\nplaten_speed = 0.1\n", r"'platen_speed' is now 'speed' of the \[loading\]"),
+    ("[solver]\ncohesive_penalty = 'table'\n", r"'cohesive_penalty' is now 'cohesive_factor' "
+                                               r"of \[solver\].*left out for the material's kn"),
     ("[platens]\nfriction = 'high'\n", r"platens.friction must be a number, got 'high' "
                                        r"\(string\)"),
     ("[platens]\nfriction = [0.0, true]\n", r"platens.friction\[1\] must be a number, got True"),

@@ -1,92 +1,28 @@
-"""Seed 003 cohesive law on 4-node zero-thickness elements (numba kernels).
+"""Seed 003's cohesive law on 4-node zero-thickness elements (numba kernels).
 
-State of element ``k`` is the row ``state[k]`` with the columns named below; the law's
-constants are the array made by :func:`law_array`.
+State of element ``k`` is the row ``state[k]`` with the columns of
+:mod:`fdem.kernels.columns`; the law's constants are the array made by
+:func:`fdem.kernels.law.law_array`, and the law at a point is :mod:`fdem.kernels.law`.
 
 Notes
 -----
-Kinematics (co-rotational, so a rotating crack face carries no spurious opening): the
-element frame follows the current mid-line, ``t = (m_b - m_a) / |m_b - m_a|`` with
-``m_a, m_b`` the midpoints of the two node pairs, and ``n = (t_y, -t_x)`` (from side A
-into side B). At each node pair ``p`` the separation ``d_p = x_pB - x_pA`` has the normal
-and shear parts ``dn_p = d_p . n`` and ``ds_p = d_p . t``. The element is integrated at
-its two node pairs with weights ``w = L_0 / 2`` (Newton-Cotes), which avoids the
-traction oscillations of Gauss points in explicit runs; the damage is one value per
-element, driven by the mid-element separation ``(d_a + d_b) / 2``. The forces are
-``-dE/dx`` of the stored energy at fixed damage, the frame's rotation included
-(:func:`_intact_forces`): with ``kn != ks`` the pair forces alone are not parallel to
-the separations, and their net torque would do work on a spinning fragment. Before onset
-the frame's share is left out (second order in the separations, which are below the
-onset separation there; bounded in :func:`_intact_forces`).
-
-Law (seed 003):
-
-- onset by QUADS (eq 3): ``(<kn dn> / tn0)^2 + (ks ds / ts)^2 >= 1`` with the shear
-  strength ``ts = ts0 + mu_i kn <-dn>`` (``mu_i`` the law's ``shear_friction``, 0 in
-  seed 003). The onset separations ``dn0, ds0`` of eqs 5-6 are the components on the
-  actual loading path at onset: the crossing point is projected back onto the surface
-  along the current direction (in compression the first term is 0, so the projected
-  ``ds0`` is ``ts / ks``), so onset happens on the QUADS surface;
-- after onset, the largest separations ``dn_max = max <dn>``, ``ds_max = max |ds|``
-  are tracked and ``D_x = dxf (dx_max - dx0) / (dx_max (dxf - dx0))`` for
-  ``dx_max > dx0`` (0 otherwise, 1 beyond ``dxf``), ``dnf = 2 GIc / tn0``,
-  ``dsf = 2 GIIc / ts0`` (eqs 5-8); ``D = min(1, sqrt(D_n^2 + D_s^2))`` (eq 4), never
-  decreasing (irreversible). A mode whose onset component is zero (pure-mode onset of
-  the other mode, to round-off: below 1e-9 of its pure-mode onset separation) is
-  absent and keeps ``D_x = 0``; the damage of a pure-mode onset then grows with that
-  mode alone.
-
-  Eqs 5-6 read this way are discontinuous at pure mode: for a small onset component
-  ``dx0 << dxf``, ``D_x = 1 - dx0 / dx_max`` approximately, so on a proportional path
-  with any shear at all ``D_s`` is close to ``D_n`` and ``D`` close to ``sqrt(2) D_n``,
-  and the element fails far before ``dnf``. Without the absent-mode rule eqs 5-6 give
-  ``D_s = 1`` from the first round-off shear after a pure mode I onset;
-- tractions (eqs 9-10): ``tn = (1 - D) kn dn`` in tension, ``kn dn`` in compression
-  (no damage from compression), ``ts = (1 - D) ks ds``; unloading and reloading follow
-  the secant ``(1 - D) k`` back to the origin;
-- dissipation (the choice where the paper is silent): the free energy per unit length is
-  ``psi = (1 - D) (Y_I + Y_II) + kn <-dn>^2 / 2`` with ``Y_I = kn <dn>^2 / 2`` and
-  ``Y_II = ks ds^2 / 2`` (averaged over the two node pairs), so the dissipation is
-  ``dG_I = Y_I dD`` and ``dG_II = Y_II dD`` (trapezoidal in D over a step; Y is stored
-  from the onset on, and the onset step's trapezoid starts from its own Y). These are the
-  G_I and G_II of eq 11; the element fails when
-  ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1`` or ``D = 1``. Failing by eq 11 before
-  ``D = 1`` removes the elastic energy ``(1 - D) Y`` the element still holds: it is added
-  to G_I and G_II (by mode) at failure, so the fracture columns are the energy the
-  failures took out of the particle;
-- ``mixed_mode="effective"`` (the option of :class:`fdem.CohesiveLaw`) replaces eqs 4-6
-  by the effective-separation law of Abaqus COH2D4 (Camanho and Davila 2002), the
-  implementation seed 003 ran: ``dm = sqrt(<dn>^2 + ds^2)``, onset on the QUADS
-  ellipse as above, mixed-mode final separation from the power-law criterion with the
-  mode mix of the onset (:func:`_effective_onset`), and
-  ``D = dmf (dm_max - dm0) / (dm_max (dmf - dm0))``. On a proportional path it
-  dissipates ``G_c`` of eq 11 exactly. State columns: ``dn0`` holds ``dm0``, ``ds0``
-  holds ``dmf``, ``dn_max`` holds ``dm_max``;
-- a failed element carries no tension and no shear; its compression penalty stays on each
-  of its two node pairs, so the faces it joined push apart when they close and the force
-  is continuous when the face frees. With fragment contact the penalty of a pair fades
-  out as the pair's separation ``|d|`` grows through the handover window ``(s0, s1)``
-  while fragment contact between the two triangles fades in with the same weight
-  (:func:`fdem.kernels.fragment_contact.handover`): the energy stays continuous. The
-  penalty also fades out, over ``0.5 L_0 > |m| > 0.25 L_0`` of the midline's length
-  (factor ``H``, :func:`midline_guard`), once the faces cross: the frame follows the
-  midline, which vanishes when the faces have turned over each other, and a pair still
-  inside its window would read its separation in a frame turned by any angle (a failed
-  element whose pairs had parted by 1.1 and 0.26 mm shrank its midline to 2e-6 of its
-  length; the frame flipped and the pair read a compression with a frame-rotation
-  factor ``ds / (2 |m|)`` of 5000: a node went from 4 m/s to 2e5 m/s in one step). Faces
-  that face each other keep ``|m|`` near ``L_0`` and ``H = 1``;
-- friction between fragments (law column ``friction``, ``mu > 0``): each node pair of a
-  failed element also stores ``w ks (ds - p)^2 / 2`` (faded by the same ``1 - W``), with
-  ``p`` the pair's slip (set to ``ds`` at failure, so the tangential force starts from
-  zero). After each update ``p`` is returned onto the Coulomb cone
-  ``ks |ds - p| <= mu kn <-dn>`` (an open pair slides freely), and the plastic work
-  ``(1 - W) w mu kn <-dn> |dp|`` is the friction dissipation (column ``W_f``, per
-  element). It is the work of the capped force over the slip: with the stored energy it
-  balances the work the explicit update does with the pair's forces to second order in
-  the step (the energy the return would take out of the trial spring,
-  ``ks (ds - p)^2 / 2`` minus its capped value, exceeds it by ``ks dp^2 / 2`` a step,
-  which the update never did as work).
+Co-rotational frame on the current mid-line, ``t = (m_b - m_a) / |m_b - m_a|``,
+``n = (t_y, -t_x)``; at node pair ``p`` the separation ``d_p = x_pB - x_pA`` has
+``dn_p = d_p . n``, ``ds_p = d_p . t``. Integrated at the two node pairs with ``w = L_0 /
+2`` (Newton-Cotes); one damage value per element, driven by ``(d_a + d_b) / 2``, with
+``D = min(1, sqrt(D_n^2 + D_s^2))`` (eq 4), irreversible. Tractions (eqs 9-10):
+``tn = (1 - D) kn dn`` in tension, ``kn dn`` in compression, ``ts = (1 - D) ks ds``. The
+forces are ``-dE/dx`` of the stored energy at fixed damage, the frame's rotation
+included past onset (:func:`_intact_forces`). Dissipation ``dG_I = Y_I dD``,
+``dG_II = Y_II dD`` with ``Y_I = kn <dn>^2 / 2``, ``Y_II = ks ds^2 / 2`` (trapezoidal in D
+over a step); failure by eq 11, ``(G_I / GIc)^p + (G_II / GIIc)^p >= 1``, or ``D = 1``,
+the elastic energy left ``(1 - D) Y`` added to G_I and G_II. A failed element keeps its
+compression penalty on its node pairs, faded out by ``1 - W`` (the handover weight of
+:func:`fdem.kernels.fragment_contact.handover`) and by the midline guard ``H``
+(:func:`midline_guard`); with friction each pair stores ``w ks (ds - p)^2 / 2``, the
+slip ``p`` returned onto ``ks |ds - p| <= mu kn <-dn>`` with the plastic work
+``(1 - W) w mu kn <-dn> |dp|`` dissipated. The derivation and the readings of eqs 4-6:
+``docs/theory.md``, *The cohesive law and its readings*.
 """
 
 from __future__ import annotations
@@ -118,7 +54,6 @@ from .columns import (
     KS,
     KS_TS0,
     MU_KN_TS0,
-    N_STATE,
     ONSET,
     POWER,
     SLIP_A,
@@ -130,78 +65,10 @@ from .columns import (
     Y_II,
 )
 from .fragment_contact import handover
+from .law import ABSENT, effective_onset, mode_damage, quads
 
 __all__ = ["cohesive_block", "cohesive_element", "cohesive_elements",
-           "cohesive_energy", "failed_face_gaps", "law_array", "midline_guard",
-           "onset_measure", "quads"]
-
-
-# Onset component, relative to the pure-mode onset separation, below which a mode counts
-# as absent from the onset (pure-mode loading up to round-off).
-ABSENT = 1e-9
-
-
-
-def law_array(law, handover: tuple[float, ...] = (math.inf, math.inf),
-              friction: float = 0.0) -> np.ndarray:
-    """The law's constants in the order the kernels read them, the handover windows
-    ``(s0, s1)`` over which a failed pair's compression penalty hands over to fragment
-    contact (infinite without fragment contact: the penalty stays) and ``(c0, c1)`` of
-    the contact between triangles that share one corner only (``(s0, s1)`` if not given),
-    and the Coulomb coefficient between fragments. ``MU_KN_TS0`` is
-    ``shear_friction kn / ts0``: the shear strength over ts0 is ``1 + MU_KN_TS0 <-dn>``."""
-    window = tuple(handover) if len(handover) == 4 else (*handover, *handover)
-    return np.array([law.kn, law.ks, law.tn0, law.ts0, law.delta_nf, law.delta_sf,
-                     law.GIc, law.GIIc, law.power, float(law.mixed_mode == "effective"),
-                     law.kn / law.tn0, law.ks / law.ts0, window[0], window[1], friction,
-                     window[2], window[3], law.shear_friction * law.kn / law.ts0],
-                    dtype=np.float64)
-
-
-def initial_state(n: int) -> np.ndarray:
-    """Undamaged state of ``n`` elements."""
-    return np.zeros((n, N_STATE), dtype=np.float64)
-
-
-@kernel
-def quads(dn, ds, kn_tn0, ks_ts0, mu_kn_ts0):
-    """QUADS measure of eq 3 at the separation ``(dn, ds)``,
-    ``(kn <dn> / tn0)^2 + (ks ds / (ts0 (1 + MU_KN_TS0 <-dn>)))^2`` (the Mohr-Coulomb
-    shear strength of ``shear_friction``; with 0 it is the measure of seed 003 to the
-    bit). The law's columns come as scalars so that the block pass can keep them out of
-    its loop."""
-    # squared with ** as before the friction term existed: shear * shear would let the
-    # compiler fuse it into the sum (fma) and change the measure's last bit
-    shear = ks_ts0 * abs(ds) / (1.0 + mu_kn_ts0 * max(-dn, 0.0))
-    return (kn_tn0 * max(dn, 0.0)) ** 2 + shear ** 2
-
-
-@kernel
-def mode_damage(d_max, d0, df):
-    """Linear-softening damage of one mode, eqs 5-6; 0 for a mode absent at onset."""
-    if d0 <= 0.0 or d_max <= d0:
-        return 0.0
-    if d_max >= df:
-        return 1.0
-    return df * (d_max - d0) / (d_max * (df - d0))
-
-
-@kernel
-def _effective_onset(dn0, ds0, kn, ks, g_ic, g_iic, p):
-    """Effective onset and final separations of the power-law mixed-mode law.
-
-    ``dm0 = |(dn0, ds0)|``; with the onset energy fractions ``m_I = kn dn0^2 / e``,
-    ``m_II = ks ds0^2 / e`` (``e = kn dn0^2 + ks ds0^2``) the mixed-mode toughness is
-    ``G_c = ((m_I / GIc)^p + (m_II / GIIc)^p)^(-1/p)`` and ``dmf = 2 G_c dm0 / e``, so
-    that the triangle under the effective traction-separation curve is ``G_c``.
-    """
-    e_i = kn * dn0 * dn0
-    e_ii = ks * ds0 * ds0
-    energy = e_i + e_ii
-    toughness = ((e_i / energy / g_ic) ** p + (e_ii / energy / g_iic) ** p) ** (-1.0 / p)
-    dm0 = math.sqrt(dn0 * dn0 + ds0 * ds0)
-    # an inadmissible mix (checked in Python for the law) would fail at once
-    return dm0, max(2.0 * toughness * dm0 / energy, dm0 * (1.0 + 1e-12))
+           "cohesive_energy", "failed_face_gaps", "midline_guard", "onset_measure"]
 
 
 @kernel
@@ -392,7 +259,7 @@ def _update_element(k, x, side_a, side_b, weights, law, state, out, base, stride
                 dn0 = dn_pos * r
                 ds0 = ds_abs * r
                 if law[EFFECTIVE] != 0.0:
-                    state[k, DN0], state[k, DS0] = _effective_onset(
+                    state[k, DN0], state[k, DS0] = effective_onset(
                         dn0, ds0, kn, ks, law[GIC], law[GIIC], law[POWER])
                     state[k, DN_MAX] = math.sqrt(dn_pos * dn_pos + ds_abs * ds_abs)
                 else:

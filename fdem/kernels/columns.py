@@ -31,7 +31,7 @@ STATE_COLUMNS = ("onset", "dn0", "ds0", "dn_max", "ds_max", "damage", "G_I", "G_
  W_F) = range(14)
 N_STATE = 14
 
-#: The cohesive law's constants (:func:`fdem.kernels.cohesive.law_array`).
+#: The cohesive law's constants (:func:`fdem.kernels.law.law_array`).
 LAW_COLUMNS = ("kn", "ks", "tn0", "ts0", "dnf", "dsf", "GIc", "GIIc", "power", "effective",
                "kn_tn0", "ks_ts0", "edge_window_0", "edge_window_1", "friction",
                "corner_window_0", "corner_window_1", "mu_kn_ts0")

@@ -9,7 +9,7 @@ penetrates by the nearer of its face and its side, ``g = min(g_face, half_width 
 x_c|)``, and is pushed out through that one. The side matters once fragments hang over a
 platen's edge: with the face alone, a node that had passed below the face beyond the
 edge would come back within it at its full depth, its spring's energy appearing in one
-step (``docs/stability/crushing``); with the side it meets the block from zero. The
+step (``docs/validation/stability/crushing``); with the side it meets the block from zero. The
 sides are frictionless: a face's tangential spring that a node takes onto a side lets
 go, and its energy counts as friction dissipation. Curved jaws (``jaw_radius > 0``, the
 ISRM Brazilian arrangement): concave circular arcs of radius ``R_j`` wrapped around the

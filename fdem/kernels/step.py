@@ -8,39 +8,20 @@ Velocity Verlet (central difference) with the lumped mass ``m_i``:
     a_{n+1} = (f_coh + f_c - f_int - f_damp)(x_{n+1}) / m,
     v_{n+1} = v_{n+1/2} + dt/2 a_{n+1}.
 
-Damping is mass-proportional, ``f_damp,i = alpha m_i (v_{n+1/2,i} - v_ref,i)``, on the
-velocity relative to a reference: with ``tau = 0`` the affine field of the platens
-``v_aff = (0, -speed (y - y_b) / (y_t - y_b))``; with ``tau > 0`` each node's own running
-mean velocity ``v_ref += (v_{n+1/2} - v_ref) dt / tau`` (kept in ``reference``), which a
-steady quasi-static velocity field follows, so that damping resists vibration, not the
-compression, even where the particle does not deform affinely. Its work (positive when
-it dissipates) is accumulated per node as
-the trapezoid ``(f_damp,n + f_damp,n+1) . (x_{n+1} - x_n) / 2``, which is the work the
-leapfrog update does with it, so the balance with the leapfrog kinetic energy closes to
-round-off for a linear system (signed: the affine reference field may also feed energy).
-It is summed by force, not by drift: the force of step n+1 does
-``f_damp,n+1 . (v_{n+1/2} + v_{n+3/2}) dt / 2`` over the drifts on either side of it, and
-only the force of a call's last step is stored (``damping_force``, ``-f_damp``, for the
-first drift of the next call), which keeps one (2, n) array out of every step.
+Damping is mass-proportional, ``f_damp,i = alpha m_i (v_{n+1/2,i} - v_ref,i)``, relative
+to the platens' affine field (``tau = 0``) or to each node's running mean
+``v_ref += (v_{n+1/2} - v_ref) dt / tau``; its work is the trapezoid
+``(f_damp,n + f_damp,n+1) . (x_{n+1} - x_n) / 2``, the work the leapfrog update does with
+it, summed by force (only a call's last damping force is stored, for the next call's
+first drift).
 
-Every element writes the forces acting on its nodes into its own rows of one buffer
-(2, rows), component-major: corner ``a`` of triangle ``t`` (of ``m``) in row ``a m + t``,
-node ``r`` of cohesive element ``k`` (of ``n_k``) in row ``R_c + r n_k + k``, platen
-contact ``j`` in row ``R_p + j``; each node then sums its rows from a fixed-width int32
-table (:attr:`fdem.Scene.force_table`, padded with the buffer's last row, which stays
-zero). A cohesive element before onset writes only its rows r = 0, 1 (side A): its
-side-B nodes read them negated, which is exact for its pair forces
-(:mod:`fdem.kernels.cohesive`); past onset it writes all four. No two threads write the
-same row, so the parallel assembly is race-free and the sums are in a fixed order:
-results do not depend on the number of threads.
-
-The arrays a step streams are kept few and small, because the step is bound by memory
-traffic: the cost per element rises by half from a 2 mm to a 0.5 mm disc, and the 1 mm
-disc streams about 2.0 MB (2.7 MB before these choices) against the 2 MB L2 cache of a
-core here. The damping force is not stored each step, the side-B rows of cohesive
-elements before onset are not written (writing them costs 20-25 % of the step), the
-inverse mass is one row when no degree of freedom is fixed, and the cohesive node indices
-are int32.
+Every element writes the forces on its nodes into its own rows of one (2, rows) buffer
+(triangle corner ``a`` of ``t`` in row ``a m + t``, cohesive node ``r`` of ``k`` in
+``R_c + r n_k + k``, platen contact ``j`` in ``R_p + j``), and each node sums its rows
+from a fixed-width table (:attr:`fdem.Scene.force_table`); a cohesive element before
+onset writes side A only, which side B reads negated. No two threads write one row, so
+the assembly is race-free and the results do not depend on the number of threads.
+``docs/theory.md``, *Time integration, damping and the force buffer*.
 """
 
 from __future__ import annotations
@@ -51,28 +32,19 @@ import numpy as np
 from numba import get_thread_id, prange
 
 from ..config import driver, kernel, outlined
-from .cohesive import cohesive_block, cohesive_energy, failed_face_gaps
+from .cohesive import cohesive_block
 from .columns import (
-    CORNER0,
-    CORNER1,
-    DAMAGE,
-    ENERGY_COLUMNS,
-    FADE0,
-    FADE1,
     FAILED,
     FORCE_BOTTOM,
     FORCE_TOP,
     FRAGMENT_DEPTH,
     FRAGMENT_SLIDING,
     FRICTION,
-    G_I,
-    G_II,
     IMPULSE_BOTTOM,
     IMPULSE_TOP,
     ONSET,
     SPEED,
     TIME,
-    W_F,
     WORK,
     Y_BOTTOM,
     Y_TOP,
@@ -80,14 +52,13 @@ from .columns import (
 )
 from .fragment_contact import (
     fragment_contact,
-    fragment_energy,
-    moved_beyond,
-    spring_energy,
 )
-from .platen import platen_contact, platen_energy
-from .triangle import corner_major, triangle_block, triangle_forces, triangle_jacobian
+from .law import handover_windows
+from .platen import platen_contact
+from .search import moved_beyond
+from .triangle import corner_major, triangle_block
 
-__all__ = ["advance", "energies"]
+__all__ = ["advance"]
 
 #: Elements per block of the parallel loops (one kernel call per block).
 BLOCK = 256
@@ -96,12 +67,6 @@ BLOCK = 256
 #: or fragment contact, whose free faces then change), the state is not finite, a
 #: fragment-contact node moved beyond half the skin of the candidate list.
 OK, FAILURE_EVENT, NOT_FINITE, REBUILD = 0, 1, 2, 3
-
-
-@kernel
-def _window(law):
-    """The handover windows ``(s0, s1, c0, c1)`` of the law array."""
-    return np.array([law[FADE0], law[FADE1], law[CORNER0], law[CORNER1]])
 
 
 @outlined
@@ -357,7 +322,7 @@ def advance(n_steps, dt, clock, nodes, solid, cohesive, platens, damping, assemb
     for k in range(n_cohesive):
         if state[k, ONSET] != 0.0 or state[k, FAILED] != 0.0:
             active[k] = 1
-    window = _window(law)
+    window = handover_windows(law)
     _point_cohesive_rows(side_b, state, slot_table, n_resisting)
     # (n, 2) views of the component-major arrays for the kernels that index by node
     nodes_x = xc.T
@@ -484,95 +449,3 @@ def advance(n_steps, dt, clock, nodes, solid, cohesive, platens, damping, assemb
             status = NOT_FINITE
             break
     return status, done
-
-
-@kernel
-def energies(nodes, dt, solid, cohesive, platens, damping, contact, clock):
-    """The energy account of the current state (J per unit thickness), in a fixed order;
-    the arguments are those of :func:`advance` (:mod:`fdem.kernels.groups`).
-
-    Returns an array ordered as :data:`ENERGY_COLUMNS`. ``kinetic_shadow`` is
-    ``-dt^2/8 sum m |a|^2``: added to the kinetic energy it gives the leapfrog kinetic
-    energy ``m v_{n-1/2} . v_{n+1/2} / 2``, with which the central-difference scheme
-    conserves energy exactly for a linear system (so the balance measures physics, not the
-    scheme's bounded oscillation of ``m v_n^2 / 2``). The fracture energies are
-    ``sum_k L_k G_k``, the last entries are the smallest triangle Jacobian, the deepest
-    platen penetration, the number of failed elements and the largest damage, the
-    half-widths of the platen contacts; ``fragment_contact`` is the energy of the
-    fragment-contact ``pairs`` (:func:`fdem.kernels.fragment_contact.fragment_energy`)
-    and of the tangential springs in their state rows ``pair_state``
-    (:func:`fdem.kernels.fragment_contact.spring_energy`),
-    ``failed_overlap`` the deepest overlap of the faces of a failed cohesive element that
-    face each other and that its compression penalty alone holds (closer than the
-    handover window's start, where fragment contact, which measures its own, is off),
-    ``failed_slip`` their largest tangential slip over the reference face length,
-    ``fragment_friction`` the energy friction between fragments dissipated: on the faces
-    of failed elements (state column ``W_f``) and between contact pairs (the clock's
-    ``fragment_sliding``).
-    """
-    x, v, a, mass, _ = nodes
-    triangles, gradients, areas, lam, mu = solid
-    side_a, side_b, weights, law, state = cohesive
-    contact_nodes, contact_weights, contact_offsets, platen, friction_state, friction_work = \
-        platens
-    damping_work = damping.work
-    pairs, copies, contact_stiffness, pair_state = (contact.pairs, contact.copies,
-                                                    contact.stiffness, contact.state)
-    y_top = clock[Y_TOP]
-    sliding = clock[FRAGMENT_SLIDING]
-    result = np.zeros(len(ENERGY_COLUMNS))
-    scratch = np.empty((3, 2))
-    kinetic = 0.0
-    shadow = 0.0
-    for i in range(len(x)):
-        kinetic += 0.5 * mass[i] * (v[i, 0] * v[i, 0] + v[i, 1] * v[i, 1])
-        shadow -= 0.125 * dt * dt * mass[i] * (a[i, 0] * a[i, 0] + a[i, 1] * a[i, 1])
-    strain = 0.0
-    min_jacobian = np.inf
-    for t in range(len(triangles)):
-        strain += triangle_forces(t, t + 1, x, triangles, gradients, areas, lam, mu, scratch,
-                                  -3 * t)
-        min_jacobian = min(min_jacobian, triangle_jacobian(t, x, triangles, gradients))
-    cohesive = 0.0
-    fracture_i = 0.0
-    fracture_ii = 0.0
-    sliding_faces = 0.0
-    n_failed = 0
-    max_damage = 0.0
-    for k in range(len(side_a)):
-        cohesive += cohesive_energy(k, x, side_a, side_b, weights, law, state)
-        fracture_i += 2.0 * weights[k] * state[k, G_I]
-        fracture_ii += 2.0 * weights[k] * state[k, G_II]
-        sliding_faces += state[k, W_F]
-        if state[k, FAILED] != 0.0:
-            n_failed += 1
-        max_damage = max(max_damage, state[k, DAMAGE])
-    damping = 0.0
-    for i in range(len(x)):
-        damping += damping_work[i]
-    contact, deepest, half_top, half_bottom = platen_energy(
-        x, y_top, contact_nodes, contact_weights, contact_offsets, platen, friction_state)
-    friction = 0.0
-    for j in range(len(friction_work)):
-        friction += friction_work[j]
-    result[0] = kinetic
-    result[1] = shadow
-    result[2] = strain
-    result[3] = cohesive
-    result[4] = fracture_i
-    result[5] = fracture_ii
-    result[6] = damping
-    result[7] = contact
-    result[8] = friction
-    result[9] = min_jacobian
-    result[10] = deepest
-    result[11] = n_failed
-    result[12] = max_damage
-    result[13] = half_top
-    result[14] = half_bottom
-    result[15] = (fragment_energy(x, pairs, triangles, copies, contact_stiffness,
-                                  _window(law), pair_state)
-                  + spring_energy(pair_state))
-    result[16], result[17] = failed_face_gaps(x, side_a, side_b, weights, state, law[FADE0])
-    result[18] = sliding_faces + sliding
-    return result

@@ -11,12 +11,12 @@
 
 from .builder import MESH_SIZE_RANGE, compression_scene, from_flat_options
 from .items import (
-    CORNER_PENALTY,
+    CORNER_FACTOR,
     DAMPING,
     DAMPING_WARNING,
     DEFAULT_STOP,
     DEFAULTS,
-    FRAGMENT_PENALTY,
+    FACE_FACTOR,
     ITEMS,
     MAX_HISTORY_POINTS,
     MESH_SIZE,
@@ -39,8 +39,8 @@ from .items import (
 from .scene import CORNER_COMPRESSION, Scene
 
 __all__ = [
-    "CORNER_COMPRESSION", "CORNER_PENALTY", "DAMPING", "DAMPING_WARNING", "DEFAULTS",
-    "DEFAULT_STOP", "FRAGMENT_PENALTY", "ITEMS", "MAX_HISTORY_POINTS", "MESH_SIZE",
+    "CORNER_COMPRESSION", "CORNER_FACTOR", "DAMPING", "DAMPING_WARNING", "DEFAULTS",
+    "DEFAULT_STOP", "FACE_FACTOR", "ITEMS", "MAX_HISTORY_POINTS", "MESH_SIZE",
     "MESH_SIZE_RANGE", "OUTPUTS", "PLATEN_FRICTION", "PLATEN_SPEED", "PLATEN_WIDTH",
     "RENAMED", "SAFETY", "Damping", "FragmentContact", "Item", "Loading", "Numerics",
     "Platens", "Recording", "Scene", "Stop", "compression_scene", "from_flat_options",

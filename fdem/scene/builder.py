@@ -29,11 +29,14 @@ def from_flat_options(options) -> dict:
     """Keywords of :func:`compression_scene` from options named the flat way of format 2
     result files, older sweep files and the studies' case records (:data:`RENAMED`):
     ``{"friction": 0.2, "mesh_size": 1e-3}`` gives ``{"platens": Platens(friction=0.2),
-    "mesh_size": 1e-3}``. An item given whole is kept, and the flat names of it are
-    applied to it."""
+    "mesh_size": 1e-3}``, and ``cohesive_penalty`` ("table" or alpha) is
+    ``cohesive_factor`` (None or alpha). An item given whole is kept, and the flat names
+    of it are applied to it."""
     out, fields = {}, {}
     for name, value in options.items():
-        if name in RENAMED:
+        if name == "cohesive_penalty":
+            out["cohesive_factor"] = None if value == "table" else value
+        elif name in RENAMED:
             key, field_name = RENAMED[name]
             fields.setdefault(key, {})[field_name] = value
         else:
@@ -90,7 +93,7 @@ def compression_scene(
     numerics: Numerics | None = None,
     recording: Recording | None = None,
     cohesive: bool = True,
-    cohesive_penalty: str | float = "table",
+    cohesive_factor: float | None = None,
     elastic_zone: float = 0.0,
     mesh_options: dict | None = None,
 ) -> Scene:
@@ -113,9 +116,10 @@ def compression_scene(
         with its defaults. A platen stiffness left unset becomes ``E / ((1 - nu^2) h)``.
     cohesive : bool
         A cohesive element on every internal edge (False: an intact elastic body).
-    cohesive_penalty : "table" or float
-        "table" keeps the material's kn and ks (seed 003's Table 1); a number ``alpha`` sets
-        the mesh-objective ``kn = alpha E / h``, ks in the material's ratio.
+    cohesive_factor : float, optional
+        None (the default) keeps the material's kn and ks (seed 003's Table 1); a factor
+        ``alpha`` sets the mesh-objective ``kn = alpha E / h``, ks in the material's
+        ratio.
     elastic_zone : float
         See :class:`Scene`.
     mesh_options : dict, optional
@@ -126,8 +130,9 @@ def compression_scene(
                                 f"{type(material).__name__}")
     if not isinstance(cohesive, bool | np.bool_):
         raise InvalidInputError(f"cohesive must be True or False, got {cohesive!r}")
-    penalty = None if cohesive_penalty == "table" else _finite(
-        "cohesive_penalty ('table' or a factor alpha)", cohesive_penalty, positive=True)
+    factor = None if cohesive_factor is None else _finite(
+        "cohesive_factor (None or a factor alpha of kn = alpha E / h)", cohesive_factor,
+        positive=True)
     if isinstance(particle, TriMesh | CohesiveMesh):
         if mesh_options:
             raise InvalidInputError("mesh_options apply to a contour; the particle is a mesh "
@@ -141,8 +146,8 @@ def compression_scene(
         tri = mesh_contour(particle, h, **(mesh_options or {}))
         mesh = insert_cohesive(tri) if cohesive else tri
     law = material.cohesive
-    if penalty is not None:
-        law = law.mesh_objective(material.solid.E, h, penalty)
+    if factor is not None:
+        law = law.mesh_objective(material.solid.E, h, factor)
     platens = Platens() if platens is None else platens
     if isinstance(platens, Platens) and platens.stiffness is None:
         platens = platens.replace(stiffness=material.solid.plane_strain_modulus / h)
@@ -153,4 +158,4 @@ def compression_scene(
     return Scene(
         mesh=mesh, solid=material.solid, law=law if isinstance(mesh, CohesiveMesh) else None,
         platens=platens, stop=stop, elastic_zone=elastic_zone,
-        info={"mesh_size": h, "cohesive_penalty": cohesive_penalty}, **given)
+        info={"mesh_size": h, "cohesive_factor": cohesive_factor}, **given)

@@ -39,9 +39,9 @@ __all__ = ["DEFAULTS", "ITEMS", "RENAMED", "Damping", "FragmentContact", "Item",
 OUTPUTS = frozenset({"final_state", "snapshots"})
 #: Default factors of the fragment-contact penalty and of its corner term
 #: (:class:`FragmentContact`): the cheapest pair that held every pilot run's deepest
-#: overlap below 5 % of h (``docs/stability/crushing``).
-FRAGMENT_PENALTY = 2.0
-CORNER_PENALTY = 2.0
+#: overlap below 5 % of h (``docs/validation/stability/crushing``).
+FACE_FACTOR = 2.0
+CORNER_FACTOR = 2.0
 #: Default width of the flat platens, in widths of the particle (:attr:`Platens.width`).
 PLATEN_WIDTH = 2.0
 #: Most history samples a run may keep (each sample holds some 30 numbers).
@@ -49,12 +49,12 @@ MAX_HISTORY_POINTS = 1_000_000
 #: Fraction of critical damping above which a scene warns: over-critical damping turns
 #: the test into a viscous one.
 DAMPING_WARNING = 1.0
-#: Default top platen speed (m/s): ``docs/accuracy/defaults/defaults.md``
+#: Default top platen speed (m/s): ``docs/validation/accuracy/defaults/defaults.md``
 #: (``python -m studies defaults``) compares it with converged slower references.
 PLATEN_SPEED = 0.03
 #: Default Coulomb friction of the platens: between frictionless platens irregular
 #: particles tip over, the force peaking and falling without a crack
-#: (``docs/accuracy/defaults/defaults.md``).
+#: (``docs/validation/accuracy/defaults/defaults.md``).
 PLATEN_FRICTION = 0.5
 #: Default fraction of critical damping, the setting of the accuracy study's references.
 DAMPING = 0.1
@@ -78,7 +78,7 @@ class Stop(Item):
         Time steps.
     post_peak : float, optional
         End once the (smoothed) mean platen force has fallen to this fraction of the first
-        major peak after it (:func:`fdem.measures.first_major_peak`); below 0.8, since the
+        major peak after it (:func:`fdem.post.measures.first_major_peak`); below 0.8, since the
         peak itself is marked by a 20 % drop.
     """
 
@@ -260,14 +260,14 @@ class FragmentContact(Item):
         compression, ``sigma / kn``, and is widened where the cohesive penalty is soft
         (:attr:`Scene.handover`).
 
-    The defaults and every candidate measured: ``docs/stability/crushing``.
+    The defaults and every candidate measured: ``docs/validation/stability/crushing``.
     """
 
     key: ClassVar[str] = "contact"
     on: bool = option(True, "bool")
     friction: float = option(0.0, "float")
-    face_factor: float = option(FRAGMENT_PENALTY, "float")
-    corner_factor: float = option(CORNER_PENALTY, "float")
+    face_factor: float = option(FACE_FACTOR, "float")
+    corner_factor: float = option(CORNER_FACTOR, "float")
     edge_window: tuple[float, float] = option((0.2, 0.5), "pair")
     corner_window: tuple[float, float] = option((0.02, 0.1), "pair")
 
@@ -291,6 +291,43 @@ class FragmentContact(Item):
                                         f"0 < s0 < s1 (in mean edge lengths), got "
                                         f"{getattr(self, name)!r}")
             self._set(name, window)
+
+    def face_stiffness(self, kn: float, edge_heights: np.ndarray) -> np.ndarray:
+        """``k_t = f kn hbar_t / 2`` per triangle (Pa), ``hbar_t`` the mean of the
+        reference distances ``edge_heights`` (m, 3) from its edges to its centroid: with
+        ``f = 1`` a straight face pressed into equilateral triangles meets the normal
+        penalty ``kn`` of the cohesive elements (``docs/theory.md``, *Fragment contact*)."""
+        return self.face_factor * 0.5 * kn * edge_heights.mean(axis=1)
+
+    def time_step_rows(self, n_nodes: int, triangles: np.ndarray, edge_lengths: np.ndarray,
+                       face_penalty: np.ndarray, corner_stiffness: np.ndarray) -> np.ndarray:
+        """(n, 2) row sums of the stiffness of fragment contact (:mod:`fdem.timestep`).
+
+        A face of length ``L`` pressed into a triangle of penalty ``p = k_t / h``
+        (``face_penalty``, per triangle) gives its node the row sum ``p L (1/3 + 1/6 +
+        1/2)`` (its own block, the other face node, the target's nodes), times at most
+        ``(1 + sqrt 2) / 2`` for one Cartesian row of a slanted face. Each node may press
+        both its edges into any triangle (the largest ``p``) and carry the reaction of
+        faces pressed into its own triangle (its ``p``).
+
+        The corner term ``k_v d^2 / 2`` (``corner_stiffness`` ``k_v`` per triangle) has the
+        Hessian ``k_v (G G^T + d dG/dx)`` with ``G = dd/dx`` over the corner and the
+        target's nodes. Near one edge ``G ~ n (1, -(1 - s), -s)`` and a row sums to
+        ``k_v |n_x| (|n_x| + |n_y|) 2 <= (1 + sqrt 2) k_v``; the curvature of the harmonic
+        depth adds a part that is negative where the depths to two edges are alike, and
+        the finite-difference Hessian's rows stay within ``(1 + sqrt 2) k_v`` wherever the
+        corner is (``tests/test_fragment_contact.py``). A node may sit in any triangle
+        (the largest ``k_v``) and carry the reaction of one node inside its own (its
+        ``k_v``)."""
+        # node c of a triangle touches edges c (c -> c+1) and c-1
+        tributary = edge_lengths + np.roll(edge_lengths, 1, axis=1)
+        per_node = 0.5 * (1.0 + math.sqrt(2.0)) * (face_penalty.max()
+                                                   + face_penalty[:, None]) * tributary
+        per_node += (1.0 + math.sqrt(2.0)) * (corner_stiffness.max()
+                                              + corner_stiffness[:, None])
+        rows = np.zeros((n_nodes, 2))
+        np.add.at(rows, triangles, np.repeat(per_node[:, :, None], 2, axis=2))
+        return rows
 
 
 @dataclass(frozen=True)
@@ -439,7 +476,11 @@ RENAMED = MappingProxyType({
 
 
 def renamed_hint(name: str) -> str:
-    """`` (now <item>.<field>)`` for a flat option name of :data:`RENAMED`, else ``""``."""
+    """`` (now <item>.<field>)`` for a flat option name of :data:`RENAMED` (and the new
+    name of the builder's ``cohesive_penalty``), else ``""``."""
+    if name == "cohesive_penalty":
+        return (" (it is now cohesive_factor=alpha of kn = alpha E / h; None, the default,"
+                " keeps the material's kn: what 'table' was)")
     if name not in RENAMED:
         return ""
     key, field_name = RENAMED[name]

@@ -78,7 +78,7 @@ class Scene(ForceLayout):
         particle's lowest or highest node (where the platens first touch) neither damage
         nor fail. 0 (the default) leaves every element to the law. A diagnostic, not in
         seed 003: a Brazilian split is valid only when it starts at the centre, and under
-        rigid jaws the seed 003 law cracks the contact zone first (docs/measurements.md).
+        rigid jaws the seed 003 law cracks the contact zone first (docs/validation/measurements.md).
         Adaptive loading watches the onset of damage, which an elastic zone changes: the
         two do not go together.
     fixed : (n, 2) bool array, optional
@@ -350,7 +350,7 @@ class Scene(ForceLayout):
         """``k_t = f kn hbar_t / 2`` per triangle (``f`` the
         :attr:`FragmentContact.face_factor`): with ``f = 1`` a straight face pressed into
         equilateral triangles meets the normal penalty ``kn`` of the cohesive elements."""
-        return self.contact.face_factor * 0.5 * self.law.kn * self._edge_heights.mean(axis=1)
+        return self.contact.face_stiffness(self.law.kn, self._edge_heights)
 
     @cached_property
     def fragment_vertex_stiffness(self) -> np.ndarray:

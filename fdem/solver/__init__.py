@@ -3,7 +3,7 @@
 Notes
 -----
 A failure ends a chunk of steps when the scene has fragment contact; the solver then
-rebuilds what the failure changed before the steps go on (:meth:`_State.rebuild_contact`):
+rebuilds what the failure changed before the steps go on (:meth:`State.rebuild_contact`):
 
 - the candidate pairs of fragment contact, with the clusters of nodes joined by intact
   elements: a pair sharing one corner whose fan has split between its triangles gets the
@@ -13,7 +13,7 @@ rebuilds what the failure changed before the steps go on (:meth:`_State.rebuild_
   (:func:`fdem.timestep.time_step_of`): the step falls if the limit does;
 - the pieces that have left the platens (wholly beyond their edges, clear of the others)
   are held at rest from then on, their kinetic energy a term of the balance
-  (:meth:`_State.eject`).
+  (:meth:`State.eject`).
 
 Every history sample records the fragments (their number, the pieces, the largest, the
 median size), the step, its limit and limiting term; each element's failure time is kept,
@@ -31,16 +31,16 @@ Examples
 >>> result.stop_reason, result.energy_balance_error < 0.01
 ('displacement', True)
 
-Modules: :mod:`~fdem.solver.state` (the arrays a run mutates and what happens to them
-between chunks of steps) and :mod:`~fdem.solver.driver` (:func:`run`, :func:`crush`).
+Modules: :mod:`~fdem.solver.state` (:class:`State`: the arrays a run mutates and what
+happens to them between chunks of steps; public for the verification studies and
+benchmarks that step the kernels beside the solver) and :mod:`~fdem.solver.driver`
+(:func:`run`, :func:`crush`).
 """
 
 from .driver import PEAK_IMBALANCE, crush, run
 
-# the state and the compile clock, for the verification studies and the tests that run
-# the kernels step by step beside the solver
+# the compile clock, for the tests of the progress report
 from .driver import _CompileClock as _CompileClock  # noqa: E402
-from .state import CLOSED_MARGIN
-from .state import _State as _State  # noqa: E402
+from .state import CLOSED_MARGIN, State
 
-__all__ = ["CLOSED_MARGIN", "PEAK_IMBALANCE", "crush", "run"]
+__all__ = ["CLOSED_MARGIN", "PEAK_IMBALANCE", "State", "crush", "run"]

@@ -27,10 +27,10 @@ from ..kernels.columns import (
 )
 from ..kernels.step import FAILURE_EVENT, NOT_FINITE, REBUILD
 from ..loading import APPROACH, PEAK, POST_PEAK, peak_search_start
-from ..measures import PEAK_WINDOW, first_major_peak
+from ..post.measures import PEAK_WINDOW, first_major_peak
 from ..result import HISTORY_COLUMNS, INTERNAL_COLUMNS, LIMITING_TERMS, Result
 from ..scene import Scene, compression_scene, renamed_hint
-from .state import _State
+from .state import State
 
 __all__ = ["PEAK_IMBALANCE", "crush", "run"]
 
@@ -44,7 +44,7 @@ _BALANCE_TERMS = ("strain", "cohesive_elastic", "fracture_I", "fracture_II", "da
 class _Snapshots:
     """States taken every ``scene.snapshot_strain`` of platen strain."""
 
-    def __init__(self, scene: Scene, state: _State) -> None:
+    def __init__(self, scene: Scene, state: State) -> None:
         self.scene, self.state = scene, state
         self.interval = scene.recording.snapshot_strain * scene.height
         self.next = 0.0
@@ -157,7 +157,7 @@ def _run(scene: Scene, progress, compiling: _CompileClock) -> Result:
     """:func:`run`; the time ``compiling`` counts is kept out of the wall time."""
     step = scene.time_step
     dt = step.dt
-    state = _State(scene)
+    state = State(scene)
     limit = scene.stop.displacement_limit(scene.height)
     max_steps = scene.stop.max_steps
     history = {name: [] for name in (*HISTORY_COLUMNS, *INTERNAL_COLUMNS)}

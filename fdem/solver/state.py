@@ -11,7 +11,8 @@ import numba
 import numpy as np
 
 from ..config import PARALLEL_MIN_ELEMENTS
-from ..kernels.cohesive import initial_state, law_array, onset_measure
+from ..kernels.account import energies
+from ..kernels.cohesive import onset_measure
 from ..kernels.columns import (
     CLOCK_COLUMNS,
     DN0,
@@ -33,12 +34,7 @@ from ..kernels.columns import (
     Y_TOP,
     Y_TOP0,
 )
-from ..kernels.fragment_contact import (
-    candidate_pairs,
-    fragment_energy,
-    pair_potentials,
-    shared_copies,
-)
+from ..kernels.fragment_contact import fragment_energy, pair_potentials
 from ..kernels.groups import (
     Assembly,
     Cohesive,
@@ -48,13 +44,15 @@ from ..kernels.groups import (
     Platens,
     Solid,
 )
+from ..kernels.law import initial_state, law_array
 from ..kernels.platen import penetrations, platen_energy
-from ..kernels.step import advance, energies
-from ..measures import scene_fragments
+from ..kernels.search import candidate_pairs, shared_copies
+from ..kernels.step import advance
+from ..post.measures import scene_fragments
 from ..scene import Scene
 from ..timestep import platen_rows, row_sums, time_step_of
 
-__all__ = ["CLOSED_MARGIN"]
+__all__ = ["CLOSED_MARGIN", "State"]
 
 logger = logging.getLogger("fdem.solver")
 
@@ -64,8 +62,12 @@ logger = logging.getLogger("fdem.solver")
 CLOSED_MARGIN = 1.2
 
 
-class _State:
-    """The arrays a run mutates, allocated once."""
+class State:
+    """The arrays a run of ``scene`` mutates, allocated once: positions, velocities and
+    accelerations, the cohesive state, the platen contacts, the fragment-contact pairs,
+    the clock and the energy account. :func:`fdem.run` owns one; the verification
+    studies and the benchmarks make their own to step the kernels beside it
+    (:meth:`advance`)."""
 
     def __init__(self, scene: Scene) -> None:
         self.x = np.array(scene.points, dtype=np.float64, order="C")
@@ -292,7 +294,7 @@ class _State:
                     scene.areas[leaving[labels]].sum() / scene.area, 1e3 * self.displacement)
 
     def pieces(self, scene: Scene, failed: np.ndarray):
-        """Fragments over the elements ``failed`` (:func:`fdem.measures.scene_fragments`),
+        """Fragments over the elements ``failed`` (:func:`fdem.post.measures.scene_fragments`),
         recomputed only when more have failed."""
         count = int(failed.sum())
         if self._pieces is None or count != self._pieces[0]:
@@ -413,6 +415,9 @@ class _State:
                                np.array(scene.handover), self.pair_state[pairs])
 
     def advance(self, scene: Scene, n_steps: int, dt: float, stop_on_failure: bool):
+        """Up to ``n_steps`` explicit steps of ``dt`` (:func:`fdem.kernels.step.advance`);
+        ``(status, steps done)``, the chunk ending early at a failure if
+        ``stop_on_failure``."""
         self.dt = dt
         if scene.n_triangles + scene.n_cohesive < PARALLEL_MIN_ELEMENTS:
             threads = numba.get_num_threads()

@@ -88,8 +88,8 @@ def main(argv: list[str] | None = None) -> int:
         for h in args.sizes:
             mesh = fdem.mesh_contour(shape, h)
             for penalty in args.penalties:
-                choice = "table" if penalty == "table" else float(penalty)
-                scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=choice,
+                factor = None if penalty == "table" else float(penalty)
+                scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_factor=factor,
                                                platens=fdem.Platens(kind=platens), **options)
                 intact, numpy_cost = baseline(scene, h, args.baseline_steps)
                 result = fdem.run(scene)

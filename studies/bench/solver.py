@@ -56,7 +56,7 @@ import fdem
 import shapes
 from fdem.kernels.step import advance
 from fdem.scene import from_flat_options
-from fdem.solver import _State
+from fdem.solver import State
 
 from ..verification.numpy_step import GATHERS, numpy_advance
 
@@ -96,11 +96,11 @@ def _load() -> str:
         return "load n/a"
 
 
-def _identical(s1: _State, s2: _State) -> bool:
+def _identical(s1: State, s2: State) -> bool:
     return all(np.array_equal(getattr(s1, name), getattr(s2, name)) for name in STATE_ARRAYS)
 
 
-def _differences(reference: _State, other: _State, start: np.ndarray) -> dict[str, float]:
+def _differences(reference: State, other: State, start: np.ndarray) -> dict[str, float]:
     """Largest differences of ``other`` from ``reference``, relative to scales of the motion."""
     dx = float(np.abs(other.x - reference.x).max())
     dv = float(np.abs(other.v - reference.v).max())
@@ -119,7 +119,7 @@ def time_numba(scene: fdem.Scene, n_steps: int, threads: int, repeats: int):
     best = math.inf
     try:
         for _ in range(repeats):
-            state = _State(scene)
+            state = State(scene)
             start = time.perf_counter()
             state.advance(scene, n_steps, dt, False)
             best = min(best, time.perf_counter() - start)
@@ -133,7 +133,7 @@ def time_numpy(scene: fdem.Scene, n_steps: int, repeats: int, gather: str = "csr
     dt = scene.time_step.dt
     best = math.inf
     for _ in range(repeats):
-        state = _State(scene)
+        state = State(scene)
         start = time.perf_counter()
         numpy_advance(state, scene, n_steps, dt, gather=gather)
         best = min(best, time.perf_counter() - start)
@@ -143,10 +143,10 @@ def time_numpy(scene: fdem.Scene, n_steps: int, repeats: int, gather: str = "csr
 def warm_up(scene: fdem.Scene) -> float:
     """Compile (or load from the cache) the numba drivers; return the time it took."""
     start = time.perf_counter()
-    state = _State(scene)
+    state = State(scene)
     state.advance(scene, 1, scene.time_step.dt, False)
     state.energies(scene)
-    numpy_advance(_State(scene), scene, 1, scene.time_step.dt)
+    numpy_advance(State(scene), scene, 1, scene.time_step.dt)
     return time.perf_counter() - start
 
 
@@ -178,10 +178,10 @@ def check_agreement(steps: int = 50, past_failure: int | None = 2000,
           f"friction 0.5 ({scene.n_triangles} triangles, {scene.n_cohesive} cohesive, "
           f"dt {dt:.3g} s)")
     print("  max|dx| relative to max|x| and to max|x - x0| (displacement), max|dv| / max|v|")
-    reference = _State(scene)
+    reference = State(scene)
     reference.advance(scene, steps, dt, False)
     for gather in GATHERS:
-        state = _State(scene)
+        state = State(scene)
         numpy_advance(state, scene, steps, dt, gather=gather)
         d = _differences(reference, state, scene.points)
         print(f"  {steps} steps, gather {gather:<6}: x {d['x']:.1e}, displacement "
@@ -193,14 +193,14 @@ def check_agreement(steps: int = 50, past_failure: int | None = 2000,
         scene = fdem.compression_scene(
             mesh, mesh_size=0.25e-3, **from_flat_options({"damping": 0.1, **options}))
         dt = scene.time_step.dt
-        status, first = _State(scene).advance(scene, 200_000, dt, True)
+        status, first = State(scene).advance(scene, 200_000, dt, True)
         if status != 1:
             print(f"  {label}: no failure within 200000 steps, no check past failure")
             continue
         n = first + past_failure
-        reference = _State(scene)
+        reference = State(scene)
         reference.advance(scene, n, dt, False)
-        state = _State(scene)
+        state = State(scene)
         start_time = time.perf_counter()
         numpy_advance(state, scene, n, dt)
         elapsed = time.perf_counter() - start_time
@@ -246,7 +246,7 @@ def bench_size(size: float, steps_at_reference: int, numpy_steps_at_reference: i
         print(f"  WARNING: {threads} threads are {parallel / serial:.0f} times slower than 1: "
               "another process is probably busy on these cores (oversubscribed barriers)")
     numpy_time, numpy_state = time_numpy(scene, n_numpy, numpy_repeats)
-    reference = _State(scene)
+    reference = State(scene)
     reference.advance(scene, n_numpy, step.dt, False)
     d = _differences(reference, numpy_state, scene.points)
     ns_numpy = 1e9 / (n_numpy * elements)
@@ -287,13 +287,14 @@ import json, time
 start = time.perf_counter()
 import numpy as np
 import fdem
-from fdem.kernels.step import advance, energies
-from fdem.solver import _State
+from fdem.kernels.account import energies
+from fdem.kernels.step import advance
+from fdem.solver import State
 imported = time.perf_counter()
 theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
 contour = 1e-3 * np.column_stack([np.cos(theta), np.sin(theta)])
 scene = fdem.compression_scene(contour, mesh_size=5e-4, damping=fdem.Damping(ratio=0.1))
-state = _State(scene)
+state = State(scene)
 dt = scene.time_step.dt
 built = time.perf_counter()
 state.advance(scene, 1, dt, False)

@@ -28,7 +28,7 @@ Every key is optional::
 
     [solver]                        # the keywords of fdem.compression_scene besides
     material = "SANDSTONE"          # its items: material (by name, a constant of fdem),
-    mesh_size = 1e-3                # mesh_size, cohesive, cohesive_penalty,
+    mesh_size = 1e-3                # mesh_size, cohesive, cohesive_factor,
                                     # elastic_zone, mesh_options
 
     [platens]                       # one table per item of a scene (fdem.scene.ITEMS:

@@ -2,7 +2,7 @@
 
 A setting maps keys to canonical values (JSON-ready, what a results table records). The
 keys are the builder's own keywords (:data:`BUILDER`: ``material`` by name,
-``mesh_size``, ``cohesive``, ``cohesive_penalty``, ``elastic_zone``, ``mesh_options``)
+``mesh_size``, ``cohesive``, ``cohesive_factor``, ``elastic_zone``, ``mesh_options``)
 and ``<item>.<field>`` for every field of every item of a scene
 (:data:`fdem.scene.ITEMS`: ``platens.friction``, ``loading.speed``, ``stop.strain``
 ...). The kinds of value of an item's fields are the item's own
@@ -38,7 +38,7 @@ MATERIALS = {name: value for name, value in vars(fdem).items() if isinstance(val
 #: Keywords of :func:`fdem.compression_scene` besides its items -> the kinds they take.
 BUILDER: dict[str, tuple[str, ...]] = {
     "material": ("Rock",), "mesh_size": ("float",), "cohesive": ("bool",),
-    "cohesive_penalty": ("str", "float"), "elastic_zone": ("float",),
+    "cohesive_factor": ("float", "None"), "elastic_zone": ("float",),
     "mesh_options": ("dict", "None"),
 }
 _ITEMS = {item.key: item for item in ITEMS}
@@ -142,6 +142,10 @@ def unknown_key(key: str, where: str) -> fdem.InvalidInputError:
         return fdem.InvalidInputError(
             f"{where}: {flat!r} is now {name!r} of the [{item}] table ({item}.{name}); a "
             "sweep file has one table per item of a scene (fdem.scene.ITEMS)")
+    if flat == "cohesive_penalty":
+        return fdem.InvalidInputError(
+            f"{where}: 'cohesive_penalty' is now 'cohesive_factor' of [solver]: a factor "
+            "alpha of kn = alpha E / h, or left out for the material's kn (what 'table' was)")
     if flat == "stop":
         return fdem.InvalidInputError(
             f"{where}: the stop is now a table of its own, [stop], with the fields of "

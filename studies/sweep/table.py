@@ -88,8 +88,11 @@ def _legacy(have: list[str]) -> bool:
 
 def _upgraded_column(column: str) -> str:
     """This version's column of a column of a table before the items: a flat
-    ``solver.<option>`` is its item's field (:data:`fdem.scene.RENAMED`)."""
+    ``solver.<option>`` is its item's field (:data:`fdem.scene.RENAMED`), and
+    ``solver.cohesive_penalty`` is ``solver.cohesive_factor``."""
     flat = column.removeprefix("solver.") if column.startswith("solver.") else None
+    if flat == "cohesive_penalty":
+        return "solver.cohesive_factor"
     return ".".join(RENAMED[flat]) if flat in RENAMED else column
 
 
@@ -102,6 +105,9 @@ def _upgraded_cells(have: list[str], cells: list[str]) -> dict[str, str]:
         if column == "solver.stop":
             stop = json.loads(cell) if cell else {}
             out.update({f"stop.{name}": _cell(value) for name, value in stop.items()})
+        elif column == "solver.cohesive_penalty":
+            # "table" (the material's kn) is a factor of None
+            out[_upgraded_column(column)] = "" if cell == "table" else cell
         else:
             out[_upgraded_column(column)] = cell
     return out

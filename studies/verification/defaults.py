@@ -44,7 +44,7 @@ import numpy as np
 
 import fdem
 
-from ..cases import perturbed_mesh, read_cases, run_cases
+from ..cases import done_cases, perturbed_mesh, read_cases, run_cases
 from .accuracy import particle_contour
 
 log = logging.getLogger(__name__)
@@ -172,7 +172,8 @@ def run_study(out, cases, workers: int = 2) -> list[dict]:
     cases = list(cases)
     while True:
         ids = {c.case_id for c in cases}
-        missing = [c for c in cases if not (out / "cases" / f"{c.case_id}.json").exists()]
+        done = done_cases(out / "cases")
+        missing = [c for c in cases if c.case_id not in done]
         contours = {p: contour_of(p, out / "libraries") for p in {c.particle for c in missing}}
         # the cases with a record are skipped: they need no contour
         run_cases(out / "cases", [(c.case_id, (c, contours.get(c.particle))) for c in cases],
@@ -402,7 +403,7 @@ def _show(value) -> str:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m studies defaults", description=__doc__,
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", type=Path, default=Path("docs/accuracy/defaults"))
+    p.add_argument("--out", type=Path, default=Path("docs/validation/accuracy/defaults"))
     p.add_argument("--workers", type=int, default=2)
     p.add_argument("--questions", nargs="+", choices=("friction", "speed"),
                    default=["friction", "speed"])

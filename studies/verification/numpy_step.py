@@ -2,7 +2,7 @@
 
 It is the baseline of :mod:`studies.bench.solver`: the same velocity-Verlet step, written
 with whole-array numpy operations instead of numba loops, mutating the arrays of the same
-``fdem.solver._State`` object, so both run side by side in one process and can be
+``fdem.solver.State`` object, so both run side by side in one process and can be
 compared step for step.
 
 Every formula follows the numba kernels term by term and in the same order of
@@ -29,12 +29,12 @@ Example
 -------
 >>> import numpy as np
 >>> import fdem
->>> from fdem.solver import _State
+>>> from fdem.solver import State
 >>> from studies.verification.numpy_step import numpy_advance
 >>> theta = np.linspace(0.0, 2.0 * np.pi, 200, endpoint=False)
 >>> scene = fdem.compression_scene(1e-3 * np.column_stack([np.cos(theta), np.sin(theta)]),
 ...                                mesh_size=5e-4, damping=fdem.Damping(ratio=0.1))
->>> state = _State(scene)
+>>> state = State(scene)
 >>> numpy_advance(state, scene, 10, scene.time_step.dt)
 (0, 10)
 """
@@ -45,7 +45,6 @@ import math
 
 import numpy as np
 
-from fdem.kernels.cohesive import ABSENT
 from fdem.kernels.columns import (
     DAMAGE,
     DN0,
@@ -83,6 +82,7 @@ from fdem.kernels.columns import (
     Y_TOP,
     Y_TOP0,
 )
+from fdem.kernels.law import ABSENT
 from fdem.kernels.step import FAILURE_EVENT, NOT_FINITE, OK
 
 __all__ = ["GATHERS", "numpy_advance", "numpy_advance_arrays"]
@@ -437,7 +437,7 @@ def numpy_advance_arrays(n_steps, dt, clock, x, v, a, mass, free, triangles, gra
 
 def numpy_advance(state, scene, n_steps: int, dt: float, stop_on_failure: bool = False,
                   gather: str = "csr"):
-    """Mirror of ``fdem.solver._State.advance`` on the numpy step; ``(status, steps_done)``."""
+    """Mirror of ``fdem.solver.State.advance`` on the numpy step; ``(status, steps_done)``."""
     state.dt = dt
     return numpy_advance_arrays(
         n_steps, dt, state.clock, state.x, state.v, state.a, scene.masses, scene.free,

@@ -31,7 +31,9 @@ def main(argv: list[str] | None = None) -> int:
         intact = fdem.compression_scene(mesh, mesh_size=h, cohesive=False,
                                         damping=fdem.Damping(ratio=0.0))
         for penalty in ["table", *args.alpha]:
-            scene = fdem.compression_scene(mesh, mesh_size=h, cohesive_penalty=penalty,
+            scene = fdem.compression_scene(mesh, mesh_size=h,
+                                           cohesive_factor=None if penalty == "table"
+                                           else penalty,
                                            damping=fdem.Damping(ratio=0.0))
             kn = scene.law.kn
             start = time.perf_counter()

@@ -29,9 +29,10 @@ wall time and peak-force error; the shared front (:func:`shared_front`) is that 
 worst error over the particles against their summed wall time.
 
 Every case is one JSON file in ``<out>/cases/`` written atomically when it finishes, so
-an interrupted study resumes where it stopped; ``accuracy.csv`` (one row per case with
-its errors), ``summary.md`` and the figures are written from them at the end (and by
-``--report-only``). Runs use local worker processes with numba on one thread each;
+an interrupted study resumes where it stopped; a finished one packs them into
+``<out>/cases.jsonl`` (:func:`studies.cases.pack_cases`); ``accuracy.csv`` (one row per
+case with its errors), ``summary.md`` and the figures are written from them at the end
+(and by ``--report-only``). Runs use local worker processes with numba on one thread each;
 wall times are those of ``fdem.run`` (not meshing or compiling), measured with the
 workers side by side.
 

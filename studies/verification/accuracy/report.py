@@ -300,9 +300,9 @@ def _parser(prog: str = "python -m studies accuracy") -> argparse.ArgumentParser
     p.add_argument("--families", nargs="+", help="only these families of cases (default all)")
     p.add_argument("--report-only", action="store_true", help="write the report from the "
                    "cases already run")
-    p.add_argument("--table2", type=Path, default=Path("docs/table2/results.csv"),
+    p.add_argument("--table2", type=Path, default=Path("docs/validation/table2/results.csv"),
                    help="Table 2 results for the group spread beside the mesh scatter "
-                        "(default docs/table2/results.csv)")
+                        "(default docs/validation/table2/results.csv)")
     return p
 
 

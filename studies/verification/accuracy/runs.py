@@ -14,7 +14,7 @@ import numpy as np
 import fdem
 import shapes
 
-from ...cases import perturbed_mesh, read_cases, run_cases
+from ...cases import done_cases, pack_cases, perturbed_mesh, read_cases, run_cases
 
 log = logging.getLogger("studies.verification.accuracy")
 
@@ -124,8 +124,8 @@ def run_setting(setting: Setting, contour: np.ndarray) -> dict:
     settle = loading_settle(setting.loading)
     loading = None if setting.loading is None else fdem.AdaptiveLoading(
         *setting.loading[:2], **({} if settle is None else {"settle": settle}))
-    penalty = setting.penalty if setting.penalty == "table" else float(setting.penalty)
-    result = fdem.crush(mesh, material, setting.mesh_size, cohesive_penalty=penalty,
+    factor = None if setting.penalty == "table" else float(setting.penalty)
+    result = fdem.crush(mesh, material, setting.mesh_size, cohesive_factor=factor,
                         platens=fdem.Platens(friction=FRICTION),
                         loading=fdem.Loading(speed=setting.platen_speed, adaptive=loading),
                         damping=fdem.Damping(ratio=setting.damping),
@@ -271,18 +271,22 @@ def run_study(out, size: str = "full", workers: int = 2, families=None) -> list[
     out = Path(out)
     settings = [s for s in plan(size) if families is None or s.family in families]
     contours = {}
+    done = done_cases(out / "cases")
     for s in settings:
         key = (s.particle, s.diameter)
-        if key not in contours and not (out / "cases" / f"{s.case_id}.json").exists():
+        if key not in contours and s.case_id not in done:
             contours[key] = particle_contour(s.particle, out / "libraries", s.diameter)
     run_cases(out / "cases", [(s.case_id, (s, contours[s.particle, s.diameter]))
                               for s in settings if (s.particle, s.diameter) in contours],
               _task, workers, "accuracy")
+    # the records kept under docs/validation are one file, not one per case
+    pack_cases(out / "cases")
     return read_study(out, settings)
 
 
 def read_study(out, settings=None) -> list[dict]:
-    """The records in ``<out>/cases`` (of ``settings`` only, if given)."""
+    """The records of ``<out>/cases`` and its pack ``<out>/cases.jsonl`` (of ``settings``
+    only, if given)."""
     return read_cases(Path(out) / "cases",
                       None if settings is None else [s.case_id for s in settings])
 

@@ -1,0 +1,46 @@
+"""Studies made of cases: a record per case while a study runs, one pack once it is done."""
+
+import json
+
+import pytest
+
+import fdem
+from studies.cases import done_cases, pack_cases, packed, read_cases, run_cases
+
+
+def _square(item):
+    return {"value": item * item}
+
+
+def test_a_packed_study_resumes_from_its_pack_and_runs_only_what_is_new(tmp_path):
+    folder = tmp_path / "cases"
+    assert run_cases(folder, [("a", 2), ("b", 3)], _square, workers=0) == 2
+    pack = pack_cases(folder)
+    assert pack == packed(folder) == tmp_path / "cases.jsonl" and not folder.exists()
+    assert done_cases(folder) == {"a", "b"}
+    # a case of the pack is not run again; a new one is, into a file beside the pack
+    assert run_cases(folder, [("a", 5), ("b", 5), ("c", 4)], _square, workers=0) == 1
+    assert read_cases(folder) == [{"value": 4}, {"value": 9}, {"value": 16}]
+    assert read_cases(folder, ["c"]) == [{"value": 16}]
+    # packing again takes the new file in and is idempotent
+    pack_cases(folder)
+    text = pack.read_text()
+    pack_cases(folder)
+    assert pack.read_text() == text
+    assert [json.loads(line)["name"] for line in text.splitlines()] == ["a", "b", "c"]
+
+
+def test_a_file_overrides_the_line_of_its_name(tmp_path):
+    folder = tmp_path / "cases"
+    run_cases(folder, [("a", 2)], _square, workers=0)
+    pack_cases(folder)
+    folder.mkdir()
+    (folder / "a.json").write_text(json.dumps({"value": -1}))
+    assert read_cases(folder) == [{"value": -1}]
+
+
+def test_a_damaged_pack_is_named_with_its_line(tmp_path):
+    folder = tmp_path / "cases"
+    packed(folder).write_text('{"name": "a", "record": {}}\n{"name": "b", "rec\n')
+    with pytest.raises(fdem.DamagedFileError, match=r"cases\.jsonl: line 2"):
+        read_cases(folder)
