@@ -12,21 +12,19 @@ perturbed meshes of a band of runs (:func:`perturbed_mesh`).
 
 from __future__ import annotations
 
-import concurrent.futures
 import json
 import logging
-import multiprocessing
 import os
 import subprocess
-import threading
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
 
-import numba
 import numpy as np
 
 import fdem
+
+from .backends import LocalProcesses, Serial
 
 log = logging.getLogger(__name__)
 
@@ -121,45 +119,36 @@ def run_cases(folder, cases: Iterable[tuple[str, object]], task: Callable[[objec
     done = done_cases(folder)
     pending = [(name, item) for name, item in cases if name not in done]
     log.info("%s: %d cases, %d to run", label, len(cases), len(pending))
+    if not pending:
+        return 0
     start = time.perf_counter()
-    if workers == 0:
-        for i, (name, item) in enumerate(pending):
-            write_json(folder / f"{name}.json", task(item))
-            log.info("%d/%d %s (%.0f s)", i + 1, len(pending), name,
-                     time.perf_counter() - start)
-    elif pending:
-        # spawn: each worker a fresh interpreter, gmsh in its main thread (as the sweep's)
-        context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(
-                workers, mp_context=context, initializer=init_worker,
-                initargs=(os.getpid(),)) as pool:
-            futures = {pool.submit(task, item): name for name, item in pending}
-            for i, future in enumerate(concurrent.futures.as_completed(futures)):
-                name = futures[future]
+    # the sweep's backends: spawned workers, each a fresh interpreter with gmsh in its
+    # main thread and numba on one thread; cases are submitted a few ahead, so that an
+    # interrupted study stops its workers instead of waiting for every queued case
+    backend = Serial() if workers == 0 else LocalProcesses(min(workers, len(pending)))
+    queue = iter(pending)
+    running: dict = {}
+    finished = 0
+    try:
+        while True:
+            while len(running) < backend.ahead:
+                entry = next(queue, None)
+                if entry is None:
+                    break
+                running[backend.submit(task, entry[1])] = entry[0]
+            if not running:
+                break
+            for future in backend.wait(list(running)):
+                name = running.pop(future)
                 write_json(folder / f"{name}.json", future.result())
-                log.info("%d/%d %s (%.0f s)", i + 1, len(pending), name,
+                finished += 1
+                log.info("%d/%d %s (%.0f s)", finished, len(pending), name,
                          time.perf_counter() - start)
+    except BaseException:
+        backend.close(list(running))
+        raise
+    backend.close()
     return len(pending)
-
-
-def _exit_with_parent(parent: int) -> None:
-    # a worker whose study was killed (kill -9 leaves no time to stop it) would otherwise
-    # wait on its task queue for ever
-    while True:
-        time.sleep(1.0)
-        if os.getppid() != parent:
-            os._exit(1)
-
-
-def init_worker(parent: int) -> None:
-    """Worker process: numba on one thread (its child processes too), exit with the parent."""
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    # numba rereads its configuration before every compilation and refuses a thread count
-    # that differs from that of a launched pool: read it now, before the pool starts, or a
-    # worker that must compile a kernel (a cold cache) stops with a RuntimeError
-    numba.config.reload_config()
-    numba.set_num_threads(1)
-    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
 
 
 def _commit() -> str | None:

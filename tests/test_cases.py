@@ -1,6 +1,7 @@
 """Studies made of cases: a record per case while a study runs, one pack once it is done."""
 
 import json
+import time
 
 import pytest
 
@@ -44,3 +45,27 @@ def test_a_damaged_pack_is_named_with_its_line(tmp_path):
     packed(folder).write_text('{"name": "a", "record": {}}\n{"name": "b", "rec\n')
     with pytest.raises(fdem.DamagedFileError, match=r"cases\.jsonl: line 2"):
         read_cases(folder)
+
+
+def _fails_on_text(item):
+    if isinstance(item, str):
+        raise TypeError(f"no square of {item!r}")
+    return {"value": item * item}
+
+
+def test_a_failing_case_stops_the_study_and_its_workers(tmp_path):
+    """A task that raises in a worker stops the study with its error; the worker
+    processes do not outlive it, and the cases recorded so far are kept."""
+    import multiprocessing
+
+    folder = tmp_path / "cases"
+    with pytest.raises(TypeError, match="no square of 'x'"):
+        run_cases(folder, [("a", 2), ("b", "x"), ("c", 3), ("d", 4)], _fails_on_text,
+                  workers=2)
+    # terminated, the workers are gone within moments (active_children reaps them)
+    deadline = time.monotonic() + 10.0
+    while multiprocessing.active_children() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not multiprocessing.active_children()
+    assert set(done_cases(folder)) <= {"a", "c", "d"}
+    assert all(record["value"] in (4, 9, 16) for record in read_cases(folder))

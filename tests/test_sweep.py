@@ -461,7 +461,7 @@ def test_a_worker_can_compile_a_kernel():
     rereads its thread count before compiling and used to stop the worker with a
     RuntimeError (the setup had changed NUMBA_NUM_THREADS under a launched pool)."""
     code = ("import os, numba\n"
-            "from studies.cases import init_worker\n"
+            "from studies.backends import init_worker\n"
             "init_worker(os.getppid())\n"
             "print(numba.njit(lambda x: x + 1)(1), numba.get_num_threads())\n")
     env = {key: value for key, value in os.environ.items() if key != "NUMBA_NUM_THREADS"}

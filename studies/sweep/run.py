@@ -19,10 +19,11 @@ import numpy as np
 
 import fdem
 
+from ..backends import DaskCluster, LocalProcesses, Serial
 from ..libraries import write_libraries
 from .definition import Case, Sweep
 from .table import TABLE, _Table, _write_atomic, column_of
-from .worker import RECORDED_ERRORS, _Dask, _error_text, _Local, _premeshed, _Serial
+from .worker import RECORDED_ERRORS, _error_text, _premeshed, _run_case
 
 try:  # a lock against two sweeps writing to one folder; POSIX only
     import fcntl
@@ -239,11 +240,11 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None, scheduler: str |
             reported(None)
             if pending:
                 if scheduler is not None or client is not None:
-                    backend = _Dask(scheduler, client)
+                    backend = DaskCluster(scheduler, client)
                 elif workers == 0:
-                    backend = _Serial()
+                    backend = Serial()
                 else:
-                    backend = _Local(min(workers or os.cpu_count() or 1, len(pending)))
+                    backend = LocalProcesses(min(workers or os.cpu_count() or 1, len(pending)))
                 _drive(backend, pending, libraries, out, table, reported)
             failed = table.failed
         finally:
@@ -284,7 +285,7 @@ def _drive(backend, cases: Iterable[Case], libraries: dict, out: Path, table: _T
                 except RECORDED_ERRORS as error:
                     record(case, {"measures": {}, "error": _error_text(error), "result": None})
                     continue
-            running[backend.submit(task)] = case
+            running[backend.submit(_run_case, task)] = case
 
     try:
         refill()

@@ -3,10 +3,7 @@ local worker processes, on a Dask cluster."""
 
 from __future__ import annotations
 
-import concurrent.futures
 import logging
-import multiprocessing
-import os
 import tempfile
 from pathlib import Path
 
@@ -15,7 +12,6 @@ import numpy as np
 
 import fdem
 
-from ..cases import init_worker
 from .options import completed, crush_settings
 
 __all__ = ["MEASURE_UNITS", "RECORDED_ERRORS", "measures"]
@@ -110,92 +106,3 @@ def _premeshed(task: dict) -> dict:
     meshed.update(points=np.asarray(mesh.points), triangles=np.asarray(mesh.triangles),
                   size=mesh.size)
     return meshed
-
-
-class _Serial:
-    """Cases in this process, one after the other (``workers=0``: for debugging)."""
-
-    premesh = False
-    ahead = 1  # a case runs when submitted: record each before the next one
-
-    def submit(self, task):
-        future = concurrent.futures.Future()
-        try:
-            future.set_result(_run_case(task))
-        except Exception as error:
-            future.set_exception(error)
-        return future
-
-    def wait(self, futures):
-        return set(futures)
-
-    def close(self, futures=()):
-        pass
-
-
-class _Local:
-    """Worker processes started with "spawn"; gmsh runs in each one's main thread."""
-
-    premesh = False
-
-    def __init__(self, workers: int) -> None:
-        self.ahead = 2 * workers  # queued cases keep every worker busy
-        self.executor = concurrent.futures.ProcessPoolExecutor(
-            workers, mp_context=multiprocessing.get_context("spawn"),
-            initializer=init_worker, initargs=(os.getpid(),))
-
-    def submit(self, task):
-        return self.executor.submit(_run_case, task)
-
-    def wait(self, futures):
-        done, _ = concurrent.futures.wait(futures, return_when=concurrent.futures.FIRST_COMPLETED)
-        return done
-
-    def close(self, futures=()):
-        if not futures:
-            self.executor.shutdown(wait=True)
-            return
-        # stopped early: running cases would otherwise finish (minutes each) before the
-        # pool shuts down; the executor has no public way to stop its workers
-        processes = list(getattr(self.executor, "_processes", {}).values())
-        self.executor.shutdown(wait=False, cancel_futures=True)
-        for process in processes:
-            process.terminate()
-
-
-class _Dask:
-    """A Dask distributed cluster. Its tasks run in worker threads, not in a process's
-    main thread, so the particles are meshed (gmsh) here and sent as meshes."""
-
-    premesh = True
-
-    def __init__(self, scheduler=None, client=None) -> None:
-        try:
-            import distributed
-        except ImportError as error:
-            raise ImportError("running a sweep on a Dask cluster needs dask.distributed: "
-                              "pip install 'fdem-particles[dask]'") from error
-        self.distributed = distributed
-        self.owned = client is None
-        if client is None:
-            try:
-                client = distributed.Client(scheduler)
-            except (OSError, TimeoutError) as error:
-                raise RuntimeError(f"cannot reach the Dask scheduler at {scheduler!r}: "
-                                   f"{error}") from error
-        self.client = client
-        self.ahead = 2 * max(1, sum(client.nthreads().values()))
-
-    def submit(self, task):
-        return self.client.submit(_run_case, task, pure=False)
-
-    def wait(self, futures):
-        return self.distributed.wait(futures, return_when="FIRST_COMPLETED").done
-
-    def close(self, futures=()):
-        if futures:
-            self.client.cancel(list(futures))
-        if self.owned:
-            self.client.close()
-
-
