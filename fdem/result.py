@@ -393,12 +393,10 @@ def _scene_v2(flat: dict) -> dict:
     """A version 2 scene description (every option a flat key) in version 3's form (a
     table per item, :data:`fdem.scene.RENAMED`), with the values that files written
     before an option existed ran with."""
-    from .scene import RENAMED
+    from .scene import BEFORE_OPTIONS, RENAMED
 
-    old = {"platen_width": math.inf,  # finite platens came later
-           "corner_window": flat.get("handover_window", (0.2, 0.5)),  # one window for both
-           "fragment_penalty": 1.0, "corner_penalty": 0.0,  # before the factors and the vertex term
-           "fragment_friction": 0.0, "handover_window": (0.2, 0.5)}
+    old = {**BEFORE_OPTIONS,
+           "corner_window": flat.get("handover_window", BEFORE_OPTIONS["handover_window"])}
     scene = {key: flat[key] for key in ("solid", "law", "cohesive", "info")}
     scene["elastic_zone"] = flat.get("elastic_zone", 0.0)
     scene["stop"] = flat["stop"]

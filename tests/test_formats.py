@@ -7,6 +7,7 @@ rows of ``docs/validation/table2/results.csv``, a sweep table written before the
 The values below are those they were written with.
 """
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +52,10 @@ def test_a_results_table_of_before_the_items_reads_with_its_columns_moved(tmp_pa
     # solver.friction, solver.platen_speed, solver.fragment_penalty: the items' fields
     assert (row["platens.friction"], row["loading.speed"], row["contact.face_factor"]) == (
         0.5, 0.03, 1.0)
+    # options the table predates read as what its runs ran with, not today's defaults:
+    # no corner term (2 today) and platens without an edge (twice the particle's width)
+    assert (row["contact.corner_factor"], row["platens.width"]) == (0.0, math.inf)
+    assert row["platens.tangential_factor"] == 1.0  # the default, then as now
     # solver.cohesive_penalty "table" (the material's kn) is a cohesive_factor of None
     assert row["solver.cohesive_factor"] is None
     # solver.stop, a table: the stop's fields
@@ -59,7 +64,7 @@ def test_a_results_table_of_before_the_items_reads_with_its_columns_moved(tmp_pa
     assert row["peak_force"] == 31465.547510302706 and row["dt"] == 6.163476131015799e-08
     options = sweep.crush_options(row)
     assert options["stop"] == fdem.Stop(strain=0.05, post_peak=0.5)
-    assert options["platens"] == fdem.Platens(friction=0.5)
+    assert options["platens"] == fdem.Platens(friction=0.5, width=math.inf)
     assert options["material"] is fdem.SANDSTONE
     assert options["cohesive_factor"] is None
     # read, not resumed: a sweep does not append rows of another layout to it

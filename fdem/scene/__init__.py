@@ -11,6 +11,7 @@
 
 from .builder import MESH_SIZE_RANGE, compression_scene, from_flat_options
 from .items import (
+    BEFORE_OPTIONS,
     CORNER_FACTOR,
     DAMPING,
     DAMPING_WARNING,
@@ -39,8 +40,8 @@ from .items import (
 from .scene import CORNER_COMPRESSION, Scene
 
 __all__ = [
-    "CORNER_COMPRESSION", "CORNER_FACTOR", "DAMPING", "DAMPING_WARNING", "DEFAULTS",
-    "DEFAULT_STOP", "FACE_FACTOR", "ITEMS", "MAX_HISTORY_POINTS", "MESH_SIZE",
+    "BEFORE_OPTIONS", "CORNER_COMPRESSION", "CORNER_FACTOR", "DAMPING", "DAMPING_WARNING",
+    "DEFAULTS", "DEFAULT_STOP", "FACE_FACTOR", "ITEMS", "MAX_HISTORY_POINTS", "MESH_SIZE",
     "MESH_SIZE_RANGE", "OUTPUTS", "PLATEN_FRICTION", "PLATEN_SPEED", "PLATEN_WIDTH",
     "RENAMED", "SAFETY", "Damping", "FragmentContact", "Item", "Loading", "Numerics",
     "Platens", "Recording", "Scene", "Stop", "compression_scene", "from_flat_options",

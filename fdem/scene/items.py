@@ -31,8 +31,8 @@ from ..errors import InvalidInputError
 from ..loading import AdaptiveLoading
 from .base import Item, _choice, _finite, _flag, _number, option
 
-__all__ = ["DEFAULTS", "ITEMS", "RENAMED", "Damping", "FragmentContact", "Item", "Loading",
-           "Numerics", "Platens", "Recording", "Stop", "renamed_hint"]
+__all__ = ["BEFORE_OPTIONS", "DEFAULTS", "ITEMS", "RENAMED", "Damping", "FragmentContact",
+           "Item", "Loading", "Numerics", "Platens", "Recording", "Stop", "renamed_hint"]
 
 #: Optional outputs a scene may ask for: the final positions and velocities, and snapshots
 #: of the state every ``snapshot_strain`` of platen strain (for ParaView and figures).
@@ -473,6 +473,16 @@ RENAMED = MappingProxyType({
     "outputs": ("recording", "outputs"),
 })
 
+
+#: What a run written before an option existed ran with, by the option's flat name: the
+#: reader of a format 2 result file and of a sweep table before the items fill a missing
+#: option with it. ``corner_window`` had no value of its own before it existed: the
+#: edge window, ``handover_window``, was the window of both (the readers take that run's).
+BEFORE_OPTIONS = MappingProxyType({
+    "platen_width": math.inf,  # finite platens came later
+    "fragment_penalty": 1.0, "corner_penalty": 0.0,  # before the factors and the corner term
+    "fragment_friction": 0.0, "handover_window": (0.2, 0.5),
+})
 
 
 def renamed_hint(name: str) -> str:

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 import fdem
-from fdem.scene import RENAMED
+from fdem.scene import BEFORE_OPTIONS, RENAMED
 
 from .options import BUILDER, SOLVER_DEFAULTS, SOLVER_OPTIONS, crush_settings
 
@@ -94,6 +94,15 @@ def _upgraded_column(column: str) -> str:
     if flat == "cohesive_penalty":
         return "solver.cohesive_factor"
     return ".".join(RENAMED[flat]) if flat in RENAMED else column
+
+
+def _before(column: str):
+    """What a run of a table before the items ran with where the table has no
+    ``column``: the value before the option existed (:data:`fdem.scene.BEFORE_OPTIONS`),
+    None for an option whose default has not changed (the default then fills it)."""
+    flat = next((name for name, place in RENAMED.items() if ".".join(place) == column),
+                None)
+    return BEFORE_OPTIONS.get(flat)
 
 
 def _upgraded_cells(have: list[str], cells: list[str]) -> dict[str, str]:
@@ -183,8 +192,9 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
         raise fdem.DamagedFileError(
             f"{path}: its header is not that of this version's results table "
             f"(columns differing: {differ[:6]}); {action}")
-    fill = {c: _ADDED_COLUMNS[c] if c in _ADDED_COLUMNS else _cell(SOLVER_DEFAULTS[_key(c)])
-            for c in missing}
+    fill = {c: _ADDED_COLUMNS[c] if c in _ADDED_COLUMNS else _cell(
+        _before(c) if legacy and _before(c) is not None else SOLVER_DEFAULTS[_key(c)])
+        for c in missing}
     order = [have.index(c) if c in have else c for c in columns[:-1]]
 
     def _decode_row(raw: bytes):
@@ -194,6 +204,9 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
         if legacy:
             # a stop table gives the stop's fields; those it lacks are no limit (None)
             named = _upgraded_cells(have[:-1], cells)
+            if "contact.corner_window" not in named and "contact.edge_window" in named:
+                # one window for both before the corner window existed
+                named["contact.corner_window"] = named["contact.edge_window"]
             stop = any(c.startswith("stop.") for c in named)
             return [named[c] if c in named else "" if stop and c.startswith("stop.")
                     else fill[c] for c in columns[:-1]]
