@@ -2,7 +2,7 @@
 
 Everything here is written from the mathematics stated in the kernels' module docstrings,
 one element / node at a time with plain Python floats, and never mutates its inputs: each
-function returns fresh arrays. The kernels are checked against these in test_kernels.py.
+function returns fresh arrays. The kernels are checked against these in tests/test_kernels_*.py.
 
 - :func:`triangle_internal_force`: co-rotational CST with the polar decomposition taken
   from ``U = sqrt(F^T F)`` by an eigen-decomposition (the kernel uses a closed-form angle);
