@@ -16,7 +16,6 @@ import numpy as np
 import pytest
 
 import fdem
-from fdem.scene import from_flat_options
 from studies.verification import stability
 
 REDUCED = stability.REDUCED
@@ -51,8 +50,7 @@ def test_time_step_shrinks_as_the_square_root_of_the_cohesive_penalty(suite):
     and, row by row, ``L(1) / sqrt(k) <= L(k) <= L(1)``: once the cohesive term limits,
     the step falls as ``1 / sqrt(k)``."""
     reference = stability.CASES[0].build(REDUCED)
-    scene = fdem.compression_scene(reference.particle,
-                                   **from_flat_options(reference.options))
+    scene = fdem.compression_scene(reference.particle, **reference.options)
     terms = scene.time_step
     alpha = scene.damping_coefficient
     limits = {k: _undamped(suite[name]["dt_limit"], alpha) for k, name in
@@ -144,7 +142,7 @@ def test_inadmissible_law_is_refused_at_construction():
 
 def test_time_step_above_the_limit_is_refused_unless_forced(suite):
     call = stability.disc_call(REDUCED)
-    options = from_flat_options(call.options)
+    options = call.options
     limit = fdem.compression_scene(call.particle, **options).time_step.limit
     with pytest.raises(fdem.UnstableTimeStepError, match="above the stable limit.*force_dt"):
         fdem.crush(call.particle, numerics=fdem.Numerics(dt=1.1 * limit), **options)

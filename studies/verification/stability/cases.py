@@ -14,7 +14,6 @@ import numpy as np
 
 import fdem
 import shapes
-from fdem.scene import from_flat_options
 
 __all__ = ["CASES", "CASE_NAMES", "COLUMNS", "ENERGY_LIMIT", "FRACTURE_ENERGY_LIMIT", "FULL",
            "MAX_EDGE_RATIO", "PAIR_ALPHA", "PAIR_DIAMETERS", "PAIR_STOP", "PEAK_IMBALANCE",
@@ -199,16 +198,18 @@ def characteristic_length(rock: fdem.Rock) -> float:
 
 # --- case builders -----------------------------------------------------------------------
 def disc_call(size: Size, **options) -> Call:
+    """The reference disc of ``size``; ``options`` are keywords of :func:`fdem.crush` (the
+    builder's and whole items) over the suite's own (the mesh size, the loading)."""
     h = size.mesh_size
     return Call(case_mesh("disc", size.diameter, h),
-                {"mesh_size": h, "platen_speed": PLATEN_SPEED, **options})
+                {"mesh_size": h, "loading": fdem.Loading(speed=PLATEN_SPEED), **options})
 
 
 def _shape_call(kind: str) -> Callable[[Size], Call]:
     def build(size: Size) -> Call:
         h = size.mesh_size
         return Call(case_mesh(kind, size.diameter, h),
-                    {"mesh_size": h, "platen_speed": PLATEN_SPEED},
+                    {"mesh_size": h, "loading": fdem.Loading(speed=PLATEN_SPEED)},
                     _indices_note(kind, size.diameter, h))
     return build
 
@@ -229,7 +230,8 @@ def _pair_call(which: int, law: str, remesh: bool = False) -> Callable[[Size], C
             mesh = case_mesh("disc", small, small / size.pair_ratio)
             mesh = fdem.TriMesh(mesh.points * (d / small), mesh.triangles,
                                 size=None if mesh.size is None else mesh.size * d / small)
-        options = {"mesh_size": h, "platen_speed": PLATEN_SPEED, "stop": PAIR_STOP}
+        options = {"mesh_size": h, "loading": fdem.Loading(speed=PLATEN_SPEED),
+                   "stop": PAIR_STOP}
         rock = fdem.SANDSTONE
         if law == "scaled":
             rock = rock.with_cohesive(scaled_law(d))
@@ -247,8 +249,9 @@ def _pair_call(which: int, law: str, remesh: bool = False) -> Callable[[Size], C
 def active_limit(call: Call) -> float:
     """Stable limit (s) of the terms that act before a face fails: the scene's without
     the fragment-contact term, which can set the computed limit but acts only later."""
-    options = {**call.options, "fragment_contact": False}
-    return fdem.compression_scene(call.particle, **from_flat_options(options)).time_step.limit
+    contact = call.options.get("contact", fdem.FragmentContact()).replace(on=False)
+    return fdem.compression_scene(call.particle,
+                                  **{**call.options, "contact": contact}).time_step.limit
 
 
 def _forced_dt_call(factor: float, force: bool) -> Callable[[Size], Call]:
@@ -257,13 +260,14 @@ def _forced_dt_call(factor: float, force: bool) -> Callable[[Size], Call]:
     run does go unstable whichever term sets the computed limit."""
     def build(size: Size) -> Call:
         call = disc_call(size)
-        limit = fdem.compression_scene(call.particle,
-                                       **from_flat_options(call.options)).time_step.limit
+        limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
         if not force:
-            return Call(call.particle, {**call.options, "dt": factor * limit},
+            return Call(call.particle, {**call.options,
+                                        "numerics": fdem.Numerics(dt=factor * limit)},
                         f"dt = {factor:g} x the computed limit {limit:.4g} s")
         active = active_limit(call)
-        options = {**call.options, "dt": factor * active, "force_dt": True, "stop": SHORT_STOP}
+        options = {**call.options, "numerics": fdem.Numerics(dt=factor * active, force_dt=True),
+                   "stop": SHORT_STOP}
         return Call(call.particle, options,
                     f"dt = {factor:g} x the limit {active:.4g} s of the terms active before "
                     f"a face fails ({factor * active / limit:.3g} x the computed limit "
@@ -319,8 +323,8 @@ CASES: tuple[Case, ...] = (
     Case("cohesive_kn_x100", "kn, ks 100 x Table 1",
          lambda s: disc_call(s, material=stiffer_cohesive(100.0))),
     Case("platen_kp_x1000", "platen penalty 1000 x E'/h",
-         lambda s: disc_call(s, platen_penalty=1000.0
-                              * fdem.SANDSTONE.solid.plane_strain_modulus / s.mesh_size)),
+         lambda s: disc_call(s, platens=fdem.Platens(
+             stiffness=1000.0 * fdem.SANDSTONE.solid.plane_strain_modulus / s.mesh_size))),
     Case("nu_0.49", "nu = 0.49 (nearly incompressible)",
          lambda s: disc_call(s, material=replace(
              fdem.SANDSTONE, solid=replace(fdem.SANDSTONE.solid, nu=0.49)))),
@@ -347,7 +351,8 @@ CASES: tuple[Case, ...] = (
          _pair_call(0, "alpha")),
     Case("size_alpha_1m", f"1 m disc, Table 1 with kn = {PAIR_ALPHA:g} E/h",
          _pair_call(1, "alpha"), reference="size_alpha_1mm", compare=_size_effect),
-    Case("speed_30", "platen speed 30 m/s", lambda s: disc_call(s, platen_speed=30.0),
+    Case("speed_30", "platen speed 30 m/s",
+         lambda s: disc_call(s, loading=fdem.Loading(speed=30.0)),
          reference="reference", compare=_speed_error, quasi_static=False),
     Case("dt_above_limit", f"dt = {REFUSED_DT_FACTOR:g} x limit, not forced",
          _forced_dt_call(REFUSED_DT_FACTOR, force=False), expected="UnstableTimeStepError",

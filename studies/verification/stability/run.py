@@ -40,7 +40,6 @@ import numpy as np
 
 import fdem
 from fdem import errors
-from fdem.scene import from_flat_options
 
 from .cases import (
     CASE_NAMES,
@@ -163,7 +162,7 @@ def run_case(case: Case, size: Size) -> tuple[dict, fdem.Result | None]:
         call = case.build(size)
         facts = call.facts
         result = fdem.crush(call.particle, progress=_guard(size.budget),
-                            **from_flat_options(call.options))
+                            **call.options)
     except Exception as caught:  # a case must not stop the suite: the error is its outcome
         error = caught
     return _row(case, result, error, time.perf_counter() - start, facts), result
@@ -267,19 +266,18 @@ def time_step_scan(size: str | Size = "full", factors=(1.0, 1.1, 1.2, 1.3, 1.5, 
     error."""
     size = SIZES[size] if isinstance(size, str) else size
     call = {c.name: c for c in CASES}[case].build(size)
-    limit = fdem.compression_scene(call.particle,
-                                   **from_flat_options(call.options)).time_step.limit
+    limit = fdem.compression_scene(call.particle, **call.options).time_step.limit
     rows = []
     for factor in (0.8, *factors):
         options = dict(call.options)
         if factor != 0.8:
-            options.update(dt=factor * limit, force_dt=True)
+            options["numerics"] = fdem.Numerics(dt=factor * limit, force_dt=True)
         row = {"case": case, "factor": factor, "dt": factor * limit, "outcome": "completed",
                "steps": "", "peak_force": math.nan, "failed_faces": "", "damage": math.nan,
                "energy_error": math.nan}
         try:
             result = fdem.crush(call.particle, progress=_guard(size.budget),
-                                **from_flat_options(options))
+                                **options)
             row.update(steps=result.steps, peak_force=result.peak_force,
                        failed_faces=int(result.failed.sum()), damage=float(result.damage.sum()),
                        energy_error=result.energy_balance_error)
