@@ -100,5 +100,5 @@ def assert_forces_are_minus_gradient(force, energy, x, step):
 
 
 def pair_energy(y, k, kv):
-    """``k U + kv V`` of the pair (contactor ``y[:3]``, target ``y[3:]``) from tests/naive.py."""
+    """``k U + kv V`` of the pair (contactor ``y[:3]``, target ``y[3:]``) from tests/naive/."""
     return k * naive.overlap_energy(y[:3], y[3:]) + kv * naive.vertex_energy(y[:3], y[3:])

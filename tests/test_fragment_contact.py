@@ -62,7 +62,7 @@ def test_overlap_energy_equals_an_independent_clipping(shift):
 def test_pairs_an_edge_line_separates_have_no_overlap_and_the_others_are_not_skipped():
     """The separating-axis early-out of the contact loop: over random triangle pairs, a
     pair it calls separated has no overlap, no corner inside and no edge inside (the
-    independent clipping of tests/naive.py), and every pair that overlaps is not called
+    independent clipping of tests/naive/), and every pair that overlaps is not called
     separated; two triangles sharing a face are not (they touch), and a gap of 1e-12 h
     across it is."""
     from fdem.kernels.fragment_contact import _separated
@@ -104,7 +104,7 @@ def test_pairs_an_edge_line_separates_have_no_overlap_and_the_others_are_not_ski
 @pytest.mark.parametrize("shift", [(0.0, 0.0), (0.3e-3, 0.1e-3), (-0.1e-3, 0.45e-3)])
 def test_pair_forces_are_the_gradient_of_the_overlap_energy(shift, kv):
     """On every node of both triangles (the target deforming too): f = -dE/dx, with
-    ``E = k U + k_v V`` from the independent clipping and projections in tests/naive.py,
+    ``E = k U + k_v V`` from the independent clipping and projections in tests/naive/,
     by central differences."""
     k = 1e9
     contactor = CONTACTOR + shift

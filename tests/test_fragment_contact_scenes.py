@@ -251,7 +251,7 @@ def test_a_pair_whose_fan_has_split_resists_a_fold_beyond_its_offset(angle, shar
     corner) about their shared corner (a chip folded over its neighbour, the copies of the
     corner closer than the corner window). Held by the fan, the window keeps their contact
     off. Once the fan has split, with the offset ``Phi_0 = share Phi`` (the potential when
-    it split), the energy is ``B(Phi)`` (tests/naive.py: all of it for a zero offset,
+    it split), the energy is ``B(Phi)`` (tests/naive/: all of it for a zero offset,
     ramped in over one offset, then linear) and the forces are its exact gradient: the
     penalty against the fold; at or below the offset the pair is off."""
     k = 1e9
@@ -283,7 +283,7 @@ def test_a_pair_whose_fan_has_split_resists_a_fold_beyond_its_offset(angle, shar
 
 
 def test_the_ramp_beyond_an_offset_is_continuous_with_its_slope():
-    """``B`` and ``dB/dPhi`` of the kernel equal tests/naive.py's and its central
+    """``B`` and ``dB/dPhi`` of the kernel equal tests/naive/'s and its central
     difference, and are continuous where the ramp starts and ends."""
     from fdem.kernels.fragment_contact import beyond
 
@@ -302,7 +302,7 @@ def test_the_ramp_beyond_an_offset_is_continuous_with_its_slope():
 def test_a_split_pair_fading_in_keeps_the_exact_gradient(gap):
     """The fold of the test above with the copies of the corner ``gap`` apart (the corner
     window half or fully open) and the offset half its potential: the energy is
-    ``W Phi + (1 - W) B(Phi)`` (tests/naive.py) and the forces, the fade's included, are
+    ``W Phi + (1 - W) B(Phi)`` (tests/naive/) and the forces, the fade's included, are
     its exact gradient."""
     k = 1e9
     turn = math.radians(25.0)

@@ -1,4 +1,4 @@
-"""The triangle and cohesive kernels equal their slow references in tests/naive.py on
+"""The triangle and cohesive kernels equal their slow references in tests/naive/ on
 random inputs: ``max |kernel - naive| <= 1e-12 max |naive|`` for each output array, on
 small perturbed and rotated meshes and on synthetic elements that reach every branch of
 the law (tests/kernel_support.py)."""

@@ -1,4 +1,4 @@
-"""The platen and jaw contact kernels equal their slow references in tests/naive.py on
+"""The platen and jaw contact kernels equal their slow references in tests/naive/ on
 random contacts, with friction, offsets and the platens' sides."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The step driver and the energy account equal the loop-by-loop steps of tests/naive.py;
+"""The step driver and the energy account equal the loop-by-loop steps of tests/naive/;
 rigid rotations of a meshed particle produce no force."""
 
 from __future__ import annotations
