@@ -19,8 +19,7 @@ import numba
 
 #: Scenes with fewer elements (triangles + cohesive) than this run their parallel loops on
 #: one thread: below it the barriers of the parallel regions cost more than they save
-#: (measured on 2 cores, 50 mm disc, 2 threads against 1: 0.74 x at 2918 elements,
-#: 0.91 x at 5150, 0.97 x at 7382, 1.22 x at 11541, 1.16 x at 45755).
+#: (measured: ``docs/validation/measurements.md``, *Figures that stood in docstrings*).
 PARALLEL_MIN_ELEMENTS = 10_000
 
 #: Options of every compiled function.

@@ -25,7 +25,8 @@ removes is work of the platens (an impulse): it is counted in the external work,
 kept apart in the history column ``speed_change_work``.
 
 The increment removes the affine part of the fast approach's motion, not its dynamic
-part: an irregular particle at 1 m/s can carry a top force 30 % above the bottom one.
+part: an irregular particle at 1 m/s can carry a top force well above the bottom one
+(``docs/validation/measurements.md``).
 That excess relaxes once the platen is slow, and its fall must not be read as a peak:
 the first major peak (and so the post-peak stop and the return to the fast speed) is
 searched only from ``settle`` periods ``2 H / c_p`` of the first compressional mode

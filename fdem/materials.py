@@ -91,9 +91,10 @@ class CohesiveLaw:
         Exponent of the power-law failure criterion (eq 11 has 2).
     mixed_mode : "seed003" or "effective"
         "seed003": damage ``D = sqrt(D_n^2 + D_s^2)`` from the per-mode eqs 4-6, as the
-        paper writes it; with any mode mix at onset an element then fails near 3.3 onset
-        separations and dissipates about 7 % of GIc (17.8 % of GIIc in mode II) instead of
-        all of it (:mod:`fdem.kernels.cohesive`). "effective": the effective-separation
+        paper writes it; with any mode mix at onset an element then fails long before the
+        pure-mode final separation and dissipates a fraction of GIc (``docs/theory.md``,
+        *The cohesive law and its readings*; the figures in
+        ``docs/validation/measurements.md``). "effective": the effective-separation
         law of Abaqus COH2D4 (what seed 003 ran), which dissipates the power-law
         mixed-mode toughness of eq 11 on any proportional path. Pure modes agree.
     shear_friction : float
@@ -197,11 +198,9 @@ class CohesiveLaw:
         """Penalty chosen from the mesh: ``kn = alpha E / h``, ``ks`` in the law's ratio.
 
         In 1D the cohesive springs in series with elements of size h leave
-        ``1 / (1 + E / (kn h)) = alpha / (1 + alpha)`` of the intact stiffness. Measured on
-        the 50 mm disc (``python -m studies penalty-report``): alpha = 10 keeps 86 % and
-        alpha = 50 keeps 97 % of the stiffness (Table 1's kn: 43 / 27 / 16 % at 2 / 1 /
-        0.5 mm), at a stable time step of 0.24 and 0.11 times the intact one (Table 1's
-        kn: 0.58-0.69).
+        ``1 / (1 + E / (kn h)) = alpha / (1 + alpha)`` of the intact stiffness. What it
+        keeps on the 50 mm disc and what it costs in time step: ``python -m studies
+        penalty-report`` (``docs/validation/measurements.md``, *Penalty stiffness*).
         """
         _positive("mesh_objective", E=E, mesh_size=mesh_size, alpha=alpha)
         return self.with_penalty(alpha * E / mesh_size)

@@ -192,12 +192,10 @@ class Result:
         """``F'``: the first major peak of the mean platen force (N/m); nan if none yet.
 
         One run's peak carries the scatter of its mesh, which no slower speed removes:
-        which face fails first decides the peak. Over five meshes whose interior nodes
-        are moved by 1 % of h, at the defaults, its range is 0.2-2.1 % of the mean on the
-        disc and three Table 2 particles (``docs/validation/accuracy/defaults/defaults.md``); read
-        a speed or setting error below that as below what one run can tell, and compare
-        settings over several meshes or particles. The default speed adds its own error:
-        within 2 % on the disc and two of those particles, 7 % high on the angular one.
+        which face fails first decides the peak. Its spread over perturbed meshes and the
+        default speed's error are measured in ``docs/validation/accuracy/defaults/``: read
+        a speed or setting error below the mesh spread as below what one run can tell, and
+        compare settings over several meshes or particles.
         """
         return self.peak.force if self.peak.found else float("nan")
 

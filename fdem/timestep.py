@@ -16,24 +16,20 @@ gives its own limit; the one that dominates the critical row is named.
 Stable is not enough for a one-sided penalty. A node that bounces on a platen spring
 ``k`` (``omega_c^2 = k / m``) enters it at a random phase of the step, and the central
 difference returns it with a kinetic energy that depends on that phase. Averaged over
-entry phases, the energy out over the energy in is within 0.25 % of 1 up to
-``omega_c dt = 0.6``, 1.005 at 0.7, 1.015 at 0.9, 1.03-1.07 at 1.1-1.25 and 1.28 at 1.6
-(``tests/test_timestep.py`` integrates the bounce). A stiff platen that limits the step
+entry phases, the energy out over the energy in stays near 1 only up to
+``omega_c dt = 0.6`` and grows beyond (``tests/test_timestep.py`` integrates the bounce;
+the ratios: ``docs/validation/measurements.md``). A stiff platen that limits the step
 alone gets 1.6 from the default safety 0.8: a node chattering at the edge of the contact
-gains energy at every bounce (1000 x the default penalty: 9 % balance error before any
-element failed on a 10 mm disc at 0.5 mm). So the step chosen also keeps
-``omega_c dt <= 0.6`` (:data:`CONTACT_OMEGA_DT`) for every node's platen spring:
-``dt <= resolution = 0.3 x`` the platen term's own limit. At the default platen penalty
-``omega_c dt`` is 0.33-0.58 on the meshes of the studies and the bound changes nothing
-there. It binds where the cohesive springs are soft against the solid or absent (the
-stability suite's 1 mm particle with the Table 1 law, ``kn h / E = 0.0127``: 0.675, so
-an 11 % smaller step; an intact 2 mm disc at 0.25 mm: 8 %).
+gains energy at every bounce. So the step chosen also keeps ``omega_c dt <= 0.6``
+(:data:`CONTACT_OMEGA_DT`) for every node's platen spring: ``dt <= resolution = 0.3 x``
+the platen term's own limit. At the default platen penalty it changes nothing on the
+meshes of the studies; it binds where the cohesive springs are soft against the solid or
+absent.
 
 The faces that failures free touch the platens too (:mod:`fdem.solver`): each end of a
 freed face adds the platen row ``kp L / 2`` to its node. The solver adds these rows to the
-bound as the faces free (:func:`time_step_of`) and lowers the step when the limit falls
-(up to 7 % at 1 mm once every face has freed); the history records the step, the limit
-and the limiting term at every sample.
+bound as the faces free (:func:`time_step_of`) and lowers the step when the limit falls;
+the history records the step, the limit and the limiting term at every sample.
 """
 
 from __future__ import annotations

@@ -34,8 +34,8 @@ Contact ``j`` may carry an offset ``g0_j`` per platen (``contact_offsets``, 0 fo
 boundary's nodes): its spring acts on ``g - g0`` only. A face that a failure frees while
 its node lies in a platen (a copy of a corner under a loaded platen, pressed in with the
 boundary beside it) starts its contact at the penetration it has, so that freeing it adds
-no energy (one such node 1.9 % of h deep holds 1.6 J/m, a third of the work to the
-peak); the offset is dropped once the node is out of that platen.
+no energy (what such a node held: ``docs/validation/measurements.md``); the offset is
+dropped once the node is out of that platen.
 """
 
 from __future__ import annotations

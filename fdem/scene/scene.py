@@ -323,8 +323,7 @@ class Scene(ForceLayout):
         The copies of a corner part by ``sigma / kn`` under a compression ``sigma``; a
         corner window that opened below that would put intact corner-sharing triangles in
         contact with the overlap the cohesive penalty lets them build, all at once when
-        the first face frees (0.8 % of the work in the reduced stability suite's 1 mm
-        Table 1 particle, ``kn h / E = 0.063``, before the floor)."""
+        the first face frees (measured: ``docs/validation/measurements.md``)."""
         # in tenths of the mean edge length, the skin (the default edge window is 2 and 5
         # skins, as when it was fixed)
         s0, s1, c0, c1 = (fraction / 0.1 * self.contact_skin

@@ -327,8 +327,8 @@ class State:
         (:func:`fdem.timestep.time_step_of`).
 
         A freed face is a surface like the boundary: a fragment turned onto a platen by its
-        crack face must not pass through it (in a particle crushed to 10 % strain 108 such
-        nodes had, up to 11.9 mm deep). Contacts are appended (faces only free), so the
+        crack face must not pass through it (``docs/validation/measurements.md``: what
+        passed through before). Contacts are appended (faces only free), so the
         friction springs and work of the others keep their rows."""
         new = failed & ~self.faced
         if not new.any():
