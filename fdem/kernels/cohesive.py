@@ -126,7 +126,7 @@ def _intact_forces(dn_a, ds_a, dn_b, ds_b, nx, ny, tx, ty, length, w, kn, ks, re
     gain or lose energy at a rate independent of the step.
 
     Before onset the solver leaves ``c`` out (its side-B nodes read the side-A rows
-    negated, which saves a quarter of the memory traffic of its rows). Its torque there is
+    negated, which saves writing half of its rows). Its torque there is
     ``w tn ts (1/ks - 1/kn)`` per pair, second order in tractions bounded by the onset
     surface (``tn <= tn0`` in tension, ``|ts| <= ts0 + mu_i <-tn>``); in the stability
     suite's fragmenting case where the turning frame mattered (a 1 mm disc,
