@@ -26,6 +26,7 @@ from .items import (
     PLATEN_SPEED,
     PLATEN_WIDTH,
     RENAMED,
+    RENAMED_KEYWORDS,
     SAFETY,
     Damping,
     FragmentContact,
@@ -36,6 +37,7 @@ from .items import (
     Recording,
     Stop,
     renamed_hint,
+    renamed_keyword,
 )
 from .scene import CORNER_COMPRESSION, Scene
 
@@ -43,7 +45,7 @@ __all__ = [
     "BEFORE_OPTIONS", "CORNER_COMPRESSION", "CORNER_FACTOR", "DAMPING", "DAMPING_WARNING",
     "DEFAULTS", "DEFAULT_STOP", "FACE_FACTOR", "ITEMS", "MAX_HISTORY_POINTS", "MESH_SIZE",
     "MESH_SIZE_RANGE", "OUTPUTS", "PLATEN_FRICTION", "PLATEN_SPEED", "PLATEN_WIDTH",
-    "RENAMED", "SAFETY", "Damping", "FragmentContact", "Item", "Loading", "Numerics",
-    "Platens", "Recording", "Scene", "Stop", "compression_scene", "from_flat_options",
-    "renamed_hint",
+    "RENAMED", "RENAMED_KEYWORDS", "SAFETY", "Damping", "FragmentContact", "Item", "Loading",
+    "Numerics", "Platens", "Recording", "Scene", "Stop", "compression_scene", "from_flat_options",
+    "renamed_hint", "renamed_keyword",
 ]

@@ -14,6 +14,7 @@ from .items import (
     ITEMS,
     MESH_SIZE,
     RENAMED,
+    RENAMED_KEYWORDS,
     Damping,
     FragmentContact,
     Loading,
@@ -21,6 +22,7 @@ from .items import (
     Platens,
     Recording,
     Stop,
+    renamed_keyword,
 )
 from .scene import Scene
 
@@ -34,8 +36,9 @@ def from_flat_options(options) -> dict:
     of it are applied to it."""
     out, fields = {}, {}
     for name, value in options.items():
-        if name == "cohesive_penalty":
-            out["cohesive_factor"] = None if value == "table" else value
+        if name in RENAMED_KEYWORDS:
+            keyword, now = renamed_keyword(name, value)
+            out[keyword] = now
         elif name in RENAMED:
             key, field_name = RENAMED[name]
             fields.setdefault(key, {})[field_name] = value

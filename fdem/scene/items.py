@@ -31,8 +31,9 @@ from ..errors import InvalidInputError
 from ..loading import AdaptiveLoading
 from .base import Item, _choice, _finite, _flag, _number, option
 
-__all__ = ["BEFORE_OPTIONS", "DEFAULTS", "ITEMS", "RENAMED", "Damping", "FragmentContact",
-           "Item", "Loading", "Numerics", "Platens", "Recording", "Stop", "renamed_hint"]
+__all__ = ["BEFORE_OPTIONS", "DEFAULTS", "ITEMS", "RENAMED", "RENAMED_KEYWORDS", "Damping",
+           "FragmentContact", "Item", "Loading", "Numerics", "Platens", "Recording", "Stop",
+           "renamed_hint", "renamed_keyword"]
 
 #: Optional outputs a scene may ask for: the final positions and velocities, and snapshots
 #: of the state every ``snapshot_strain`` of platen strain (for ParaView and figures).
@@ -484,13 +485,29 @@ BEFORE_OPTIONS = MappingProxyType({
     "fragment_friction": 0.0, "handover_window": (0.2, 0.5),
 })
 
+#: Keywords of :func:`compression_scene` renamed -> (the keyword now, what an old value
+#: reads as now, what the keyword takes): the builder, result and sweep-table readers and
+#: the refusals of an old name all read it here.
+RENAMED_KEYWORDS = MappingProxyType({
+    "cohesive_penalty": ("cohesive_factor", MappingProxyType({"table": None}),
+                         "a factor alpha of kn = alpha E / h, or left out for the "
+                         "material's kn (what 'table' was)"),
+})
+
+
+def renamed_keyword(name: str, value):
+    """The keyword now and the value now of an old keyword ``name`` given ``value``
+    (:data:`RENAMED_KEYWORDS`)."""
+    keyword, values, _ = RENAMED_KEYWORDS[name]
+    return keyword, values[value] if isinstance(value, str) and value in values else value
+
 
 def renamed_hint(name: str) -> str:
-    """`` (now <item>.<field>)`` for a flat option name of :data:`RENAMED` (and the new
-    name of the builder's ``cohesive_penalty``), else ``""``."""
-    if name == "cohesive_penalty":
-        return (" (it is now cohesive_factor=alpha of kn = alpha E / h; None, the default,"
-                " keeps the material's kn: what 'table' was)")
+    """`` (now <item>.<field>)`` for a flat option name of :data:`RENAMED`, `` (now
+    <keyword>: ...)`` for a keyword of :data:`RENAMED_KEYWORDS`, else ``""``."""
+    if name in RENAMED_KEYWORDS:
+        keyword, _, takes = RENAMED_KEYWORDS[name]
+        return f" (it is now {keyword}: {takes})"
     if name not in RENAMED:
         return ""
     key, field_name = RENAMED[name]

@@ -26,7 +26,7 @@ from collections.abc import Mapping
 import numpy as np
 
 import fdem
-from fdem.scene import DEFAULT_STOP, ITEMS, MESH_SIZE, RENAMED
+from fdem.scene import DEFAULT_STOP, ITEMS, MESH_SIZE, RENAMED, RENAMED_KEYWORDS
 
 __all__ = ["BUILDER", "MATERIALS", "SOLVER_DEFAULTS", "SOLVER_OPTIONS", "canonical",
            "completed", "crush_settings", "expanded", "flattened", "grid_values",
@@ -142,10 +142,10 @@ def unknown_key(key: str, where: str) -> fdem.InvalidInputError:
         return fdem.InvalidInputError(
             f"{where}: {flat!r} is now {name!r} of the [{item}] table ({item}.{name}); a "
             "sweep file has one table per item of a scene (fdem.scene.ITEMS)")
-    if flat == "cohesive_penalty":
-        return fdem.InvalidInputError(
-            f"{where}: 'cohesive_penalty' is now 'cohesive_factor' of [solver]: a factor "
-            "alpha of kn = alpha E / h, or left out for the material's kn (what 'table' was)")
+    if flat in RENAMED_KEYWORDS:
+        keyword, _, takes = RENAMED_KEYWORDS[flat]
+        return fdem.InvalidInputError(f"{where}: {flat!r} is now {keyword!r} of [solver]: "
+                                      f"{takes}")
     if flat == "stop":
         return fdem.InvalidInputError(
             f"{where}: the stop is now a table of its own, [stop], with the fields of "

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 import fdem
-from fdem.scene import BEFORE_OPTIONS, RENAMED
+from fdem.scene import BEFORE_OPTIONS, RENAMED, RENAMED_KEYWORDS, renamed_keyword
 
 from .options import BUILDER, SOLVER_DEFAULTS, SOLVER_OPTIONS, crush_settings
 
@@ -88,21 +88,18 @@ def _legacy(have: list[str]) -> bool:
 
 def _upgraded_column(column: str) -> str:
     """This version's column of a column of a table before the items: a flat
-    ``solver.<option>`` is its item's field (:data:`fdem.scene.RENAMED`), and
-    ``solver.cohesive_penalty`` is ``solver.cohesive_factor``."""
+    ``solver.<option>`` is its item's field (:data:`fdem.scene.RENAMED`), a renamed
+    keyword's column its new one (:data:`fdem.scene.RENAMED_KEYWORDS`)."""
     flat = column.removeprefix("solver.") if column.startswith("solver.") else None
-    if flat == "cohesive_penalty":
-        return "solver.cohesive_factor"
+    if flat in RENAMED_KEYWORDS:
+        return f"solver.{RENAMED_KEYWORDS[flat][0]}"
     return ".".join(RENAMED[flat]) if flat in RENAMED else column
 
 
-def _before(column: str):
-    """What a run of a table before the items ran with where the table has no
-    ``column``: the value before the option existed (:data:`fdem.scene.BEFORE_OPTIONS`),
-    None for an option whose default has not changed (the default then fills it)."""
-    flat = next((name for name, place in RENAMED.items() if ".".join(place) == column),
-                None)
-    return BEFORE_OPTIONS.get(flat)
+#: What a run of a table before the items ran with where the table has no column of an
+#: option that did not exist then (:data:`fdem.scene.BEFORE_OPTIONS`), by this version's
+#: column; an option missing here had today's default then too.
+_BEFORE = {".".join(RENAMED[name]): value for name, value in BEFORE_OPTIONS.items()}
 
 
 def _upgraded_cells(have: list[str], cells: list[str]) -> dict[str, str]:
@@ -114,9 +111,10 @@ def _upgraded_cells(have: list[str], cells: list[str]) -> dict[str, str]:
         if column == "solver.stop":
             stop = json.loads(cell) if cell else {}
             out.update({f"stop.{name}": _cell(value) for name, value in stop.items()})
-        elif column == "solver.cohesive_penalty":
-            # "table" (the material's kn) is a factor of None
-            out[_upgraded_column(column)] = "" if cell == "table" else cell
+        elif column.removeprefix("solver.") in RENAMED_KEYWORDS:
+            # an old value is the value now ("table", the material's kn, a factor of None)
+            keyword, now = renamed_keyword(column.removeprefix("solver."), cell)
+            out[f"solver.{keyword}"] = cell if now is cell else _cell(now)
         else:
             out[_upgraded_column(column)] = cell
     return out
@@ -193,7 +191,7 @@ def _scan(path: Path, older: bool = False) -> tuple[list[list[str]], int, bool]:
             f"{path}: its header is not that of this version's results table "
             f"(columns differing: {differ[:6]}); {action}")
     fill = {c: _ADDED_COLUMNS[c] if c in _ADDED_COLUMNS else _cell(
-        _before(c) if legacy and _before(c) is not None else SOLVER_DEFAULTS[_key(c)])
+        _BEFORE[c] if legacy and c in _BEFORE else SOLVER_DEFAULTS[_key(c)])
         for c in missing}
     order = [have.index(c) if c in have else c for c in columns[:-1]]
 
