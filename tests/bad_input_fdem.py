@@ -6,15 +6,14 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-from bad_input_support import INF, NAN, damaged_file_rows, inputs
+from bad_input_support import INF, NAN, damaged_file_rows
 
 import fdem
 from fdem.post import breakage
 
 
-def fdem_rows(f) -> dict[str, list]:
-    """Rows of fdem: meshing, materials, scenes and runs, io, post."""
-    v = inputs(f)
+def fdem_rows(f, v) -> dict[str, list]:
+    """Rows of fdem: meshing, materials, scenes and runs, io, post (``v``: :func:`inputs`)."""
     C = v['C']
     M = v['M']
     R = v['R']

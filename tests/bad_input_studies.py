@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from bad_input_support import INF, NAN, _write, damaged_file_rows, inputs, no_arguments
+from bad_input_support import INF, NAN, _write, damaged_file_rows, no_arguments
 
 import fdem
 import shapes
@@ -12,9 +12,9 @@ from studies import fidelity, report, sweep, weibull
 from studies import strength_fractal as fractal
 
 
-def other_rows(f) -> dict[str, list]:
-    """Rows of shapes and studies: breakage fits, shapes, sweeps, Weibull, reports."""
-    v = inputs(f)
+def other_rows(f, v) -> dict[str, list]:
+    """Rows of shapes and studies: breakage fits, shapes, sweeps, Weibull, reports (``v``:
+    :func:`inputs`)."""
     C = v['C']
     L = v['L']
     scene = v['scene']

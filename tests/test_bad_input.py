@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 from bad_input_fdem import fdem_rows
 from bad_input_studies import other_rows
-from bad_input_support import _write
+from bad_input_support import _write, inputs
 
 import fdem
 import shapes
@@ -176,7 +176,8 @@ def _altered_library(path: Path, folder: Path) -> Path:
 
 def rows(f) -> dict[str, list]:
     """Public name -> [(label, call)]: each call must be refused with one of OURS."""
-    return {**fdem_rows(f), **other_rows(f)}
+    v = inputs(f)  # built once: a scene, a cohesive mesh
+    return {**fdem_rows(f, v), **other_rows(f, v)}
 
 
 def _public_names() -> set[str]:
