@@ -35,6 +35,7 @@ __all__ = [
     "box_counts",
     "default_box_sizes",
     "fractal_dimension",
+    "pixel_frame",
     "rasterize",
 ]
 
@@ -226,6 +227,28 @@ def box_counting_dimension(
     return counts.dimension
 
 
+def pixel_frame(points: np.ndarray, resolution: int, what: str) -> tuple[np.ndarray, int, int]:
+    """The frame of the box-counting rasters (:func:`rasterize` and
+    :func:`fdem.post.measures.rasterize_triangles`): ``points`` in pixel units and the
+    image size ``(nx, ny)``.
+
+    The pixel size is ``h = max(x extent, y extent) / resolution`` and the grid is anchored
+    at the lower corner ``(min x, min y)``: pixel ``(i, j)`` has its centre at
+    ``(min x + (i + 1/2) h, min y + (j + 1/2) h)``, so the image depends neither on
+    translation nor on units. ``what`` names the points in the error for a zero extent.
+    """
+    resolution = _validated_resolution(resolution)
+    lower = points.min(axis=0)
+    extent = float((points.max(axis=0) - lower).max())
+    if not extent > 0.0:
+        raise InvalidInputError(f"{what} has zero extent: all its points coincide")
+    # differences from the corner keep the image independent of translation and units
+    pixels = (points - lower) * (resolution / extent)
+    # rounding first stops an extent of 512.0000000001 px from adding an empty column
+    nx, ny = np.maximum(np.ceil(np.round(pixels.max(axis=0), 9)).astype(np.int64), 1)
+    return pixels, int(nx), int(ny)
+
+
 def rasterize(contour: np.ndarray, resolution: int) -> np.ndarray:
     """Boolean image of the filled polygon: pixels whose centre lies inside it.
 
@@ -255,17 +278,7 @@ def rasterize(contour: np.ndarray, resolution: int) -> np.ndarray:
     Sorted crossings pair into spans ``[x_a, x_b)`` whose pixel centres are filled. The
     cost is the number of crossings plus the number of pixels.
     """
-    points = _validated_contour(contour)
-    resolution = _validated_resolution(resolution)
-    lower = points.min(axis=0)
-    extent = float((points.max(axis=0) - lower).max())
-    if not extent > 0.0:
-        raise InvalidInputError("contour has zero extent: all its vertices coincide")
-    # Pixel units with centres at half-integers; differences from the corner keep the image
-    # independent of translation and of the contour's units.
-    pixels = (points - lower) * (resolution / extent)
-    # Rounding first stops an extent of 512.0000000001 px from adding an empty column.
-    nx, ny = np.maximum(np.ceil(np.round(pixels.max(axis=0), 9)).astype(np.int64), 1)
+    pixels, nx, ny = pixel_frame(_validated_contour(contour), resolution, "contour")
 
     start = pixels
     end = np.roll(pixels, -1, axis=0)

@@ -153,6 +153,29 @@ def test_projection_of_the_intact_mesh_has_the_contours_dimension():
         shapes.fractal_dimension(disc), abs=2e-3)
 
 
+def test_triangles_and_their_polygon_rasterise_to_the_same_pixels():
+    """A convex heptagon and its fan of triangles share one pixel frame: the same image,
+    pixel for pixel, at any offset and scale (no pixel centre lies on an edge here), and
+    the triangle raster refuses what the contour raster refuses."""
+    from fdem.errors import InvalidInputError
+    from fdem.post.measures import rasterize_triangles
+    from shapes.fractal import rasterize
+
+    theta = 2.0 * np.pi * (np.arange(7) + 0.1234) / 7
+    polygon = np.column_stack([1.3 * np.cos(theta), 0.7 * np.sin(theta)])
+    fan = np.array([[0, k, k + 1] for k in range(1, 6)])
+    for offset, scale in ((0.0, 1.0), (12.345, 1e-3)):
+        points = offset + scale * polygon
+        image = rasterize(points, 64)
+        assert image.shape == (35, 64) and image.sum() > 1000
+        np.testing.assert_array_equal(rasterize_triangles(points, fan, 64), image)
+    for bad in (8, 64.5, 10**6):
+        with pytest.raises(InvalidInputError, match="resolution must"):
+            rasterize_triangles(polygon, fan, bad)
+    with pytest.raises(InvalidInputError, match="the mesh has zero extent"):
+        rasterize_triangles(np.ones((7, 2)), fan, 64)
+
+
 def test_broken_projection_shows_the_gap_between_fragments():
     """The two halves of a square pulled apart (own nodes per triangle): the gap empties
     pixels, and the dimension of the split projection is below that of the closed one."""

@@ -165,19 +165,19 @@ def scene_fragments(scene, failed, min_fraction: float = 1e-3) -> Fragments:
 def rasterize_triangles(points, triangles, resolution: int = 512) -> np.ndarray:
     """Boolean image of the union of triangles: pixels whose centre lies in one of them.
 
-    The pixel size is ``h = largest extent of the points / resolution`` and the grid is
-    anchored at their lower corner (the rule of :func:`shapes.rasterize`).
+    The pixels are those of :func:`shapes.fractal.pixel_frame` (the frame of
+    :func:`shapes.rasterize`): ``h = largest extent of the points / resolution``, the grid
+    anchored at their lower corner.
     """
+    from shapes.errors import InvalidInputError as ShapesInputError
+    from shapes.fractal import pixel_frame
+
     points = np.asarray(points, dtype=np.float64)
     triangles = np.asarray(triangles, dtype=np.int64)
-    if resolution < 16:
-        raise InvalidInputError(f"resolution must be at least 16 px, got {resolution}")
-    lower = points.min(axis=0)
-    extent = float((points.max(axis=0) - lower).max())
-    if not extent > 0:
-        raise InvalidInputError("the triangles have zero extent")
-    pixels = (points - lower) * (resolution / extent)
-    nx, ny = np.maximum(np.ceil(np.round(pixels.max(axis=0), 9)).astype(np.int64), 1)
+    try:
+        pixels, nx, ny = pixel_frame(points, resolution, "the mesh")
+    except ShapesInputError as error:  # fdem's callers catch fdem's hierarchy
+        raise InvalidInputError(str(error)) from None
     corners = pixels[triangles]
     # pixel centres i + 1/2 inside each triangle's box
     lo = np.ceil(corners.min(axis=1) - 0.5).astype(np.int64)
