@@ -1,10 +1,21 @@
-"""Shared fixtures: an independent (scikit-fem) linear system of a cohesive scene."""
+"""Shared fixtures: the kernels' law table and an independent (scikit-fem) linear system of
+a cohesive scene."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 import scipy.sparse as sp
+
+
+@pytest.fixture(scope="session")
+def law() -> np.ndarray:
+    """The kernel tests' law: :data:`kernel_support.LAW` (Table 1's) as the kernels take it."""
+    from kernel_support import LAW
+
+    from fdem.kernels.law import law_array
+
+    return law_array(LAW)
 
 
 def _skfem_system(scene) -> tuple[sp.csr_matrix, np.ndarray]:

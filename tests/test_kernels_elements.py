@@ -54,11 +54,6 @@ def mesh() -> fdem.CohesiveMesh:
     return small_mesh()
 
 
-@pytest.fixture(scope="module")
-def law() -> np.ndarray:
-    return law_array(LAW)
-
-
 # --- triangles -------------------------------------------------------------------------------
 
 

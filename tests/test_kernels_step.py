@@ -51,17 +51,11 @@ from fdem.kernels.groups import (
     Platens,
     Solid,
 )
-from fdem.kernels.law import initial_state, law_array
+from fdem.kernels.law import initial_state
 from fdem.kernels.search import shared_copies
 from fdem.kernels.step import advance
 from fdem.kernels.triangle import reference_gradients
 from fdem.solver import State
-
-
-@pytest.fixture(scope="module")
-def law() -> np.ndarray:
-    return law_array(LAW)
-
 
 # --- the explicit driver and the energy account ---------------------------------------------
 
