@@ -6,6 +6,7 @@ A backend keeps ``ahead`` cases submitted (``submit(function, task)`` returns a 
 ``wait(futures)`` gives those done, and ``close(futures)`` stops the ones still running
 (none given: waits for a clean shutdown). ``premesh`` says that gmsh cannot run where the
 tasks do (a Dask worker's thread), so the caller meshes the particles first.
+:func:`drive` is the loop every caller runs on a backend.
 """
 
 from __future__ import annotations
@@ -15,10 +16,43 @@ import multiprocessing
 import os
 import threading
 import time
+from collections.abc import Callable, Iterable
 
 import numba
 
-__all__ = ["DaskCluster", "LocalProcesses", "Serial", "init_worker"]
+__all__ = ["DaskCluster", "LocalProcesses", "Serial", "drive", "init_worker"]
+
+
+def drive(backend, tasks: Iterable[tuple[object, Callable, object]],
+          finished: Callable[[object, concurrent.futures.Future], None]) -> None:
+    """Run ``function(task)`` for each ``(key, function, task)`` of ``tasks`` on
+    ``backend``, keeping ``backend.ahead`` of them submitted, and call
+    ``finished(key, future)`` as each one ends, in the order they end; then close the
+    backend.
+
+    ``tasks`` is read lazily, one entry per free slot, so a generator may record a case
+    it cannot submit. Submitting only a few ahead is what lets an interrupted study (or a
+    ``finished`` that raises) stop its workers at once (``backend.close`` of the running
+    futures) instead of waiting for every queued case.
+    """
+    queue = iter(tasks)
+    running: dict = {}
+    try:
+        while True:
+            while len(running) < backend.ahead:
+                entry = next(queue, None)
+                if entry is None:
+                    break
+                key, function, task = entry
+                running[backend.submit(function, task)] = key
+            if not running:
+                break
+            for future in backend.wait(list(running)):
+                finished(running.pop(future), future)
+    except BaseException:
+        backend.close(list(running))
+        raise
+    backend.close()
 
 
 def _exit_with_parent(parent: int) -> None:

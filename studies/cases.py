@@ -24,7 +24,7 @@ import numpy as np
 
 import fdem
 
-from .backends import LocalProcesses, Serial
+from .backends import LocalProcesses, Serial, drive
 
 log = logging.getLogger(__name__)
 
@@ -122,32 +122,17 @@ def run_cases(folder, cases: Iterable[tuple[str, object]], task: Callable[[objec
     if not pending:
         return 0
     start = time.perf_counter()
-    # the sweep's backends: spawned workers, each a fresh interpreter with gmsh in its
-    # main thread and numba on one thread; cases are submitted a few ahead, so that an
-    # interrupted study stops its workers instead of waiting for every queued case
     backend = Serial() if workers == 0 else LocalProcesses(min(workers, len(pending)))
-    queue = iter(pending)
-    running: dict = {}
     finished = 0
-    try:
-        while True:
-            while len(running) < backend.ahead:
-                entry = next(queue, None)
-                if entry is None:
-                    break
-                running[backend.submit(task, entry[1])] = entry[0]
-            if not running:
-                break
-            for future in backend.wait(list(running)):
-                name = running.pop(future)
-                write_json(folder / f"{name}.json", future.result())
-                finished += 1
-                log.info("%d/%d %s (%.0f s)", finished, len(pending), name,
-                         time.perf_counter() - start)
-    except BaseException:
-        backend.close(list(running))
-        raise
-    backend.close()
+
+    def record(name: str, future) -> None:
+        nonlocal finished
+        write_json(folder / f"{name}.json", future.result())
+        finished += 1
+        log.info("%d/%d %s (%.0f s)", finished, len(pending), name,
+                 time.perf_counter() - start)
+
+    drive(backend, ((name, task, item) for name, item in pending), record)
     return len(pending)
 
 

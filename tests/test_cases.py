@@ -69,3 +69,56 @@ def test_a_failing_case_stops_the_study_and_its_workers(tmp_path):
     assert not multiprocessing.active_children()
     assert set(done_cases(folder)) <= {"a", "c", "d"}
     assert all(record["value"] in (4, 9, 16) for record in read_cases(folder))
+
+
+class _Slots:
+    """A backend that runs a task only when waited on, one per wait, and logs what the
+    loop does: how many tasks were outstanding at each submit, and each close."""
+
+    premesh = False
+    ahead = 2
+
+    def __init__(self):
+        self.pending, self.outstanding, self.closed = [], [], []
+
+    def submit(self, function, task):
+        import concurrent.futures
+
+        future = concurrent.futures.Future()
+        self.pending.append((future, function, task))
+        self.outstanding.append(len(self.pending))
+        return future
+
+    def wait(self, futures):
+        future, function, task = self.pending.pop(0)
+        future.set_result(function(task))
+        return {future}
+
+    def close(self, futures=()):
+        self.closed.append(len(futures))
+
+
+def test_drive_keeps_ahead_submitted_reads_lazily_and_stops_what_runs_on_an_error():
+    from studies.backends import drive
+
+    read = []
+
+    def tasks(n):
+        for k in range(n):
+            read.append(k)
+            yield k, _square, k
+
+    backend, done = _Slots(), []
+    drive(backend, tasks(5), lambda key, future: done.append((key, future.result())))
+    assert done == [(k, {"value": k * k}) for k in range(5)]
+    assert max(backend.outstanding) == 2 and backend.closed == [0]
+    # a failing record: the one task still submitted is stopped, nothing more is read
+    backend, read[:] = _Slots(), []
+
+    def fail(key, future):
+        if key == 1:
+            raise RuntimeError("record failed")
+
+    with pytest.raises(RuntimeError, match="record failed"):
+        drive(backend, tasks(5), fail)
+    assert backend.closed == [1] and read == [0, 1, 2]

@@ -19,7 +19,7 @@ import numpy as np
 
 import fdem
 
-from ..backends import DaskCluster, LocalProcesses, Serial
+from ..backends import DaskCluster, LocalProcesses, Serial, drive
 from ..libraries import write_libraries
 from .definition import Case, Sweep
 from .table import TABLE, _Table, _write_atomic, column_of
@@ -255,9 +255,8 @@ def run_sweep(sweep: Sweep, out, *, workers: int | None = None, scheduler: str |
 
 def _drive(backend, cases: Iterable[Case], libraries: dict, out: Path, table: _Table,
            report) -> None:
-    """Keep ``backend.ahead`` cases submitted; record each one as it finishes."""
-    queue = iter(cases)
-    running: dict = {}
+    """Run ``cases`` on ``backend`` (:func:`studies.backends.drive`); record each one as it
+    finishes."""
 
     def record(case: Case, outcome: dict) -> None:
         row = _inputs(case, libraries[case.group.name])
@@ -271,11 +270,8 @@ def _drive(backend, cases: Iterable[Case], libraries: dict, out: Path, table: _T
         table.append(row)
         report(row)
 
-    def refill() -> None:
-        while len(running) < backend.ahead:
-            case = next(queue, None)
-            if case is None:
-                return
+    def tasks():
+        for case in cases:
             library = libraries[case.group.name]
             task = {"case_id": case.case_id, "settings": dict(case.settings),
                     "contour": np.array(library.contours[case.particle])}
@@ -285,25 +281,18 @@ def _drive(backend, cases: Iterable[Case], libraries: dict, out: Path, table: _T
                 except RECORDED_ERRORS as error:
                     record(case, {"measures": {}, "error": _error_text(error), "result": None})
                     continue
-            running[backend.submit(_run_case, task)] = case
+            yield case, _run_case, task
 
-    try:
-        refill()
-        while running:
-            for future in backend.wait(list(running)):
-                case = running.pop(future)
-                try:
-                    outcome = future.result()
-                except Exception as error:
-                    raise RuntimeError(f"case {case.case_id} raised {_error_text(error)} (not "
-                                       "a failure a row records: a bug, or a worker that "
-                                       "died); the rows written so far are kept") from error
-                record(case, outcome)
-            refill()
-    except BaseException:
-        backend.close(list(running))
-        raise
-    backend.close()
+    def finished(case: Case, future) -> None:
+        try:
+            outcome = future.result()
+        except Exception as error:
+            raise RuntimeError(f"case {case.case_id} raised {_error_text(error)} (not "
+                               "a failure a row records: a bug, or a worker that "
+                               "died); the rows written so far are kept") from error
+        record(case, outcome)
+
+    drive(backend, tasks(), finished)
 
 
 def summary_by_group(rows: Iterable[Mapping]) -> list[dict]:
