@@ -32,7 +32,7 @@ of its own with its own options (``python -m studies <command> --help``), listed
 ``bench-meshing``, ``bench-libraries`` (:mod:`studies.bench`); ``accuracy``,
 ``stability``, ``crushing-phase``, ``brazilian``, ``penalty-report``, ``defaults``,
 ``reference-runs`` (:mod:`studies.verification`); ``designs``, ``roughness-readings``,
-``pilot``, ``size-effect`` (the Table 2 fidelity and the size effect).
+``pilot``, ``size-effect``, ``end-of-test`` (the Table 2 fidelity and the size effect).
 """
 
 from __future__ import annotations
@@ -261,6 +261,8 @@ FORWARDED = {
                                                  "targets"),
     "pilot": ("pilot", "the pilot of the Table 2 criterion over every candidate"),
     "size-effect": ("size_effect", "strength and specific fracture energy against size"),
+    "end-of-test": ("end_of_test", "where the fragment count settles, from the "
+                                   "crushing-phase records"),
 }
 
 #: Errors that mean the input is wrong: a one-line message and exit code 2.

@@ -304,6 +304,8 @@ def cli_rows(f) -> list[tuple[str, list[str]]]:
                                str(folder / "b")]),
         ("breakage bad classes", ["breakage", str(f["good"]["table"].parent), "--out",
                                   str(folder / "b"), "--classes", "0"]),
+        ("end-of-test no records", ["end-of-test", "--crushing", str(folder), "--out",
+                                    str(folder / "e")]),
     ]
 
 
@@ -313,7 +315,7 @@ _CLI_LABELS = ["weibull missing", "weibull a result file", "weibull another csv"
                "crush index beyond", "crush negative friction", "library bad target",
                "library bad area", "table2 bad n", "table2 bad design", "demo bad n",
                "demo bad mesh size", "breakage missing", "breakage no cases",
-               "breakage bad classes"]
+               "breakage bad classes", "end-of-test no records"]
 
 
 def test_cli_rows_are_listed(files):
