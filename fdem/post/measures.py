@@ -167,7 +167,7 @@ def rasterize_triangles(points, triangles, resolution: int = 512) -> np.ndarray:
 
     The pixels are those of :func:`shapes.fractal.pixel_frame` (the frame of
     :func:`shapes.rasterize`): ``h = largest extent of the points / resolution``, the grid
-    anchored at their lower corner.
+    anchored at their lower corner; ``resolution`` is an integer from 16 to 16384 pixels.
     """
     from shapes.errors import InvalidInputError as ShapesInputError
     from shapes.fractal import pixel_frame
