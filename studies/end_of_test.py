@@ -13,9 +13,9 @@ A fragment is a piece of area-equivalent diameter ``sqrt(4 A / pi)`` at least
 (:func:`count_fragments`); smaller pieces stay in the mass fractions. The end of test is
 the smallest report strain ``s`` at which, for the disc and the reproduction alike, the
 mean count over the meshes rises by no more than one standard deviation from ``s`` up to
-15 % (:func:`settled_strain`: ``max over t >= s of mean(t) - mean(s) <= sd(s)``, the
-sample standard deviation over the meshes at ``s``); none qualifying below 15 % means the
-count has not settled by 15 %, and the report says so.
+15 % (:func:`qualifying`, :func:`settled_strain`: ``max over t >= s of mean(t) - mean(s)
+<= sd(s)``, the sample standard deviation over the meshes at ``s``); none qualifying
+below 15 % means the count has not settled by 15 %, and the report says so.
 """
 
 from __future__ import annotations
@@ -37,8 +37,8 @@ from .verification.crushing_phase.family import (
     family_rows,
 )
 
-__all__ = ["count_fragments", "fragment_counts", "mass_median", "settled_strain",
-           "write_study"]
+__all__ = ["count_fragments", "fragment_counts", "mass_median", "qualifying",
+           "settled_strain", "write_study"]
 
 #: The particles whose band decides the end of test.
 DECIDING = ("disc", REPRODUCTION)
@@ -71,19 +71,25 @@ def fragment_counts(row: dict, mesh_size: float = MESH_SIZE) -> list[int | None]
             else count_fragments(row[f"piece_areas_{key}"], mesh_size) for key in KEYS]
 
 
-def settled_strain(counts) -> int | None:
-    """Index of the smallest report strain from which the mean of ``counts`` (meshes x
-    strains) rises by no more than the standard deviation over the meshes at it (ddof 1)
-    up to the last strain; None if only the last strain qualifies (nothing has settled
-    before the end of the runs)."""
+def qualifying(counts) -> np.ndarray:
+    """Per report strain but the last: whether the mean of ``counts`` (meshes x strains)
+    rises from it by no more than the standard deviation over the meshes at it (ddof 1),
+    up to the last strain."""
     counts = np.asarray(counts, dtype=float)
     if counts.ndim != 2 or counts.shape[0] < 2:
         raise fdem.InvalidInputError("counts must be meshes x strains, two meshes at least")
     mean, sd = counts.mean(axis=0), counts.std(axis=0, ddof=1)
-    for s in range(counts.shape[1] - 1):
-        if mean[s:].max() - mean[s] <= sd[s]:
-            return s
-    return None
+    return np.array([mean[s:].max() - mean[s] <= sd[s] for s in range(counts.shape[1] - 1)])
+
+
+def settled_strain(*bands) -> int | None:
+    """Index of the smallest report strain that qualifies (:func:`qualifying`) for every
+    band of ``bands`` alike; None if none does before the last strain (nothing has settled
+    before the end of the runs)."""
+    if not bands:
+        raise fdem.InvalidInputError("give at least one band of counts")
+    both = np.logical_and.reduce([qualifying(counts) for counts in bands])
+    return int(np.flatnonzero(both)[0]) if both.any() else None
 
 
 def _band(rows, particle: str, speed: float) -> np.ndarray | None:
@@ -120,7 +126,7 @@ def write_study(crushing: Path, out: Path) -> str:
              "## The band: five perturbed meshes", "",
              f"| particle | speed (m/s) | meshes | N_f at {strains} % | mass median d at "
              "15 % (mm) |", "|---|---|---|---|---|"]
-    decided, missing = [], []
+    bands, missing = {}, []
     for particle in DECIDING:
         for speed in sorted({r["speed"] for r in band if r["particle"] == particle}):
             counts = _band(band, particle, speed)
@@ -136,17 +142,17 @@ def write_study(crushing: Path, out: Path) -> str:
         if counts is None or len(counts) < 5:
             missing.append(f"{particle} ({0 if counts is None else len(counts)} of 5 meshes)")
         else:
-            decided.append((particle, settled_strain(counts)))
+            bands[particle] = counts
     lines += ["", "## The end of test", ""]
     if missing:
         lines.append("Not decided: the band at 0.1 m/s lacks records with piece areas for "
                      + ", ".join(missing) + ".")
     else:
-        ends = [s for _, s in decided]
-        for particle, s in decided:
-            lines.append(f"- {particle}: " + ("settled from "
-                         f"{KEYS[s]} %" if s is not None else "not settled before 15 %"))
-        end = None if None in ends else max(ends)
+        for particle, counts in bands.items():
+            marks = ", ".join(f"{key} % {'yes' if ok else 'no'}"
+                              for key, ok in zip(KEYS, qualifying(counts), strict=False))
+            lines.append(f"- {particle}: qualifies at {marks}")
+        end = settled_strain(*bands.values())
         lines += ["", f"**End of test: {KEYS[end]} % platen strain.**" if end is not None
                   else "**N_f has not settled by 15 % platen strain**: the Table 2 rerun "
                   "counts at 15 % and says so."]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import fdem
-from studies.end_of_test import count_fragments, mass_median, settled_strain
+from studies.end_of_test import count_fragments, mass_median, qualifying, settled_strain
 
 
 def _disc_area(diameter):
@@ -44,5 +44,13 @@ def test_the_end_is_the_first_strain_from_which_the_mean_rises_by_at_most_one_sd
     # the rise is read to the largest later mean, not only to the last strain
     peak = np.array([[2, 10, 30, 18], [4, 12, 32, 20], [6, 14, 34, 22]])
     assert settled_strain(peak) == 2
+    # for two bands alike: the first strain that qualifies for both, not the later of
+    # their own first strains (A from 5 %; B at 2 %, not at 5 % (its mean falls and
+    # rises again), at 10 %: both first at 10 %)
+    a = np.array([[2, 10, 11, 11], [4, 12, 13, 13], [6, 14, 15, 15]])
+    b = np.array([[6, 4, 11, 11], [10, 5, 12, 12], [14, 6, 13, 13]])
+    assert qualifying(a).tolist() == [False, True, True]
+    assert qualifying(b).tolist() == [True, False, True]
+    assert settled_strain(a) == 1 and settled_strain(b) == 0 and settled_strain(a, b) == 2
     with pytest.raises(fdem.InvalidInputError, match="two meshes"):
         settled_strain(np.array([[1, 2, 3, 4]]))
