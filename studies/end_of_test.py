@@ -187,7 +187,9 @@ def _figure(band, family, path: Path) -> None:
             axes[0].errorbar(x, counts.mean(axis=0), yerr=sd, color=colour, capsize=3,
                              marker="o", label=f"{particle} ({len(counts)} meshes)")
     for row in family:
-        if row["speed"] == 0.1 and not row.get("error") and None not in fragment_counts(row):
+        # a shared baseline particle is drawn once, under the name it ran as
+        if (row["speed"] == 0.1 and not row.get("error") and "same_as" not in row
+                and None not in fragment_counts(row)):
             index = row["particle"].split("=")[0]
             colour = {"disc": "k", "EI": "C0", "Rd": "C3", "Rg": "C2"}.get(index, "C7")
             axes[1].plot(x, fragment_counts(row), color=colour, alpha=0.6, marker=".")
