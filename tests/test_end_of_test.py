@@ -54,3 +54,29 @@ def test_the_end_is_the_first_strain_from_which_the_mean_rises_by_at_most_one_sd
     assert settled_strain(a) == 1 and settled_strain(b) == 0 and settled_strain(a, b) == 2
     with pytest.raises(fdem.InvalidInputError, match="two meshes"):
         settled_strain(np.array([[1, 2, 3, 4]]))
+
+
+def test_the_study_decides_from_band_records_and_says_why(tmp_path):
+    """Five meshes of each deciding particle, written as a band pack: pieces of 4 mm
+    (counted) and 1 mm (not) whose counts settle from 10 % on both: the page says so."""
+    import json
+
+    from studies.end_of_test import DECIDING, KEYS, write_study
+
+    big, small = _disc_area(4e-3), _disc_area(1e-3)
+    lines = []
+    for particle in DECIDING:
+        for mesh in range(1, 6):
+            counts = [2 + mesh % 2, 5 + mesh, 9 + mesh % 3, 9 + mesh % 3]
+            record = {"particle": particle, "speed": 0.1, "perturbation": mesh}
+            for key, n in zip(KEYS, counts, strict=True):
+                record[f"piece_areas_{key}"] = [big] * n + [small] * 7
+            name = f"{particle.replace('/', '_')}@0.1~p{mesh}"
+            lines.append(json.dumps({"name": name, "record": record}))
+    (tmp_path / "band").mkdir()
+    (tmp_path / "band" / "cases.jsonl").write_text("\n".join(lines) + "\n")
+    (tmp_path / "cases.jsonl").write_text("")
+    text = write_study(tmp_path, tmp_path / "out")
+    assert "**End of test: 10 % platen strain.**" in text
+    assert text.count("qualifies at 2 % no, 5 % no, 10 % yes") == 2
+    assert (tmp_path / "out" / "fragments_strain.png").stat().st_size > 0
