@@ -36,6 +36,7 @@ from .verification.crushing_phase.family import (
     band_rows,
     family_rows,
 )
+from .verification.crushing_phase.report import passing
 
 __all__ = ["count_fragments", "fragment_counts", "mass_median", "qualifying",
            "settled_strain", "write_study"]
@@ -56,12 +57,12 @@ def count_fragments(areas, mesh_size: float, floor: float = MESH_FLOOR) -> int:
 def mass_median(areas) -> float:
     """The area-equivalent diameter at which half the area (mass) passes, every piece
     counted: the smallest piece size whose cumulative area from the smallest up reaches
-    one half (m)."""
-    areas = np.sort(np.asarray(areas, dtype=float))
+    one half (m), on the size distribution of :func:`passing`."""
+    areas = np.asarray(areas, dtype=float)
     if not areas.size or not areas.sum() > 0:
         return math.nan
-    cumulative = np.cumsum(areas) / areas.sum()
-    return float(np.sqrt(4.0 * areas[np.searchsorted(cumulative, 0.5)] / math.pi))
+    sizes, fraction = passing(areas)
+    return float(sizes[np.searchsorted(fraction, 0.5)])
 
 
 def fragment_counts(row: dict, mesh_size: float = MESH_SIZE) -> list[int | None]:
@@ -92,10 +93,15 @@ def settled_strain(*bands) -> int | None:
     return int(np.flatnonzero(both)[0]) if both.any() else None
 
 
+def _members(rows, particle: str, speed: float) -> list[dict]:
+    """The band records of ``particle`` at ``speed`` that completed and hold piece areas."""
+    return [r for r in rows if r["particle"] == particle and r["speed"] == speed
+            and not r.get("error") and None not in fragment_counts(r)]
+
+
 def _band(rows, particle: str, speed: float) -> np.ndarray | None:
-    counts = [fragment_counts(r) for r in rows
-              if r["particle"] == particle and r["speed"] == speed and not r.get("error")]
-    counts = [c for c in counts if None not in c]
+    """Meshes x report strains: the fragment counts of :func:`_members`."""
+    counts = [fragment_counts(r) for r in _members(rows, particle, speed)]
     return np.array(counts, dtype=float) if counts else None
 
 
@@ -132,9 +138,8 @@ def write_study(crushing: Path, out: Path) -> str:
             counts = _band(band, particle, speed)
             if counts is None:
                 continue
-            medians = [mass_median(r["piece_areas_15"]) * 1e3 for r in band
-                       if r["particle"] == particle and r["speed"] == speed
-                       and r.get("piece_areas_15") is not None and not r.get("error")]
+            medians = [mass_median(r["piece_areas_15"]) * 1e3
+                       for r in _members(band, particle, speed)]
             lines.append(f"| {particle} | {speed:g} | {len(counts)} | "
                          + " / ".join(_cell(c) for c in counts.T)
                          + f" | {_cell(medians, 2)} |")
